@@ -1,0 +1,169 @@
+cmake_minimum_required(VERSION 3.25)
+project(sph VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options -------------------------------------------------------------------------------
+set(SPH_ENABLE_CUDA AUTO CACHE STRING "CUDA backend: ON, OFF or AUTO (on when nvcc is found)")
+set(SPH_ENABLE_EGL AUTO CACHE STRING "Headless EGL renderer: ON, OFF or AUTO")
+set(SPH_ENABLE_CATALYST AUTO CACHE STRING "ParaView Catalyst adaptor: ON, OFF or AUTO")
+set_property(CACHE SPH_ENABLE_CUDA PROPERTY STRINGS AUTO ON OFF)
+set_property(CACHE SPH_ENABLE_EGL PROPERTY STRINGS AUTO ON OFF)
+set_property(CACHE SPH_ENABLE_CATALYST PROPERTY STRINGS AUTO ON OFF)
+option(SPH_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(SPH_BUILD_TESTS "Build the tests" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# ---- required dependencies -------------------------------------------------------------------
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+set(HDF5_PREFER_PARALLEL ON)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
+
+# ---- optional: CUDA --------------------------------------------------------------------------
+set(SPH_HAVE_CUDA OFF)
+if(NOT SPH_ENABLE_CUDA STREQUAL "OFF")
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90)
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(CMAKE_CUDA_STANDARD 17)
+    set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+    set(SPH_HAVE_CUDA ON)
+  elseif(SPH_ENABLE_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "SPH_ENABLE_CUDA=ON but no CUDA compiler was found")
+  endif()
+endif()
+
+# ---- optional: EGL / OpenGL ------------------------------------------------------------------
+set(SPH_HAVE_EGL OFF)
+if(NOT SPH_ENABLE_EGL STREQUAL "OFF")
+  set(OpenGL_GL_PREFERENCE GLVND)
+  find_package(OpenGL COMPONENTS OpenGL EGL)
+  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND)
+    set(SPH_HAVE_EGL ON)
+  elseif(SPH_ENABLE_EGL STREQUAL "ON")
+    message(FATAL_ERROR "SPH_ENABLE_EGL=ON but EGL/OpenGL were not found")
+  endif()
+endif()
+
+# ---- optional: ParaView Catalyst -------------------------------------------------------------
+set(SPH_HAVE_CATALYST OFF)
+if(NOT SPH_ENABLE_CATALYST STREQUAL "OFF")
+  find_package(ParaView QUIET COMPONENTS Catalyst PythonCatalyst)
+  if(ParaView_FOUND)
+    set(SPH_HAVE_CATALYST ON)
+  elseif(SPH_ENABLE_CATALYST STREQUAL "ON")
+    message(FATAL_ERROR "SPH_ENABLE_CATALYST=ON but ParaView Catalyst was not found")
+  endif()
+endif()
+
+# ---- warnings ----------------------------------------------------------------------------------
+add_library(sph_warnings INTERFACE)
+target_compile_options(sph_warnings INTERFACE
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -Wpedantic -Wno-unused-parameter>
+  $<$<COMPILE_LANGUAGE:CUDA>:-Xcudafe=--display_error_number --Werror=cross-execution-space-call>)
+if(SPH_WARNINGS_AS_ERRORS)
+  target_compile_options(sph_warnings INTERFACE $<$<COMPILE_LANGUAGE:CXX>:-Werror>)
+endif()
+
+# Version and git hash for run metadata.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE SPH_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SPH_GIT_HASH)
+  set(SPH_GIT_HASH "unknown")
+endif()
+configure_file(src/core/build_info.h.in ${CMAKE_BINARY_DIR}/generated/core/build_info.h @ONLY)
+
+# ---- layers ------------------------------------------------------------------------------------
+# kernels: header-only host-device math (kernels/*.cuh)
+add_library(sph_kernels INTERFACE)
+target_include_directories(sph_kernels INTERFACE ${CMAKE_SOURCE_DIR}/kernels)
+
+# core: config schema, scene building, logging, errors
+add_library(sph_core STATIC
+  src/core/config.cpp
+  src/core/schema.cpp
+  src/core/scene.cpp
+  src/core/particle_store.cpp
+  src/core/log.cpp)
+target_include_directories(sph_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_include_directories(sph_core PRIVATE ${TOMLPP_INCLUDE_DIR})
+target_link_libraries(sph_core PUBLIC sph_kernels fmt::fmt MPI::MPI_CXX PRIVATE sph_warnings)
+
+# io: HDF5 + XDMF time series
+add_library(sph_io STATIC src/io/hdf5_writer.cpp src/io/xdmf.cpp src/io/io_info.cpp)
+target_link_libraries(sph_io PUBLIC sph_core PRIVATE sph_warnings)
+target_include_directories(sph_io PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(sph_io PRIVATE ${HDF5_C_LIBRARIES})
+target_compile_definitions(sph_io PRIVATE ${HDF5_DEFINITIONS})
+if(HDF5_IS_PARALLEL)
+  target_compile_definitions(sph_io PRIVATE SPH_HDF5_PARALLEL=1)
+endif()
+
+# backends: the CPU reference (OpenMP) and the CUDA backend
+add_library(sph_backend STATIC
+  src/backend/cpu/cpu_backend.cpp
+  src/backend/cpu/cpu_neighbours.cpp)
+target_link_libraries(sph_backend PUBLIC sph_core OpenMP::OpenMP_CXX PRIVATE sph_warnings)
+
+if(SPH_HAVE_CUDA)
+  add_library(sph_backend_cuda STATIC
+    kernels/sort_keys.cu
+    kernels/blocks.cu
+    kernels/density.cu
+    kernels/forces.cu
+    kernels/surface.cu
+    src/backend/cuda/cuda_backend.cpp
+    src/backend/cuda/cuda_device.cpp)
+  set_target_properties(sph_backend_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+  target_compile_options(sph_backend_cuda PRIVATE
+    $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>)
+  target_link_libraries(sph_backend_cuda PUBLIC sph_core CUDA::cudart PRIVATE sph_warnings)
+  target_link_libraries(sph_backend PUBLIC sph_backend_cuda)
+  target_compile_definitions(sph_backend PUBLIC SPH_HAVE_CUDA=1)
+else()
+  target_sources(sph_backend PRIVATE src/backend/cuda/no_cuda.cpp)
+endif()
+
+# solver: time stepping, WCSPH, guards
+add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp)
+target_link_libraries(sph_solver PUBLIC sph_backend sph_io PRIVATE sph_warnings)
+
+# the sph executable
+add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
+  src/app/run_setup.cpp)
+target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
+target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# ---- tests -------------------------------------------------------------------------------------
+if(SPH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---- feature summary ---------------------------------------------------------------------------
+message(STATUS "")
+message(STATUS "sph ${PROJECT_VERSION} (git ${SPH_GIT_HASH}) configuration:")
+message(STATUS "  build type        : ${CMAKE_BUILD_TYPE}")
+message(STATUS "  MPI               : ${MPI_CXX_VERSION} (${MPIEXEC_EXECUTABLE})")
+message(STATUS "  HDF5              : ${HDF5_VERSION} (parallel: ${HDF5_IS_PARALLEL})")
+message(STATUS "  OpenMP            : ${OpenMP_CXX_VERSION}")
+message(STATUS "  CUDA backend      : ${SPH_HAVE_CUDA} (SPH_ENABLE_CUDA=${SPH_ENABLE_CUDA}, arch ${CMAKE_CUDA_ARCHITECTURES})")
+message(STATUS "  EGL renderer      : ${SPH_HAVE_EGL} (SPH_ENABLE_EGL=${SPH_ENABLE_EGL})")
+message(STATUS "  Catalyst          : ${SPH_HAVE_CATALYST} (SPH_ENABLE_CATALYST=${SPH_ENABLE_CATALYST})")
+message(STATUS "  tests             : ${SPH_BUILD_TESTS}")
+message(STATUS "")

@@ -1,0 +1,162 @@
+// Stages 5-6 (paper 3.3, Figure 4): pressure + viscosity + gravity, then time integration.
+#include "cuda_check.cuh"
+#include "forces.cuh"
+#include "neighbour_staging.cuh"
+#include "pair_terms.cuh"
+
+namespace sph {
+
+namespace {
+
+template <class Kernel>
+__global__ void forcesKernel(const float4* __restrict__ pos, const float4* __restrict__ vel,
+                             const float2* __restrict__ rhop, float4* __restrict__ acc,
+                             DeviceNeighbours nb, PhysicsParams P, Kernel k,
+                             DeviceScalars* __restrict__ scalars) {
+  // Staged per neighbour, computed once per staged particle: (x, y, z, m), (v, kind),
+  // (1/rho, p).
+  extern __shared__ float4 smem[];
+  float4* s_pos = smem;
+  float4* s_vel = smem + blockDim.x;
+  float2* s_rp = reinterpret_cast<float2*>(smem + 2 * blockDim.x);
+  __shared__ StagedRanges r;
+  __shared__ uint32_t s_vmax2, s_amax2;
+  const uint32_t piece = blockIdx.x;
+  const uint32_t count = nb.piece_count[piece];
+  const uint32_t i = nb.piece_start[piece] + threadIdx.x;
+  const bool active = threadIdx.x < count;
+  float4 vi4 = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+  if (active) vi4 = vel[i];
+  const bool fluid = active && kindOf(vi4) == kFluid;
+  if (!__syncthreads_or(fluid)) {  // walls only: no acceleration
+    if (active) acc[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    return;
+  }
+  if (threadIdx.x == 0) s_vmax2 = s_amax2 = 0u;
+  loadStagedRanges(nb, piece, r);  // (synchronises)
+
+  ForceSelf self;
+  if (active) {
+    const float4 xi = pos[i];
+    const float2 q = rhop[i];
+    self.x = Vec3{xi.x, xi.y, xi.z};
+    self.v = Vec3{vi4.x, vi4.y, vi4.z};
+    self.rho = q.x;
+    self.inv_rho = 1.0f / q.x;
+    self.p = q.y;
+  } else {
+    self = ForceSelf{Vec3{0, 0, 0}, Vec3{0, 0, 0}, 1.0f, 1.0f, 0.0f};
+  }
+  Vec3 a = P.gravity;
+  forEachStaged(
+      r,
+      [&](int slot, uint32_t j) {
+        s_pos[slot] = pos[j];
+        s_vel[slot] = vel[j];
+        const float2 q = rhop[j];
+        s_rp[slot] = make_float2(1.0f / q.x, q.y);
+      },
+      [&](int m) {
+        if (!fluid) return;
+        for (int s = 0; s < m; ++s) {
+          const float4 pj = s_pos[s];
+          const float4 vj = s_vel[s];
+          const float2 q = s_rp[s];
+          // Boundary neighbours mirror i's pressure and density and are at rest
+          // (Akinci et al. 2012, eq. 10).
+          const bool bnd = kindOf(vj) != kFluid;
+          const Vec3 v_j = bnd ? Vec3{0.0f, 0.0f, 0.0f} : Vec3{vj.x, vj.y, vj.z};
+          const float inv_rho_j = bnd ? self.inv_rho : q.x;
+          const float p_j = bnd ? self.p : q.y;
+          a += pairAcceleration(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w, inv_rho_j, p_j);
+        }
+      });
+  if (active) {
+    acc[i] = fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (fluid) {
+      // Block maxima in shared memory, then one global atomic per block (deterministic: max).
+      // NaN is skipped (as std::max in the CPU reduction skips it); +inf is kept.
+      const float v2 = norm2(self.v), a2 = norm2(a);
+      if (v2 >= 0.0f) atomicMax(&s_vmax2, __float_as_uint(v2));
+      if (a2 >= 0.0f) atomicMax(&s_amax2, __float_as_uint(a2));
+    }
+  }
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    if (s_vmax2) atomicMax(&scalars->vmax2, s_vmax2);
+    if (s_amax2) atomicMax(&scalars->amax2, s_amax2);
+  }
+}
+
+__device__ __forceinline__ bool finite(float v) { return isfinite(v); }
+
+// Symplectic Euler exactly as the CPU backend (no FMA contraction: the same roundings).
+__global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ vel,
+                                const float4* __restrict__ acc, const float2* __restrict__ rhop,
+                                uint32_t n, float dt, PhysicsParams P,
+                                DeviceScalars* __restrict__ scalars) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  float4 v = vel[i];
+  if (__float_as_uint(v.w) != kFluid) return;
+  float4 x = pos[i];
+  const float4 a = acc[i];
+  v.x = __fadd_rn(v.x, __fmul_rn(dt, a.x));
+  v.y = __fadd_rn(v.y, __fmul_rn(dt, a.y));
+  v.z = __fadd_rn(v.z, __fmul_rn(dt, a.z));
+  x.x = __fadd_rn(x.x, __fmul_rn(dt, v.x));
+  x.y = __fadd_rn(x.y, __fmul_rn(dt, v.y));
+  x.z = __fadd_rn(x.z, __fmul_rn(dt, v.z));
+  vel[i] = v;
+  pos[i] = x;
+  const float rho = rhop[i].x;
+  uint32_t f = 0;
+  if (!finite(x.x) || !finite(x.y) || !finite(x.z) || !finite(v.x) || !finite(v.y) ||
+      !finite(v.z) || !finite(rho)) {
+    f = kStatusNaN;
+  } else {
+    if (x.x < P.domain_min.x || x.y < P.domain_min.y || x.z < P.domain_min.z ||
+        x.x > P.domain_max.x || x.y > P.domain_max.y || x.z > P.domain_max.z)
+      f |= kStatusEscaped;
+    if (rho > P.density_max || rho < P.density_min) f |= kStatusDensity;
+  }
+  if (f) {
+    atomicOr(&scalars->status, f);
+    atomicMin(&scalars->first_bad, i);
+  }
+}
+
+template <class Kernel>
+void launchForcesT(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
+                   uint32_t num_pieces, int threads, const PhysicsParams& phys, Kernel k,
+                   DeviceScalars* scalars, cudaStream_t stream) {
+  const std::size_t smem = std::size_t(threads) * (2 * sizeof(float4) + sizeof(float2));
+  forcesKernel<Kernel><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc, nb, phys,
+                                                               k, scalars);
+  CUDA_CHECK_LAUNCH();
+}
+
+}  // namespace
+
+void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
+                  uint32_t num_pieces, int threads, const PhysicsParams& phys,
+                  DeviceScalars* scalars, cudaStream_t stream) {
+  if (num_pieces == 0) return;
+  if (phys.kernel == KernelType::kWendlandC2)
+    launchForcesT(d, acc, nb, num_pieces, threads, phys, WendlandC2::make(phys.h), scalars,
+                  stream);
+  else
+    launchForcesT(d, acc, nb, num_pieces, threads, phys, CubicSpline::make(phys.h), scalars,
+                  stream);
+}
+
+void launchIntegrate(const DeviceParticles& d, const float4* acc, uint32_t n, float dt,
+                     const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream) {
+  if (n == 0) return;
+  const int threads = 256;
+  integrateKernel<<<(n + threads - 1) / threads, threads, 0, stream>>>(d.pos, d.vel, acc, d.rhop,
+                                                                       n, dt, phys, scalars);
+  CUDA_CHECK_LAUNCH();
+}
+
+}  // namespace sph

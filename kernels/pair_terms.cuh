@@ -1,0 +1,83 @@
+// Per-pair SPH terms shared by the CPU and CUDA backends (paper section 3, Figure 4).
+#pragma once
+
+#include "common.cuh"
+#include "params.cuh"
+
+namespace sph {
+
+// Density pass: rho_i = sum_j m_j W(r_ij) over fluid and boundary neighbours, self included.
+// Boundary particles carry psi_b = rho0 V_b as their mass (Akinci et al. 2012, eq. 4).
+template <class Kernel>
+SPH_HD float densityTerm(const Kernel& k, float m_j, float r2) {
+  return m_j * k.W(r2);
+}
+
+// Wall pressure (Adami, Hu & Adams 2012, eq. 27) for a static boundary particle b, accumulated
+// over its fluid neighbours f:  p_b = (sum_f p_f W_bf + g . sum_f rho_f (r_b - r_f) W_bf) / sum_f W_bf.
+// The wall thus continues the fluid's pressure field with its hydrostatic gradient, and takes
+// part in the force pass like a fluid particle with that pressure (and the density the equation
+// of state gives for it).
+struct WallSums {
+  float pw = 0.0f, rg = 0.0f, w = 0.0f;
+};
+
+template <class Kernel>
+SPH_HD void wallPressureTerm(const Kernel& k, const PhysicsParams& P, WallSums& acc, Vec3 r_bf,
+                             float r2, float p_f, float rho_f) {
+  const float w = k.W(r2);
+  acc.pw += p_f * w;
+  acc.rg += rho_f * dot(P.gravity, r_bf) * w;
+  acc.w += w;
+}
+
+SPH_HD float wallPressure(const PhysicsParams& P, const WallSums& acc) {
+  if (!(acc.w > 0.0f)) return 0.0f;
+  const float p = (acc.pw + acc.rg) / acc.w;
+  return (P.eos.clamp_negative && p < 0.0f) ? 0.0f : p;
+}
+
+// Everything about particle i that the force pass needs, computed once per particle.
+struct ForceSelf {
+  Vec3 x, v;
+  float rho, inv_rho, p;
+};
+
+// Acceleration on fluid particle i from neighbour j:
+//   pressure: -m_j (p_i + p_j) / (rho_i rho_j) grad W_ij. This is paper eq. 2 (Mueller 2003)
+//   divided by rho_i but without its factor 1/2: since sum_j V_j grad W_ij -> 0, the symmetric
+//   sum of (p_i + p_j) tends to grad p, so eq. 2 as printed gives only half the pressure
+//   gradient (a resting column then carries twice the hydrostatic pressure; see
+//   tests/validation/test_hydrostatic.cpp).
+//   viscosity (Monaghan 1992 artificial viscosity): -m_j Pi_ij grad W_ij
+// A boundary neighbour enters with its wall pressure and density (wallPressure above), its mass
+// psi_b (Akinci et al. 2012) and zero velocity, so the same expression serves both.
+template <class Kernel>
+SPH_HD Vec3 pairAcceleration(const Kernel& k, const PhysicsParams& P, const ForceSelf& i,
+                             Vec3 x_j, Vec3 v_j, float m_j, float inv_rho_j, float p_j) {
+  const Vec3 r = i.x - x_j;
+  const float r2 = norm2(r);
+  if (r2 >= P.support2) return Vec3{0.0f, 0.0f, 0.0f};
+  const float g = k.gradFactor(r2);  // grad W = g * r
+  float s = m_j * (i.p + p_j) * i.inv_rho * inv_rho_j;
+  const Vec3 v = i.v - v_j;
+  const float vr = dot(v, r);
+  if (P.alpha > 0.0f && vr < 0.0f) {
+    const float mu = P.h * vr / (r2 + P.visc_eps);
+    const float rho_bar = 2.0f / (i.inv_rho + inv_rho_j);  // harmonic mean of the two densities
+    s += m_j * (-P.alpha * P.c0 * mu) / rho_bar;
+  }
+  return (-s * g) * r;
+}
+
+// Surface criterion (paper 4.1): the mass-weighted centre of mass of the fluid neighbourhood
+// is far from the particle, or the particle has few fluid neighbours.
+SPH_HD bool isSurface(const SurfaceParams& S, float h, Vec3 com_offset_sum, float mass_sum,
+                      int neighbours) {
+  if (neighbours < S.min_neighbours) return true;
+  if (!(mass_sum > 0.0f)) return true;
+  const Vec3 d = (1.0f / mass_sum) * com_offset_sum;
+  return norm2(d) > (S.com_threshold * h) * (S.com_threshold * h);
+}
+
+}  // namespace sph

@@ -1,0 +1,337 @@
+// sph bench: the paper's dam break (section 5, Tables 1-2) at several particle counts. Per size:
+// warm-up steps, then timed steps (CUDA events per stage through the backend's stage timing,
+// wall clock for the full step), median over repeats; one table row and one JSON record each.
+// The fluid column is square, n_x = n_y, n_z / n_x = 28 / 24 like the paper's columns
+// (24x24x28 = 16,128 ... 60x60x71 = 255,600), in the tank of configs/dam_break.toml; the
+// spacing is set so that the column keeps the scene's footprint width.
+#include <omp.h>
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "app/run_setup.h"
+#include "core/config.h"
+#include "core/log.h"
+#include "solver/solver.h"
+
+namespace sph::app {
+
+namespace {
+
+const char* const kStages[] = {"keys+sort", "blocks", "density", "forces+integrate", "surface"};
+
+struct BenchArgs {
+  std::string backend = "auto";
+  std::string sizes;
+  std::string scene;
+  std::vector<std::string> sets;
+  int steps = 20;
+  int warmup = 5;
+  int repeats = 3;
+  std::string kernel;
+  double h_factor = 0;
+  int block = 64;
+  std::string json;
+};
+
+long long parseSize(std::string s) {
+  double mult = 1;
+  if (!s.empty() && (s.back() == 'k' || s.back() == 'K')) mult = 1e3, s.pop_back();
+  else if (!s.empty() && (s.back() == 'm' || s.back() == 'M')) mult = 1e6, s.pop_back();
+  std::size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (...) {
+    pos = 0;
+  }
+  if (pos != s.size() || !(v * mult >= 1))
+    throw ConfigError(fmt::format("--sizes: '{}' is not a particle count (e.g. 16128, 1M)", s));
+  return (long long)std::llround(v * mult);
+}
+
+std::vector<long long> parseSizes(const std::string& list) {
+  std::vector<long long> out;
+  std::size_t b = 0;
+  while (b <= list.size()) {
+    const std::size_t e = std::min(list.find(',', b), list.size());
+    if (e > b) out.push_back(parseSize(list.substr(b, e - b)));
+    b = e + 1;
+  }
+  return out;
+}
+
+// The scene for a target fluid count: the tank and domain of the scene file, a square column
+// in the first fluid block's corner.
+SceneConfig sizedScene(const SceneConfig& base, long long target, long long& nx, long long& nz) {
+  SceneConfig c = base;
+  nx = std::max(1LL, (long long)std::llround(std::cbrt(double(target) * 24.0 / 28.0)));
+  nz = std::max(1LL, (long long)std::llround(double(target) / double(nx * nx)));
+  const auto& f = base.fluids.at(0);
+  const double width = std::min(f.box.max[0] - f.box.min[0], f.box.max[1] - f.box.min[1]);
+  const double dx = width / double(nx);
+  c.spacing = dx;
+  FluidBlock col = f;
+  col.box.max = {f.box.min[0] + (double(nx) + 0.5) * dx, f.box.min[1] + (double(nx) + 0.5) * dx,
+                 f.box.min[2] + (double(nz) + 0.5) * dx};
+  c.fluids = {col};
+  c.output_interval = 0;
+  c.name = fmt::format("dam_break_{}", target);
+  return c;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+std::string cpuName() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      const auto p = line.find(':');
+      if (p != std::string::npos)
+        return fmt::format("{} ({} threads)", line.substr(p + 2), omp_get_max_threads());
+    }
+  return fmt::format("CPU ({} threads)", omp_get_max_threads());
+}
+
+std::string jsonEscape(const std::string& s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\', o += ch;
+    else if ((unsigned char)ch < 0x20) o += fmt::format("\\u{:04x}", int(ch));
+    else o += ch;
+  }
+  return o;
+}
+
+std::string jsonNumber(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "null"; }
+
+struct Record {
+  long long target = 0;
+  std::string status = "ok";
+  std::size_t fluid = 0, boundary = 0;
+  long long nx = 0, nz = 0;
+  double spacing = 0;
+  std::map<std::string, double> stage_ms;
+  double step_ms = 0, surface_wall_ms = 0;
+  double mean_neighbours = 0, mean_candidates = 0;
+  std::size_t memory = 0, pieces = 0;
+
+  std::size_t particles() const { return fluid + boundary; }
+  double stepsPerS() const { return step_ms > 0 ? 1e3 / step_ms : 0; }
+  double particleStepsPerS() const { return stepsPerS() * double(particles()); }
+  double fluidStepsPerS() const { return stepsPerS() * double(fluid); }
+  // mean_neighbours is a mean over fluid particles (NeighbourStats).
+  double interactionsPerS() const { return fluidStepsPerS() * mean_neighbours; }
+};
+
+std::string toJson(const Record& r, const BenchArgs& a, const std::string& backend,
+                   const std::string& card, const std::string& kernel, double h_factor) {
+  std::string ms;
+  for (const char* s : kStages) {
+    if (!ms.empty()) ms += ", ";
+    const auto it = r.stage_ms.find(s);
+    ms += fmt::format("\"{}\": {}", s, jsonNumber(it == r.stage_ms.end() ? 0.0 : it->second));
+  }
+  const double n = double(std::max<std::size_t>(r.particles(), 1));
+  return fmt::format(
+      "  {{\"target\": {}, \"status\": \"{}\", \"backend\": \"{}\", \"card\": \"{}\", "
+      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"column\": [{}, {}, {}], "
+      "\"spacing_m\": {}, \"particles\": {}, \"fluid\": {}, \"boundary\": {}, "
+      "\"steps\": {}, \"warmup\": {}, \"repeats\": {}, \"ms\": {{{}}}, \"step_ms\": {}, "
+      "\"surface_wall_ms\": {}, \"steps_per_s\": {}, \"particle_steps_per_s\": {}, "
+      "\"fluid_particle_steps_per_s\": {}, "
+      "\"mean_neighbours\": {}, \"mean_candidates\": {}, \"interactions_per_s\": {}, "
+      "\"pieces\": {}, \"mean_particles_per_piece\": {}, \"memory_bytes\": {}, "
+      "\"bytes_per_particle\": {}}}",
+      r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
+      a.block, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
+      a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
+      jsonNumber(r.stepsPerS()), jsonNumber(r.particleStepsPerS()), jsonNumber(r.fluidStepsPerS()),
+      jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
+      jsonNumber(r.interactionsPerS()), r.pieces,
+      jsonNumber(r.pieces ? double(r.particles()) / double(r.pieces) : 0.0), r.memory,
+      jsonNumber(double(r.memory) / n));
+}
+
+void writeJson(const std::string& path, const std::vector<std::string>& records) {
+  if (path.empty()) return;
+  std::ofstream out(path);
+  if (!out) throw ConfigError(fmt::format("--json: cannot write '{}'", path));
+  out << "[\n";
+  for (std::size_t i = 0; i < records.size(); ++i)
+    out << records[i] << (i + 1 < records.size() ? ",\n" : "\n");
+  out << "]\n";
+}
+
+bool isOutOfMemory(const std::string& what) {
+  return what.find("out of memory") != std::string::npos ||
+         what.find("cudaErrorMemoryAllocation") != std::string::npos;
+}
+
+void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::string& which) {
+  Scene scene = buildScene(cfg);
+  r.fluid = scene.n_fluid;
+  r.boundary = scene.n_boundary;
+  auto backend = selectBackend(which, a.block, false, true);
+  Simulation sim(std::move(scene), std::move(backend), a.block);
+  sim.initialise();
+  Backend& b = sim.backend();
+  for (int s = 0; s < a.warmup; ++s) sim.step();
+  b.surfaceParticles();
+  std::map<std::string, std::vector<double>> stage;
+  std::vector<double> step_ms, surf_ms;
+  using Clock = std::chrono::steady_clock;
+  for (int rep = 0; rep < a.repeats; ++rep) {
+    b.resetStageTimes();
+    double wall_step = 0, wall_surf = 0;
+    for (int s = 0; s < a.steps; ++s) {
+      const auto t0 = Clock::now();
+      sim.step();
+      const auto t1 = Clock::now();
+      b.surfaceParticles();
+      const auto t2 = Clock::now();
+      wall_step += std::chrono::duration<double, std::milli>(t1 - t0).count();
+      wall_surf += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    }
+    const auto times = b.stageTimesMs();
+    for (const char* st : kStages) {
+      const auto it = times.find(st);
+      stage[st].push_back(it == times.end() ? 0.0 : it->second / a.steps);
+    }
+    step_ms.push_back(wall_step / a.steps);
+    surf_ms.push_back(wall_surf / a.steps);
+  }
+  for (const auto& kv : stage) r.stage_ms[kv.first] = median(kv.second);
+  r.step_ms = median(step_ms);
+  r.surface_wall_ms = median(surf_ms);
+  // Neighbour statistics and B' of the last neighbour structure (rebuilt for the current state).
+  b.buildNeighbours();
+  const NeighbourStats ns = b.neighbourStats();
+  r.mean_neighbours = ns.mean_neighbours;
+  r.mean_candidates = ns.mean_candidates;
+  r.pieces = b.blockList().piece_start.size();
+  r.memory = b.memoryBytes();
+}
+
+}  // namespace
+
+std::function<int()> addBenchCommand(CLI::App& app) {
+  auto a = std::make_shared<BenchArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "Benchmark the dam break at the paper's particle counts (ms per stage, steps/s)");
+  cmd->add_option("--backend", a->backend, "auto | cuda | cpu")
+      ->check(CLI::IsMember({"auto", "cuda", "cpu"}))
+      ->capture_default_str();
+  cmd->add_option("--sizes", a->sizes,
+                  "fluid particle counts, comma separated, k/M suffixes allowed (default: "
+                  "16128,75200,129024,255600,1M,4M,16M on the GPU, 16128 on the CPU)");
+  cmd->add_option("--scene", a->scene, "scene file giving tank, domain and physics (default: "
+                                       "configs/dam_break.toml)");
+  cmd->add_option("--set", a->sets, "scene override section.key=value (repeatable)");
+  cmd->add_option("--steps", a->steps, "timed steps per repeat")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--warmup", a->warmup, "untimed steps before timing")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  cmd->add_option("--repeats", a->repeats, "repeats; the median is reported")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--kernel", a->kernel, "smoothing kernel: cubic_spline | wendland_c2")
+      ->check(CLI::IsMember({"cubic_spline", "wendland_c2"}));
+  cmd->add_option("--h-factor,--spacing-factor", a->h_factor,
+                  "h = factor x spacing (support radius 2h; default: the scene's)")
+      ->check(CLI::Range(0.5, 3.0));
+  cmd->add_option("--block", a->block, "N: particles per piece = threads per CUDA block")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  cmd->add_option("--json", a->json, "write one JSON record per size to this file");
+
+  return [a]() -> int {
+    std::string which = a->backend;
+    std::string why;
+    if (which == "auto") which = cudaDeviceCount(&why) > 0 ? "cuda" : "cpu";
+    if (which == "cuda" && cudaDeviceCount(&why) == 0)
+      throw ConfigError(fmt::format("--backend cuda: no usable CUDA device ({})", why));
+    const std::string sizes =
+        !a->sizes.empty() ? a->sizes
+                          : (which == "cuda" ? "16128,75200,129024,255600,1M,4M,16M" : "16128");
+    const std::vector<long long> targets = parseSizes(sizes);
+    const std::string path =
+        a->scene.empty() ? std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml" : a->scene;
+    std::vector<std::string> sets = a->sets;
+    if (!a->kernel.empty()) sets.push_back("sph.kernel=\"" + a->kernel + "\"");
+    if (a->h_factor > 0) sets.push_back(fmt::format("sph.h_factor={}", a->h_factor));
+    const SceneConfig base = loadScene(path, sets);
+    const std::string card = which == "cuda" ? cudaDeviceName(0) : cpuName();
+
+    fmt::print("sph bench: {} backend on {}\n", which, card);
+    fmt::print("scene {} ({}), kernel {}, h = {} x spacing, N = {}, {} warm-up + {} timed steps "
+               "x {} repeats (median)\n",
+               path, base.name, base.kernel, base.h_factor, a->block, a->warmup, a->steps,
+               a->repeats);
+    fmt::print("{:>10} {:>10} {:>9} | {:>9} {:>7} {:>8} {:>9} {:>8} | {:>8} {:>8} {:>9} | "
+               "{:>5} {:>6} {:>8} | {:>5}\n",
+               "particles", "fluid", "boundary", "keys+sort", "blocks", "density", "forces+int",
+               "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "Ginter/s", "B/p");
+    std::vector<std::string> json;
+    int failures = 0;
+    for (long long target : targets) {
+      Record r;
+      r.target = target;
+      SceneConfig cfg = sizedScene(base, target, r.nx, r.nz);
+      r.spacing = cfg.spacing;
+      try {
+        runSize(r, cfg, *a, which);
+      } catch (const std::bad_alloc&) {
+        r.status = "skipped: out of host memory";
+      } catch (const SimulationError& e) {
+        r.status = std::string("failed: ") + e.what();
+        ++failures;
+      } catch (const std::exception& e) {
+        if (isOutOfMemory(e.what())) r.status = std::string("skipped: out of memory (") + e.what() + ")";
+        else {
+          r.status = std::string("failed: ") + e.what();
+          ++failures;
+        }
+      }
+      if (r.status == "ok") {
+        auto ms = [&](const char* s) { return r.stage_ms.count(s) ? r.stage_ms.at(s) : 0.0; };
+        fmt::print("{:>10} {:>10} {:>9} | {:>9.3f} {:>7.3f} {:>8.3f} {:>9.3f} {:>8.3f} | "
+                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f}\n",
+                   r.particles(), r.fluid, r.boundary, ms("keys+sort"), ms("blocks"),
+                   ms("density"), ms("forces+integrate"), ms("surface"), r.step_ms,
+                   r.stepsPerS(), r.particleStepsPerS() * 1e-6, r.mean_neighbours,
+                   r.mean_candidates, r.interactionsPerS() * 1e-9,
+                   double(r.memory) / double(std::max<std::size_t>(r.particles(), 1)));
+      } else {
+        fmt::print("{:>10} (target {} fluid): {}\n", r.particles(), target, r.status);
+      }
+      std::fflush(stdout);
+      json.push_back(toJson(r, *a, which, card, base.kernel, base.h_factor));
+      writeJson(a->json, json);  // after every size, so a cut-off run keeps what it measured
+    }
+    fmt::print("stage columns: GPU ms per step from CUDA events (CPU: wall clock); step ms: wall "
+               "clock of one physics step (keys+sort .. forces+integrate, without surface); "
+               "Mpsteps/s: all particles x steps/s; Ginter/s: fluid particles x steps/s x mean "
+               "neighbours\n");
+    return failures ? 1 : 0;
+  };
+}
+
+}  // namespace sph::app

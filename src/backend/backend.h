@@ -1,0 +1,89 @@
+// The one interface between solvers and the compute backends (CPU reference, CUDA).
+// Stage order of a WCSPH step (paper Figure 4), as the solver calls it:
+//   buildNeighbours: 1 keys, 2 sort (key, index) and permute every array, 3 block list
+//   computeDensity:  4 density and pressure (Tait) over the 27 neighbour blocks
+//   computeForces:   5 pressure + viscosity + gravity accelerations; max |v|, max |a|
+//   integrate(dt):   6 symplectic Euler (v += a dt, x += v dt), guards, new keys
+// After buildNeighbours the particles are held in key order; download() returns that order.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/particle_store.h"
+#include "params.cuh"
+
+namespace sph {
+
+// Host copy of the neighbour structure, for tests and diagnostics.
+struct BlockList {
+  std::vector<uint32_t> keys;         // particle keys in sorted order
+  std::vector<uint32_t> block_keys;   // occupied blocks, ascending
+  std::vector<uint32_t> block_start;  // size num_blocks + 1; block b = [start[b], start[b+1])
+  std::vector<uint32_t> piece_start;  // B': pieces of at most N particles
+  std::vector<uint32_t> piece_count;
+  std::vector<uint32_t> piece_block;  // index of the block a piece belongs to
+};
+
+struct StepStatus {
+  uint32_t flags = 0;           // StatusBits
+  uint32_t particle_index = 0;  // lowest sorted index that tripped a flag
+  uint32_t particle_id = 0;
+  float value = 0.0f;           // the offending value (density, coordinate, ...)
+  float max_speed = 0.0f;       // m/s, fluid particles
+  float max_accel = 0.0f;       // m/s^2, fluid particles
+};
+
+struct NeighbourStats {
+  double mean_neighbours = 0;   // fluid particles: neighbours within R (self excluded)
+  double mean_candidates = 0;   // particles examined in the 27 blocks
+};
+
+struct BackendOptions {
+  int max_block_particles = 64;  // N
+  bool gpu_debug = false;        // synchronise and check after every launch
+  bool stage_timing = false;     // accumulate per-stage times (bench)
+  int device = 0;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual std::string name() const = 0;
+
+  virtual void setParams(const PhysicsParams& phys, const SurfaceParams& surf) = 0;
+  virtual void upload(const ParticleStore& s) = 0;
+  virtual void download(ParticleStore& s) = 0;
+  virtual std::size_t size() const = 0;
+
+  virtual void buildNeighbours() = 0;
+  virtual void computeDensity() = 0;
+  virtual StepStatus computeForces() = 0;
+  virtual StepStatus integrate(float dt) = 0;
+
+  // Sorted indices of fluid particles on the free surface (paper 4.1).
+  virtual std::vector<uint32_t> surfaceParticles() = 0;
+
+  virtual BlockList blockList() = 0;
+  virtual NeighbourStats neighbourStats() = 0;
+
+  // Bytes of memory held for the particles and neighbour structure (device memory for CUDA).
+  virtual std::size_t memoryBytes() const = 0;
+  // Accumulated milliseconds per stage since the last reset (when stage_timing is on).
+  virtual std::map<std::string, double> stageTimesMs() const = 0;
+  virtual void resetStageTimes() = 0;
+};
+
+std::unique_ptr<Backend> makeCpuBackend(const BackendOptions& opt);
+// Returns nullptr (and a reason) when the build has no CUDA or no device is usable.
+std::unique_ptr<Backend> makeCudaBackend(const BackendOptions& opt, std::string* why_not);
+// Number of usable CUDA devices (0 without CUDA support or without a device).
+int cudaDeviceCount(std::string* why_not);
+// "NVIDIA H100 80GB HBM3 (sm_90, 79.1 GiB, UUID ...)" for `sph info` and logs.
+std::string cudaDeviceName(int device);
+
+}  // namespace sph

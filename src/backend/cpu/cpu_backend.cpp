@@ -1,0 +1,323 @@
+// CPU reference backend (OpenMP). It walks the same block list as the GPU: for every piece of
+// at most N particles, the 27 neighbour blocks in the fixed order of neighbourRange, particles
+// of each block in sorted order; so its sums run in the same order as the CUDA kernels'.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "backend/backend.h"
+#include "backend/cpu/cpu_neighbours.h"
+#include "pair_terms.cuh"
+
+namespace sph {
+
+namespace {
+
+class CpuBackend final : public Backend {
+ public:
+  explicit CpuBackend(const BackendOptions& opt) : m_opt(opt) { fillMortonTables(m_tables); }
+
+  std::string name() const override { return "cpu"; }
+
+  void setParams(const PhysicsParams& phys, const SurfaceParams& surf) override {
+    m_phys = phys;
+    m_surf = surf;
+  }
+  void upload(const ParticleStore& s) override {
+    m_s = s;
+    const std::size_t n = s.size();
+    m_ax.assign(n, 0.0f);
+    m_ay.assign(n, 0.0f);
+    m_az.assign(n, 0.0f);
+  }
+  void download(ParticleStore& s) override { s = m_s; }
+  std::size_t size() const override { return m_s.size(); }
+
+  void buildNeighbours() override {
+    Timer t(this, "keys+sort");
+    computeKeys(m_tables, m_phys.grid, m_s, m_keys);
+    const auto order = sortOrder(m_keys);
+    m_s.permute(order);
+    std::vector<uint32_t> sorted(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) sorted[i] = m_keys[order[i]];
+    m_keys.swap(sorted);
+    t.next("blocks");
+    buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
+  }
+
+  void computeDensity() override {
+    Timer t(this, "density");
+    if (m_phys.kernel == KernelType::kWendlandC2) densityImpl(WendlandC2::make(m_phys.h));
+    else densityImpl(CubicSpline::make(m_phys.h));
+  }
+
+  StepStatus computeForces() override {
+    Timer t(this, "forces+integrate");
+    if (m_phys.kernel == KernelType::kWendlandC2) return forcesImpl(WendlandC2::make(m_phys.h));
+    return forcesImpl(CubicSpline::make(m_phys.h));
+  }
+
+  StepStatus integrate(float dt) override {
+    Timer t(this, "forces+integrate");
+    const std::size_t n = m_s.size();
+    const PhysicsParams& P = m_phys;
+    uint32_t first_bad = std::numeric_limits<uint32_t>::max();
+#pragma omp parallel for schedule(static) reduction(min : first_bad)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (m_s.kind[i] != kFluid) continue;
+      // Symplectic (semi-implicit) Euler: kick with the new acceleration, then drift.
+      m_s.vx[i] += dt * m_ax[i];
+      m_s.vy[i] += dt * m_ay[i];
+      m_s.vz[i] += dt * m_az[i];
+      m_s.x[i] += dt * m_s.vx[i];
+      m_s.y[i] += dt * m_s.vy[i];
+      m_s.z[i] += dt * m_s.vz[i];
+      if (guardFlags(i) != 0) first_bad = std::min(first_bad, uint32_t(i));
+    }
+    StepStatus st;
+    if (first_bad != std::numeric_limits<uint32_t>::max()) describe(first_bad, st);
+    (void)P;
+    return st;
+  }
+
+  std::vector<uint32_t> surfaceParticles() override {
+    Timer t(this, "surface");
+    std::vector<uint8_t> flag(m_s.size(), 0);
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+    const auto k = CubicSpline::make(m_phys.h);  // kernel only for the support radius
+    (void)k;
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) continue;
+        const Vec3 xi{m_s.x[i], m_s.y[i], m_s.z[i]};
+        Vec3 off{0, 0, 0};
+        float msum = 0;
+        int count = 0;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            if (m_s.kind[j] != kFluid) continue;
+            const Vec3 d = Vec3{m_s.x[j], m_s.y[j], m_s.z[j]} - xi;
+            const float r2 = norm2(d);
+            if (r2 >= m_phys.support2) continue;
+            off += m_s.mass[j] * d;
+            msum += m_s.mass[j];
+            count += (j != i);
+          }
+        flag[i] = isSurface(m_surf, m_phys.h, off, msum, count) ? 1 : 0;
+      }
+    }
+    std::vector<uint32_t> out;
+    for (std::size_t i = 0; i < flag.size(); ++i)
+      if (flag[i]) out.push_back(uint32_t(i));
+    return out;
+  }
+
+  BlockList blockList() override { return m_blocks; }
+
+  NeighbourStats neighbourStats() override {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+    double nsum = 0, csum = 0, nf = 0;
+#pragma omp parallel for schedule(dynamic, 16) reduction(+ : nsum, csum, nf)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) continue;
+        nf += 1;
+        for (int t = 0; t < 27; ++t) {
+          csum += re[t] - rb[t];
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            const float r2 = norm2(Vec3{m_s.x[j] - m_s.x[i], m_s.y[j] - m_s.y[i],
+                                        m_s.z[j] - m_s.z[i]});
+            nsum += (j != i && r2 < m_phys.support2);
+          }
+        }
+      }
+    }
+    NeighbourStats st;
+    if (nf > 0) {
+      st.mean_neighbours = nsum / nf;
+      st.mean_candidates = csum / nf;
+    }
+    return st;
+  }
+
+  std::size_t memoryBytes() const override {
+    const std::size_t n = m_s.size();
+    return n * (10 * 4 + 3 * 4 + 4) + m_blocks.block_keys.size() * 8 +
+           m_blocks.piece_start.size() * 12;
+  }
+  std::map<std::string, double> stageTimesMs() const override { return m_times; }
+  void resetStageTimes() override { m_times.clear(); }
+
+ private:
+  // Wall-clock stage timer (only when stage timing is on).
+  struct Timer {
+    CpuBackend* b;
+    std::string stage;
+    std::chrono::steady_clock::time_point t0;
+    Timer(CpuBackend* be, std::string s) : b(be), stage(std::move(s)) {
+      t0 = std::chrono::steady_clock::now();
+    }
+    void next(std::string s) {
+      stop();
+      stage = std::move(s);
+      t0 = std::chrono::steady_clock::now();
+    }
+    void stop() {
+      if (!b->m_opt.stage_timing) return;
+      b->m_times[stage] +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+    ~Timer() { stop(); }
+  };
+
+  void ranges(int piece, uint32_t* rb, uint32_t* re) const {
+    const auto& B = m_blocks;
+    const uint32_t bk = B.block_keys[B.piece_block[piece]];
+    for (int t = 0; t < 27; ++t)
+      neighbourRange(B.block_keys.data(), B.block_start.data(), int(B.block_keys.size()), bk,
+                     m_phys.grid.block_shift, t, rb[t], re[t]);
+  }
+
+  template <class K>
+  void densityImpl(const K& k) {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) continue;
+        const float xi = m_s.x[i], yi = m_s.y[i], zi = m_s.z[i];
+        float rho = 0.0f;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            const float dx = xi - m_s.x[j], dy = yi - m_s.y[j], dz = zi - m_s.z[j];
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 < m_phys.support2) rho += densityTerm(k, m_s.mass[j], r2);
+          }
+        m_s.rho[i] = rho;
+        m_s.p[i] = m_phys.eos.pressure(rho);
+      }
+    }
+    // Second pass, boundary particles only: wall pressure from the fluid just computed.
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      bool have = false;
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i)
+        have |= m_s.kind[i] != kFluid;
+      if (!have) continue;
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] == kFluid) continue;
+        const Vec3 xb{m_s.x[i], m_s.y[i], m_s.z[i]};
+        WallSums acc;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            if (m_s.kind[j] != kFluid) continue;
+            const Vec3 r = xb - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
+            const float r2 = norm2(r);
+            if (r2 < m_phys.support2) wallPressureTerm(k, m_phys, acc, r, r2, m_s.p[j], m_s.rho[j]);
+          }
+        const float p = wallPressure(m_phys, acc);
+        m_s.p[i] = p;
+        m_s.rho[i] = m_phys.eos.density(p);
+      }
+    }
+  }
+
+  template <class K>
+  StepStatus forcesImpl(const K& k) {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+    float vmax2 = 0.0f, amax2 = 0.0f;
+#pragma omp parallel for schedule(dynamic, 16) reduction(max : vmax2, amax2)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) {
+          m_ax[i] = m_ay[i] = m_az[i] = 0.0f;
+          continue;
+        }
+        ForceSelf self;
+        self.x = Vec3{m_s.x[i], m_s.y[i], m_s.z[i]};
+        self.v = Vec3{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
+        self.rho = m_s.rho[i];
+        self.inv_rho = 1.0f / self.rho;
+        self.p = m_s.p[i];
+        Vec3 a = m_phys.gravity;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            const bool bnd = m_s.kind[j] != kFluid;
+            const Vec3 xj{m_s.x[j], m_s.y[j], m_s.z[j]};
+            const Vec3 vj = bnd ? Vec3{0, 0, 0} : Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]};
+            const float inv_rho_j = 1.0f / m_s.rho[j];
+            const float pj = m_s.p[j];
+            a += pairAcceleration(k, m_phys, self, xj, vj, m_s.mass[j], inv_rho_j, pj);
+          }
+        m_ax[i] = a.x;
+        m_ay[i] = a.y;
+        m_az[i] = a.z;
+        vmax2 = std::max(vmax2, norm2(self.v));
+        amax2 = std::max(amax2, norm2(a));
+      }
+    }
+    StepStatus st;
+    st.max_speed = std::sqrt(vmax2);
+    st.max_accel = std::sqrt(amax2);
+    return st;
+  }
+
+  uint32_t guardFlags(std::size_t i) const {
+    const PhysicsParams& P = m_phys;
+    uint32_t f = 0;
+    const float vals[7] = {m_s.x[i], m_s.y[i], m_s.z[i], m_s.vx[i], m_s.vy[i], m_s.vz[i], m_s.rho[i]};
+    for (float v : vals)
+      if (!std::isfinite(v)) f |= kStatusNaN;
+    if (f) return f;
+    if (m_s.x[i] < P.domain_min.x || m_s.y[i] < P.domain_min.y || m_s.z[i] < P.domain_min.z ||
+        m_s.x[i] > P.domain_max.x || m_s.y[i] > P.domain_max.y || m_s.z[i] > P.domain_max.z)
+      f |= kStatusEscaped;
+    if (m_s.rho[i] > P.density_max || m_s.rho[i] < P.density_min) f |= kStatusDensity;
+    return f;
+  }
+
+  void describe(uint32_t i, StepStatus& st) const {
+    st.flags = guardFlags(i);
+    st.particle_index = i;
+    st.particle_id = m_s.id[i];
+    if (st.flags & kStatusNaN) st.value = std::numeric_limits<float>::quiet_NaN();
+    else if (st.flags & kStatusEscaped) st.value = 0.0f;
+    else st.value = m_s.rho[i];
+  }
+
+  BackendOptions m_opt;
+  MortonTables m_tables;
+  PhysicsParams m_phys{};
+  SurfaceParams m_surf{};
+  ParticleStore m_s;
+  std::vector<float> m_ax, m_ay, m_az;
+  std::vector<uint32_t> m_keys;
+  BlockList m_blocks;
+  std::map<std::string, double> m_times;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> makeCpuBackend(const BackendOptions& opt) {
+  return std::make_unique<CpuBackend>(opt);
+}
+
+}  // namespace sph

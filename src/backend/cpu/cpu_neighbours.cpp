@@ -1,0 +1,61 @@
+#include "backend/cpu/cpu_neighbours.h"
+
+#include <algorithm>
+#include <numeric>
+
+namespace sph {
+
+void computeKeys(const MortonTables& tables, const GridParams& grid, const ParticleStore& s,
+                 std::vector<uint32_t>& keys) {
+  const std::size_t n = s.size();
+  keys.resize(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    keys[i] = particleKey(tables, grid, Vec3{s.x[i], s.y[i], s.z[i]});
+}
+
+std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys) {
+  // LSD radix sort, 3 passes of 10 bits (stable, like the GPU's radix sort).
+  const std::size_t n = keys.size();
+  std::vector<uint32_t> idx(n), tmp(n);
+  std::iota(idx.begin(), idx.end(), 0u);
+  std::vector<std::size_t> count(1024 + 1);
+  for (int pass = 0; pass < 3; ++pass) {
+    const int shift = 10 * pass;
+    std::fill(count.begin(), count.end(), 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[((keys[idx[i]] >> shift) & 1023u) + 1];
+    for (std::size_t d = 1; d <= 1024; ++d) count[d] += count[d - 1];
+    for (std::size_t i = 0; i < n; ++i) tmp[count[(keys[idx[i]] >> shift) & 1023u]++] = idx[i];
+    idx.swap(tmp);
+  }
+  return idx;
+}
+
+void buildBlockList(const std::vector<uint32_t>& keys, int shift, int max_per_piece,
+                    BlockList& out) {
+  out.keys = keys;
+  out.block_keys.clear();
+  out.block_start.clear();
+  out.piece_start.clear();
+  out.piece_count.clear();
+  out.piece_block.clear();
+  const std::size_t n = keys.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint32_t bk = blockKeyOf(keys[i], shift);
+    if (i == 0 || bk != out.block_keys.back()) {
+      out.block_keys.push_back(bk);
+      out.block_start.push_back(uint32_t(i));
+    }
+  }
+  out.block_start.push_back(uint32_t(n));
+  const std::size_t nb = out.block_keys.size();
+  for (std::size_t b = 0; b < nb; ++b) {
+    for (uint32_t s = out.block_start[b]; s < out.block_start[b + 1]; s += max_per_piece) {
+      out.piece_start.push_back(s);
+      out.piece_count.push_back(std::min<uint32_t>(max_per_piece, out.block_start[b + 1] - s));
+      out.piece_block.push_back(uint32_t(b));
+    }
+  }
+}
+
+}  // namespace sph

@@ -1,0 +1,24 @@
+// Host implementation of the neighbour structure (paper 3.1-3.2): keys, stable sort of
+// (key, index), block list and its split into pieces of at most N particles. The CUDA backend
+// must produce exactly the same arrays; tests compare them.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "backend/backend.h"
+#include "core/particle_store.h"
+
+namespace sph {
+
+void computeKeys(const MortonTables& tables, const GridParams& grid, const ParticleStore& s,
+                 std::vector<uint32_t>& keys);
+
+// Stable ascending order of the keys (what CUB's LSD radix sort of (key, index) gives).
+std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys);
+
+// Block list from sorted keys: occupied blocks (ascending keys), their starts, and pieces.
+void buildBlockList(const std::vector<uint32_t>& sorted_keys, int block_shift, int max_per_piece,
+                    BlockList& out);
+
+}  // namespace sph

@@ -1,0 +1,518 @@
+// CUDA backend: the paper's kernels (Goswami et al. 2010, Figure 4) behind the Backend
+// interface. Owns every device buffer (plain cudaMalloc, counted in memoryBytes) and one
+// stream. Device layout per particle, 104 bytes with every buffer doubled for ping-pong:
+//   pos  float4 (x, y, z, mass)          x2   32 B
+//   vel  float4 (vx, vy, vz, kind bits)  x2   32 B
+//   rhop float2 (rho, p)                 x2   16 B
+//   id   uint32                          x2    8 B
+//   keys uint32, vals uint32             x2   16 B   (cub::DoubleBuffer of the radix sort)
+// Memory the sort no longer needs holds the neighbour structure (paper 3.2):
+//   block_keys  -> the alternate key buffer        block_start -> value buffer 0
+//   block counts (scratch) -> value buffer 1       pieces B'   -> the alternate pos buffer
+//   accelerations -> the alternate vel buffer      surface flags/output -> alternate rhop
+// so after buildNeighbours nothing else is allocated per step.
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "backend/backend.h"
+#include "blocks.cuh"
+#include "cuda_check.cuh"
+#include "density.cuh"
+#include "forces.cuh"
+#include "sort_keys.cuh"
+#include "surface.cuh"
+
+namespace sph {
+
+namespace {
+
+float bitsToFloat(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
+uint32_t floatToBits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+class CudaBackend final : public Backend {
+ public:
+  explicit CudaBackend(const BackendOptions& opt) : m_opt(opt) {
+    if (opt.max_block_particles < 1 || opt.max_block_particles > 1024)
+      throw std::invalid_argument("CUDA backend: max_block_particles (N) must be in [1, 1024], got " +
+                                  std::to_string(opt.max_block_particles));
+    CUDA_CHECK(cudaSetDevice(opt.device));
+    CUDA_CHECK(cudaStreamCreateWithFlags(&m_stream, cudaStreamNonBlocking));
+    fillMortonTables(m_tables);
+    uploadMortonTables(m_tables);
+    m_scalars = alloc<DeviceScalars>(1);
+    CUDA_CHECK(cudaMemsetAsync(m_scalars, 0, sizeof(DeviceScalars), m_stream));
+  }
+
+  ~CudaBackend() override {
+    for (auto& e : m_event_pool) {
+      cudaEventDestroy(e.first);
+      cudaEventDestroy(e.second);
+    }
+    for (auto& p : m_pending) {
+      cudaEventDestroy(p.events.first);
+      cudaEventDestroy(p.events.second);
+    }
+    for (void* p : m_allocs) cudaFree(p);
+    if (m_stream) cudaStreamDestroy(m_stream);
+  }
+
+  std::string name() const override { return "cuda"; }
+
+  void setParams(const PhysicsParams& phys, const SurfaceParams& surf) override {
+    m_phys = phys;
+    m_surf = surf;
+    m_end_bit = keyEndBit(m_tables, phys.grid, phys.domain_max);
+  }
+
+  void upload(const ParticleStore& s) override {
+    const std::size_t n = s.size();
+    if (n >= (std::size_t(1) << 31))
+      throw std::runtime_error("CUDA backend: " + std::to_string(n) +
+                               " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
+    ensureCapacity(n);
+    m_n = n;
+    m_cur = 0;
+    m_key_sel = m_val_sel = 0;
+    m_blocks_valid = false;
+    m_num_blocks = m_num_pieces = 0;
+    m_n_fluid = 0;
+    if (n == 0) return;
+    std::vector<float4> pos(n), vel(n);
+    std::vector<float2> rhop(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      pos[i] = make_float4(s.x[i], s.y[i], s.z[i], s.mass[i]);
+      vel[i] = make_float4(s.vx[i], s.vy[i], s.vz[i], bitsToFloat(s.kind[i]));
+      rhop[i] = make_float2(s.rho[i], s.p[i]);
+      m_n_fluid += (s.kind[i] == kFluid);
+    }
+    CUDA_CHECK(cudaMemcpyAsync(m_pos[0], pos.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
+                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(m_vel[0], vel.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
+                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(m_rhop[0], rhop.data(), n * sizeof(float2), cudaMemcpyHostToDevice,
+                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(m_id[0], s.id.data(), n * sizeof(uint32_t), cudaMemcpyHostToDevice,
+                               m_stream));
+    // Accelerations start at zero (as in the CPU backend) until the first force pass.
+    CUDA_CHECK(cudaMemsetAsync(m_vel[1], 0, n * sizeof(float4), m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
+  void download(ParticleStore& s) override {
+    const std::size_t n = m_n;
+    s.resize(n);
+    if (n == 0) return;
+    std::vector<float4> pos(n), vel(n);
+    std::vector<float2> rhop(n);
+    CUDA_CHECK(cudaMemcpyAsync(pos.data(), m_pos[m_cur], n * sizeof(float4),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], n * sizeof(float4),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(rhop.data(), m_rhop[m_cur], n * sizeof(float2),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(s.id.data(), m_id[m_cur], n * sizeof(uint32_t),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    for (std::size_t i = 0; i < n; ++i) {
+      s.x[i] = pos[i].x;
+      s.y[i] = pos[i].y;
+      s.z[i] = pos[i].z;
+      s.mass[i] = pos[i].w;
+      s.vx[i] = vel[i].x;
+      s.vy[i] = vel[i].y;
+      s.vz[i] = vel[i].z;
+      s.kind[i] = floatToBits(vel[i].w);
+      s.rho[i] = rhop[i].x;
+      s.p[i] = rhop[i].y;
+    }
+  }
+
+  std::size_t size() const override { return m_n; }
+
+  void buildNeighbours() override {
+    const uint32_t n = uint32_t(m_n);
+    beginStage("keys+sort");
+    if (n > 0) {
+      launchComputeKeys(m_pos[m_cur], m_keys[m_key_sel], m_vals[m_val_sel], n, m_phys.grid,
+                        m_stream);
+      debugSync();
+      ensureTemp(sortTempBytes(n, m_end_bit));
+      launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n, m_end_bit,
+                      m_stream);
+      debugSync();
+      launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
+      debugSync();
+      m_cur = 1 - m_cur;
+    }
+    endStage();
+
+    beginStage("blocks");
+    m_blocks_valid = true;
+    m_num_blocks = m_num_pieces = 0;
+    if (n > 0) {
+      ensureTemp(blocksTempBytes(n));
+      uint32_t* counts = m_vals[1];
+      launchBlockRuns(m_temp, m_temp_bytes, m_keys[m_key_sel], n, m_phys.grid.block_shift,
+                      blockKeys(), counts, &m_scalars->num_blocks, m_stream);
+      debugSync();
+      m_num_blocks = readScalar(&m_scalars->num_blocks);
+      uint32_t* piece_base = reinterpret_cast<uint32_t*>(m_pos[1 - m_cur]);
+      launchPieces(m_temp, m_temp_bytes, counts, m_num_blocks, n, m_opt.max_block_particles,
+                   blockStart(), piece_base + 3 * m_cap, pieceStart(), pieceCount(), pieceBlock(),
+                   &m_scalars->num_pieces, m_stream);
+      debugSync();
+      m_num_pieces = readScalar(&m_scalars->num_pieces);
+    }
+    endStage();
+  }
+
+  void computeDensity() override {
+    beginStage("density");
+    launchDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                  m_stream);
+    debugSync();
+    endStage();
+  }
+
+  StepStatus computeForces() override {
+    beginStage("forces+integrate");
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->vmax2, 0, 2 * sizeof(uint32_t), m_stream));
+    launchForces(particles(m_cur), acceleration(), neighbours(), uint32_t(m_num_pieces),
+                 threads(), m_phys, m_scalars, m_stream);
+    debugSync();
+    const DeviceScalars sc = readScalars();
+    endStage();
+    StepStatus st;
+    st.max_speed = std::sqrt(bitsToFloat(sc.vmax2));
+    st.max_accel = std::sqrt(bitsToFloat(sc.amax2));
+    return st;
+  }
+
+  StepStatus integrate(float dt) override {
+    beginStage("forces+integrate");
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->status, 0, sizeof(uint32_t), m_stream));
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->first_bad, 0xFF, sizeof(uint32_t), m_stream));
+    launchIntegrate(particles(m_cur), acceleration(), uint32_t(m_n), dt, m_phys, m_scalars,
+                    m_stream);
+    debugSync();
+    const DeviceScalars sc = readScalars();
+    endStage();
+    resolveTimes();
+    StepStatus st;
+    if (sc.status != 0 && sc.first_bad < m_n) describe(sc.first_bad, st);
+    return st;
+  }
+
+  std::vector<uint32_t> surfaceParticles() override {
+    beginStage("surface");
+    std::vector<uint32_t> out;
+    if (m_num_pieces > 0) {
+      uint32_t* idx = reinterpret_cast<uint32_t*>(m_rhop[1 - m_cur]);
+      uint8_t* flags = reinterpret_cast<uint8_t*>(idx + m_cap);
+      launchSurfaceFlags(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                         m_surf, flags, m_stream);
+      debugSync();
+      ensureTemp(compactTempBytes(uint32_t(m_n)));
+      launchCompactFlagged(m_temp, m_temp_bytes, flags, uint32_t(m_n), idx,
+                           &m_scalars->num_selected, m_stream);
+      debugSync();
+      const int count = readScalar(&m_scalars->num_selected);
+      out.resize(std::size_t(count));
+      if (count > 0) {
+        CUDA_CHECK(cudaMemcpyAsync(out.data(), idx, out.size() * sizeof(uint32_t),
+                                   cudaMemcpyDeviceToHost, m_stream));
+        CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      }
+    }
+    endStage();
+    resolveTimes();
+    return out;
+  }
+
+  BlockList blockList() override {
+    BlockList b;
+    if (!m_blocks_valid) return b;
+    b.keys = fetch(m_keys[m_key_sel], m_n);
+    b.block_keys = fetch(blockKeys(), std::size_t(m_num_blocks));
+    b.block_start = m_n > 0 ? fetch(blockStart(), std::size_t(m_num_blocks) + 1)
+                            : std::vector<uint32_t>{0u};
+    b.piece_start = fetch(pieceStart(), std::size_t(m_num_pieces));
+    b.piece_count = fetch(pieceCount(), std::size_t(m_num_pieces));
+    b.piece_block = fetch(pieceBlock(), std::size_t(m_num_pieces));
+    return b;
+  }
+
+  NeighbourStats neighbourStats() override {
+    NeighbourStats st;
+    if (!m_blocks_valid || m_num_pieces == 0 || m_n_fluid == 0) return st;
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->neighbours, 0, 2 * sizeof(unsigned long long),
+                               m_stream));
+    launchNeighbourStats(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                         m_scalars, m_stream);
+    debugSync();
+    const DeviceScalars sc = readScalars();
+    st.mean_neighbours = double(sc.neighbours) / double(m_n_fluid);
+    st.mean_candidates = double(sc.candidates) / double(m_n_fluid);
+    return st;
+  }
+
+  std::size_t memoryBytes() const override { return m_alloc_bytes; }
+
+  std::map<std::string, double> stageTimesMs() const override {
+    resolveTimes();
+    return m_times;
+  }
+  void resetStageTimes() override {
+    resolveTimes();
+    m_times.clear();
+  }
+
+ private:
+  // ---- allocation --------------------------------------------------------------------------
+  template <class T>
+  T* alloc(std::size_t count) {
+    void* p = nullptr;
+    const std::size_t bytes = std::max<std::size_t>(count, 1) * sizeof(T);
+    CUDA_CHECK(cudaMalloc(&p, bytes));
+    m_allocs.push_back(p);
+    m_alloc_bytes += bytes;
+    return static_cast<T*>(p);
+  }
+  void release(void* p, std::size_t bytes) {
+    if (!p) return;
+    CUDA_CHECK(cudaFree(p));
+    m_allocs.erase(std::find(m_allocs.begin(), m_allocs.end(), p));
+    m_alloc_bytes -= bytes;
+  }
+
+  // Particle buffers for `n` particles; grows only (no allocation in the step loop).
+  void ensureCapacity(std::size_t n) {
+    if (n <= m_cap && m_pos[0]) return;
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    const std::size_t old = std::max<std::size_t>(m_cap, 1);
+    for (int b = 0; b < 2; ++b) {
+      release(m_pos[b], old * sizeof(float4));
+      release(m_vel[b], old * sizeof(float4));
+      release(m_rhop[b], old * sizeof(float2));
+      release(m_id[b], old * sizeof(uint32_t));
+      release(m_keys[b], (old + 1) * sizeof(uint32_t));
+      release(m_vals[b], (old + 1) * sizeof(uint32_t));
+    }
+    m_cap = std::max<std::size_t>(n, 1);
+    for (int b = 0; b < 2; ++b) {
+      m_pos[b] = alloc<float4>(m_cap);
+      m_vel[b] = alloc<float4>(m_cap);
+      m_rhop[b] = alloc<float2>(m_cap);
+      m_id[b] = alloc<uint32_t>(m_cap);
+      m_keys[b] = alloc<uint32_t>(m_cap + 1);  // +1: block_start holds the n sentinel
+      m_vals[b] = alloc<uint32_t>(m_cap + 1);
+    }
+    // One CUB temporary buffer, sized for the largest pass at this capacity.
+    const uint32_t c = uint32_t(m_cap);
+    ensureTemp(std::max({sortTempBytes(c, kKeyBits), blocksTempBytes(c), compactTempBytes(c)}));
+  }
+
+  void ensureTemp(std::size_t bytes) {
+    if (bytes <= m_temp_bytes && m_temp) return;
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    release(m_temp, m_temp_bytes);
+    m_temp = nullptr;
+    m_temp_bytes = std::max<std::size_t>(bytes, 256);
+    m_temp = alloc<unsigned char>(m_temp_bytes);
+  }
+
+  // ---- views -------------------------------------------------------------------------------
+  DeviceParticles particles(int b) const {
+    return DeviceParticles{m_pos[b], m_vel[b], m_rhop[b], m_id[b]};
+  }
+  uint32_t* blockKeys() const { return m_keys[1 - m_key_sel]; }
+  uint32_t* blockStart() const { return m_vals[0]; }
+  uint32_t* pieceBase() const { return reinterpret_cast<uint32_t*>(m_pos[1 - m_cur]); }
+  uint32_t* pieceStart() const { return pieceBase(); }
+  uint32_t* pieceCount() const { return pieceBase() + m_cap; }
+  uint32_t* pieceBlock() const { return pieceBase() + 2 * m_cap; }
+  float4* acceleration() const { return m_vel[1 - m_cur]; }
+  DeviceNeighbours neighbours() const {
+    return DeviceNeighbours{blockKeys(), blockStart(), pieceStart(), pieceCount(),
+                            pieceBlock(), m_num_blocks, m_phys.grid.block_shift};
+  }
+  int threads() const { return m_opt.max_block_particles; }
+
+  // ---- host <-> device scalars --------------------------------------------------------------
+  int readScalar(const int* d) {
+    int v = 0;
+    CUDA_CHECK(cudaMemcpyAsync(&v, d, sizeof v, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    return v;
+  }
+  DeviceScalars readScalars() {
+    DeviceScalars sc;
+    CUDA_CHECK(cudaMemcpyAsync(&sc, m_scalars, sizeof sc, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    return sc;
+  }
+  std::vector<uint32_t> fetch(const uint32_t* d, std::size_t count) {
+    std::vector<uint32_t> h(count);
+    if (count == 0) return h;
+    CUDA_CHECK(cudaMemcpyAsync(h.data(), d, count * sizeof(uint32_t), cudaMemcpyDeviceToHost,
+                               m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    return h;
+  }
+
+  void debugSync() {
+    if (m_opt.gpu_debug) {
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      CUDA_CHECK(cudaDeviceSynchronize());
+      CUDA_CHECK(cudaGetLastError());
+    }
+  }
+
+  // Same guard logic as the CPU backend, on the one offending particle copied back.
+  void describe(uint32_t i, StepStatus& st) {
+    float4 x, v;
+    float2 q;
+    uint32_t id = 0;
+    CUDA_CHECK(cudaMemcpyAsync(&x, m_pos[m_cur] + i, sizeof x, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(&v, m_vel[m_cur] + i, sizeof v, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(&q, m_rhop[m_cur] + i, sizeof q, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(&id, m_id[m_cur] + i, sizeof id, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    const PhysicsParams& P = m_phys;
+    uint32_t f = 0;
+    for (float val : {x.x, x.y, x.z, v.x, v.y, v.z, q.x})
+      if (!std::isfinite(val)) f |= kStatusNaN;
+    if (!f) {
+      if (x.x < P.domain_min.x || x.y < P.domain_min.y || x.z < P.domain_min.z ||
+          x.x > P.domain_max.x || x.y > P.domain_max.y || x.z > P.domain_max.z)
+        f |= kStatusEscaped;
+      if (q.x > P.density_max || q.x < P.density_min) f |= kStatusDensity;
+    }
+    st.flags = f;
+    st.particle_index = i;
+    st.particle_id = id;
+    if (f & kStatusNaN) st.value = std::numeric_limits<float>::quiet_NaN();
+    else if (f & kStatusEscaped) st.value = 0.0f;
+    else st.value = q.x;
+  }
+
+  // ---- stage timing with CUDA events (resolved lazily: no extra synchronisation) ------------
+  using EventPair = std::pair<cudaEvent_t, cudaEvent_t>;
+  struct Pending {
+    std::string stage;
+    EventPair events;
+  };
+
+  void beginStage(const char* stage) {
+    if (!m_opt.stage_timing) return;
+    if (m_event_pool.empty()) {
+      EventPair e;
+      CUDA_CHECK(cudaEventCreate(&e.first));
+      CUDA_CHECK(cudaEventCreate(&e.second));
+      m_event_pool.push_back(e);
+    }
+    m_open = Pending{stage, m_event_pool.back()};
+    m_event_pool.pop_back();
+    CUDA_CHECK(cudaEventRecord(m_open.events.first, m_stream));
+  }
+  void endStage() {
+    if (!m_opt.stage_timing) return;
+    CUDA_CHECK(cudaEventRecord(m_open.events.second, m_stream));
+    m_pending.push_back(m_open);
+    if (m_pending.size() > 256) resolveTimes();
+  }
+  void resolveTimes() const {
+    for (const auto& p : m_pending) {
+      CUDA_CHECK(cudaEventSynchronize(p.events.second));
+      float ms = 0.0f;
+      CUDA_CHECK(cudaEventElapsedTime(&ms, p.events.first, p.events.second));
+      m_times[p.stage] += double(ms);
+      m_event_pool.push_back(p.events);
+    }
+    m_pending.clear();
+  }
+
+  BackendOptions m_opt;
+  MortonTables m_tables;
+  PhysicsParams m_phys{};
+  SurfaceParams m_surf{};
+  int m_end_bit = kKeyBits;
+  cudaStream_t m_stream = nullptr;
+
+  std::size_t m_n = 0, m_cap = 0, m_n_fluid = 0;
+  int m_cur = 0, m_key_sel = 0, m_val_sel = 0;
+  float4* m_pos[2] = {nullptr, nullptr};
+  float4* m_vel[2] = {nullptr, nullptr};
+  float2* m_rhop[2] = {nullptr, nullptr};
+  uint32_t* m_id[2] = {nullptr, nullptr};
+  uint32_t* m_keys[2] = {nullptr, nullptr};
+  uint32_t* m_vals[2] = {nullptr, nullptr};
+  DeviceScalars* m_scalars = nullptr;
+  void* m_temp = nullptr;
+  std::size_t m_temp_bytes = 0;
+
+  bool m_blocks_valid = false;
+  int m_num_blocks = 0, m_num_pieces = 0;
+
+  std::vector<void*> m_allocs;
+  std::size_t m_alloc_bytes = 0;
+
+  mutable std::vector<EventPair> m_event_pool;
+  mutable std::vector<Pending> m_pending;
+  Pending m_open;
+  mutable std::map<std::string, double> m_times;
+};
+
+}  // namespace
+
+int cudaDeviceCount(std::string* why_not) {
+  int count = 0;
+  const cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess) {
+    (void)cudaGetLastError();  // clear the sticky-free error state
+    if (why_not)
+      *why_not = std::string("cudaGetDeviceCount failed: ") + cudaGetErrorName(e) + ": " +
+                 cudaGetErrorString(e);
+    return 0;
+  }
+  if (count == 0 && why_not) *why_not = "no CUDA device found";
+  return count;
+}
+
+std::unique_ptr<Backend> makeCudaBackend(const BackendOptions& opt, std::string* why_not) {
+  std::string why;
+  const int count = cudaDeviceCount(&why);
+  if (count == 0) {
+    if (why_not) *why_not = why;
+    return nullptr;
+  }
+  if (opt.device < 0 || opt.device >= count) {
+    if (why_not)
+      *why_not = "CUDA device " + std::to_string(opt.device) + " requested but only " +
+                 std::to_string(count) + " present";
+    return nullptr;
+  }
+  try {
+    return std::make_unique<CudaBackend>(opt);
+  } catch (const std::exception& ex) {
+    if (why_not) *why_not = ex.what();
+    return nullptr;
+  }
+}
+
+}  // namespace sph

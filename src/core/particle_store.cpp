@@ -1,0 +1,20 @@
+#include "core/particle_store.h"
+
+namespace sph {
+
+namespace {
+template <class T>
+void gather(std::vector<T>& v, const std::vector<uint32_t>& perm) {
+  std::vector<T> out(perm.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) out[i] = v[perm[i]];
+  v.swap(out);
+}
+}  // namespace
+
+void ParticleStore::permute(const std::vector<uint32_t>& perm) {
+  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &rho, &p, &mass}) gather(*v, perm);
+  gather(id, perm);
+  gather(kind, perm);
+}
+
+}  // namespace sph

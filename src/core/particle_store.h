@@ -1,0 +1,47 @@
+// Structure-of-arrays particle store on the host: the one layout every backend uploads from and
+// downloads into. Fluid and boundary particles share the arrays; `kind` tells them apart and
+// boundary particles carry their Akinci volume mass psi_b in `mass`.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sph {
+
+struct ParticleStore {
+  std::vector<float> x, y, z;     // position (m)
+  std::vector<float> vx, vy, vz;  // velocity (m/s)
+  std::vector<float> rho;         // density (kg/m^3)
+  std::vector<float> p;           // pressure (Pa)
+  std::vector<float> mass;        // kg (fluid) or psi_b (boundary, kg)
+  std::vector<uint32_t> id;       // stable particle id, 0..n-1 at creation
+  std::vector<uint32_t> kind;     // ParticleKind
+
+  std::size_t size() const { return x.size(); }
+
+  void resize(std::size_t n) {
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &rho, &p, &mass}) v->resize(n, 0.0f);
+    id.resize(n, 0);
+    kind.resize(n, 0);
+  }
+
+  void push(float px, float py, float pz, float pvx, float pvy, float pvz, float m, uint32_t k) {
+    x.push_back(px); y.push_back(py); z.push_back(pz);
+    vx.push_back(pvx); vy.push_back(pvy); vz.push_back(pvz);
+    rho.push_back(0.0f); p.push_back(0.0f); mass.push_back(m);
+    id.push_back(static_cast<uint32_t>(id.size()));
+    kind.push_back(k);
+  }
+
+  // Applies a gather permutation: new[i] = old[perm[i]] for every array.
+  void permute(const std::vector<uint32_t>& perm);
+
+  std::size_t countKind(uint32_t k) const {
+    std::size_t c = 0;
+    for (auto v : kind) c += (v == k);
+    return c;
+  }
+};
+
+}  // namespace sph

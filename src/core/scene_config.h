@@ -1,0 +1,74 @@
+// The validated scene: plain structs filled from a TOML file by the schema in config.cpp.
+// Every field here corresponds to exactly one schema key (section.key), documented there with
+// its unit, default and range; nothing downstream reads the TOML itself.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace sph {
+
+using Vec3d = std::array<double, 3>;
+
+struct BoxRegion {
+  Vec3d min{0, 0, 0};  // m
+  Vec3d max{0, 0, 0};  // m
+};
+
+struct FluidBlock {        // [[fluid]]
+  BoxRegion box;           // fluid.min, fluid.max (m), required
+  Vec3d velocity{0, 0, 0}; // fluid.velocity (m/s), default 0
+};
+
+struct ObstacleBox {       // [[obstacle]]
+  BoxRegion box;           // obstacle.min, obstacle.max (m), required
+};
+
+struct SceneConfig {
+  std::string name;                  // scene.name, default: file stem
+  std::string description;           // scene.description, default ""
+
+  BoxRegion domain;                  // domain.min, domain.max (m), required
+
+  double spacing = 0.0;              // particles.spacing (m), required, (0, 1]
+
+  std::vector<FluidBlock> fluids;    // [[fluid]], at least one
+  bool has_container = false;        // [container] present
+  BoxRegion container;               // container.min, container.max (m): inner faces of the walls
+  bool container_open_top = true;    // container.open_top
+  int container_layers = 0;          // container.layers, [0, 8]; 0 = ceil(2h / spacing)
+  std::vector<ObstacleBox> obstacles;  // [[obstacle]]
+
+  Vec3d gravity{0, 0, -9.81};        // physics.gravity (m/s^2)
+  double rest_density = 1000.0;      // physics.rest_density (kg/m^3), [1, 1e5]
+  double viscosity_alpha = 0.02;     // physics.viscosity_alpha (1), [0, 1]; 0 disables
+
+  std::string kernel = "cubic_spline";  // sph.kernel: cubic_spline | wendland_c2
+  double h_factor = 1.2;             // sph.h_factor (1): h = h_factor * spacing, [0.5, 3]
+  int max_block_particles = 64;      // sph.max_block_particles (1): N, [8, 1024]
+
+  std::string solver = "wcsph";      // solver.method: wcsph
+  double max_speed = 0.0;            // eos.max_speed (m/s): 0 = sqrt(2 g H_fluid), [0, 1e3]
+  double sound_speed_factor = 10.0;  // eos.sound_speed_factor (1): c0 = f * max_speed, [1, 100]
+  int gamma = 7;                     // eos.gamma (1), [1, 7]
+  bool clamp_negative_pressure = true;  // eos.clamp_negative
+
+  double end_time = 1.0;             // time.end (s), (0, 1e6]
+  double cfl = 0.4;                  // time.cfl (1), (0, 2]
+  double dt_max = 1e-3;              // time.dt_max (s), (0, 1]
+  long long max_steps = 0;           // time.max_steps (1): 0 = unlimited
+
+  double output_interval = 0.02;     // output.interval (s), [0, 1e6]; 0 disables output
+  std::vector<std::string> fields{"position", "velocity", "density", "pressure", "id"};
+                                     // output.fields: subset of position, velocity, density,
+                                     // pressure, id (position always written)
+
+  double surface_com_threshold = 0.25;  // surface.com_threshold (1, in units of h), [0, 2]
+  int surface_min_neighbours = 20;      // surface.min_neighbours (1), [0, 1000]
+
+  double density_max_ratio = 1.5;    // guards.density_max_ratio (1): rho <= ratio * rho0, (1, 100]
+  double density_min_ratio = 0.0;    // guards.density_min_ratio (1): rho >= ratio * rho0, [0, 1)
+};
+
+}  // namespace sph

@@ -1,0 +1,626 @@
+// HDF5 step files (C API) and the XDMF series that indexes them.
+//
+// Files are opened with an explicit sec2 (POSIX) file access property list, never MPI-IO, so the
+// writer works with serial and parallel HDF5 builds alike and whether or not MPI is initialised.
+// Every HDF5 call is checked; automatic error-stack printing is suppressed while we work and the
+// innermost HDF5 error message is put into the std::runtime_error instead, together with the file
+// and the dataset or attribute concerned.
+//
+// Crash safety: each file is written to "<name>.tmp", closed, fsync'ed and then rename()d onto
+// its final name, so a reader (or a restart) never sees a half-written file under that name.
+#include "io/hdf5_writer.h"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+#include <utility>
+
+#include "common.cuh"
+#include "io/xdmf.h"
+
+namespace sph {
+
+namespace {
+
+constexpr const char* kXdmfName = "series.xdmf";
+constexpr const char* kBoundaryName = "boundary.h5";
+
+// ---- HDF5 error handling -----------------------------------------------------------------------
+
+// Turns off HDF5's automatic error-stack printing for its lifetime (restores the old handler).
+class ErrorSilencer {
+ public:
+  ErrorSilencer() {
+    m_saved = H5Eget_auto2(H5E_DEFAULT, &m_func, &m_data) >= 0;
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~ErrorSilencer() {
+    if (m_saved) H5Eset_auto2(H5E_DEFAULT, m_func, m_data);
+  }
+  ErrorSilencer(const ErrorSilencer&) = delete;
+  ErrorSilencer& operator=(const ErrorSilencer&) = delete;
+
+ private:
+  H5E_auto2_t m_func = nullptr;
+  void* m_data = nullptr;
+  bool m_saved = false;
+};
+
+struct ErrorWalk {
+  std::string api, inner;
+};
+
+herr_t walkError(unsigned n, const H5E_error2_t* e, void* data) {
+  auto* w = static_cast<ErrorWalk*>(data);
+  std::string msg = std::string(e->func_name ? e->func_name : "?") + ": " +
+                    (e->desc && *e->desc ? e->desc : "(no description)");
+  if (n == 0) w->api = msg;
+  w->inner = std::move(msg);
+  return 0;
+}
+
+// The current HDF5 error stack as one line (API call and innermost cause); clears the stack.
+std::string takeHdf5Error() {
+  ErrorWalk w;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walkError, &w);
+  H5Eclear2(H5E_DEFAULT);
+  if (w.api.empty()) return "";
+  if (w.inner == w.api) return " [" + w.api + "]";
+  return " [" + w.api + " <- " + w.inner + "]";
+}
+
+[[noreturn]] void fail(const std::string& file, const std::string& what) {
+  throw std::runtime_error("HDF5 error in '" + file + "': " + what + takeHdf5Error());
+}
+
+hid_t check(hid_t id, const std::string& file, const std::string& what) {
+  if (id < 0) fail(file, what);
+  return id;
+}
+
+void check(herr_t r, const std::string& file, const std::string& what) {
+  if (r < 0) fail(file, what);
+}
+
+// Owns one HDF5 identifier.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer closer) : m_id(id), m_close(closer) {}
+  Handle(Handle&& o) noexcept : m_id(std::exchange(o.m_id, H5I_INVALID_HID)), m_close(o.m_close) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      m_id = std::exchange(o.m_id, H5I_INVALID_HID);
+      m_close = o.m_close;
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { reset(); }
+
+  hid_t get() const { return m_id; }
+  // Closes now and reports the result (for the checked close of files and datasets).
+  herr_t close() {
+    herr_t r = 0;
+    if (m_id >= 0 && m_close) r = m_close(m_id);
+    m_id = H5I_INVALID_HID;
+    return r;
+  }
+
+ private:
+  void reset() {
+    if (m_id >= 0 && m_close && H5Iis_valid(m_id) > 0) {
+      ErrorSilencer quiet;
+      m_close(m_id);
+      H5Eclear2(H5E_DEFAULT);
+    }
+    m_id = H5I_INVALID_HID;
+  }
+  hid_t m_id = H5I_INVALID_HID;
+  Closer m_close = nullptr;
+};
+
+// sec2 (POSIX) driver; STRONG close so H5Fclose really flushes and closes everything; best-effort
+// file locking (don't fail on file systems without flock, e.g. some NFS mounts).
+Handle makeFapl(const std::string& file) {
+  Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), file, "cannot create file access property list"),
+              H5Pclose);
+  check(H5Pset_fapl_sec2(fapl.get()), file, "cannot select the sec2 file driver");
+  check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), file, "cannot set the close degree");
+#if H5_VERSION_GE(1, 10, 7)
+  check(H5Pset_file_locking(fapl.get(), true, true), file, "cannot set file locking");
+#endif
+  return fapl;
+}
+
+// ---- POSIX helpers -----------------------------------------------------------------------------
+
+std::string joinPath(const std::string& dir, const std::string& name) {
+  if (dir.empty()) return name;
+  if (dir.back() == '/') return dir + name;
+  return dir + "/" + name;
+}
+
+bool isDirectory(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+void syncFile(const std::string& path) {
+  int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    int err = errno;
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("cannot sync '" + path + "': " + std::strerror(err));
+  }
+  ::close(fd);
+}
+
+// Makes a rename durable; failures are ignored (not every file system supports it).
+void syncDirectory(const std::string& dir) {
+  int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (fd < 0) return;
+  (void)::fsync(fd);
+  ::close(fd);
+}
+
+void renameInto(const std::string& tmp, const std::string& path) {
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    int err = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(err));
+  }
+}
+
+// ---- writing -----------------------------------------------------------------------------------
+
+class H5Out {
+ public:
+  // label: the name used in error messages (the final file name); actual: the file created.
+  H5Out(const std::string& actual, std::string label) : m_label(std::move(label)) {
+    Handle fapl = makeFapl(m_label);
+    m_file = Handle(check(H5Fcreate(actual.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+                          m_label, "cannot create file '" + actual + "'"),
+                    H5Fclose);
+  }
+
+  // rows x cols dataset (cols == 0: one-dimensional).
+  void dataset(const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
+               hsize_t rows, hsize_t cols) {
+    const std::string ds = "/" + name;
+    hsize_t dims[2] = {rows, cols};
+    Handle space(check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), m_label,
+                       "cannot create dataspace for dataset " + ds),
+                 H5Sclose);
+    Handle dset(check(H5Dcreate2(m_file.get(), ds.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                 H5P_DEFAULT, H5P_DEFAULT),
+                      m_label, "cannot create dataset " + ds),
+                H5Dclose);
+    if (rows > 0)
+      check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), m_label,
+            "cannot write dataset " + ds);
+    check(dset.close(), m_label, "cannot close dataset " + ds);
+  }
+
+  void floats(const std::string& name, const std::vector<float>& v, hsize_t rows, hsize_t cols) {
+    dataset(name, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, v.data(), rows, cols);
+  }
+  void int64s(const std::string& name, const std::vector<int64_t>& v) {
+    dataset(name, H5T_STD_I64LE, H5T_NATIVE_INT64, v.data(), v.size(), 0);
+  }
+
+  void attribute(const std::string& name, hid_t file_type, hid_t mem_type, const void* data) {
+    const std::string what = "attribute '" + name + "'";
+    Handle space(check(H5Screate(H5S_SCALAR), m_label, "cannot create dataspace for " + what),
+                 H5Sclose);
+    Handle attr(check(H5Acreate2(m_file.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                 H5P_DEFAULT),
+                      m_label, "cannot create " + what),
+                H5Aclose);
+    check(H5Awrite(attr.get(), mem_type, data), m_label, "cannot write " + what);
+    check(attr.close(), m_label, "cannot close " + what);
+  }
+  void attrString(const std::string& name, const std::string& value) {
+    Handle type(check(H5Tcopy(H5T_C_S1), m_label, "cannot create string type"), H5Tclose);
+    check(H5Tset_size(type.get(), value.size() + 1), m_label, "cannot size string type");
+    check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), m_label, "cannot set string padding");
+    check(H5Tset_cset(type.get(), H5T_CSET_UTF8), m_label, "cannot set string character set");
+    attribute(name, type.get(), type.get(), value.c_str());
+  }
+  void attrDouble(const std::string& name, double v) {
+    attribute(name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &v);
+  }
+  void attrInt64(const std::string& name, int64_t v) {
+    attribute(name, H5T_STD_I64LE, H5T_NATIVE_INT64, &v);
+  }
+
+  void close() { check(m_file.close(), m_label, "cannot close file"); }
+
+ private:
+  std::string m_label;
+  Handle m_file;
+};
+
+// Indices of the particles of one kind, ordered by id (ties by index, so the order is defined).
+std::vector<std::size_t> selectById(const ParticleStore& s, uint32_t kind) {
+  std::vector<std::size_t> idx;
+  idx.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] == kind) idx.push_back(i);
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) {
+    return s.id[a] != s.id[b] ? s.id[a] < s.id[b] : a < b;
+  });
+  return idx;
+}
+
+void checkStore(const ParticleStore& s, const OutputFields& f) {
+  const std::size_t n = s.size();
+  auto same = [n](std::size_t m) { return m == n; };
+  bool ok = same(s.y.size()) && same(s.z.size()) && same(s.id.size()) && same(s.kind.size());
+  if (f.velocity) ok = ok && same(s.vx.size()) && same(s.vy.size()) && same(s.vz.size());
+  if (f.density) ok = ok && same(s.rho.size());
+  if (f.pressure) ok = ok && same(s.p.size());
+  if (!ok) throw std::invalid_argument("OutputWriter: ParticleStore arrays have different sizes");
+}
+
+struct StepInfo {
+  long long step;
+  double time;
+};
+
+// Writes the particles idx of s to path (via path.tmp and rename).
+void writeParticleFile(const std::string& path, const ParticleStore& s,
+                       const std::vector<std::size_t>& idx, const OutputFields& f,
+                       const RunMetadata& meta, const StepInfo* info) {
+  const std::string tmp = path + ".tmp";
+  std::remove(tmp.c_str());  // a stale temporary left by a crashed run
+  try {
+    ErrorSilencer quiet;
+    H5Out out(tmp, path);
+    const std::size_t n = idx.size();
+    auto units = [&meta](const std::string& field) {
+      auto it = meta.units.find(field);
+      return it == meta.units.end() ? std::string() : it->second;
+    };
+
+    std::vector<float> buf(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      buf[3 * k] = s.x[idx[k]];
+      buf[3 * k + 1] = s.y[idx[k]];
+      buf[3 * k + 2] = s.z[idx[k]];
+    }
+    out.floats("position", buf, n, 3);
+    out.attrString("units/position", units("position"));
+    if (f.velocity) {
+      for (std::size_t k = 0; k < n; ++k) {
+        buf[3 * k] = s.vx[idx[k]];
+        buf[3 * k + 1] = s.vy[idx[k]];
+        buf[3 * k + 2] = s.vz[idx[k]];
+      }
+      out.floats("velocity", buf, n, 3);
+      out.attrString("units/velocity", units("velocity"));
+    }
+    buf.resize(n);
+    if (f.density) {
+      for (std::size_t k = 0; k < n; ++k) buf[k] = s.rho[idx[k]];
+      out.floats("density", buf, n, 0);
+      out.attrString("units/density", units("density"));
+    }
+    if (f.pressure) {
+      for (std::size_t k = 0; k < n; ++k) buf[k] = s.p[idx[k]];
+      out.floats("pressure", buf, n, 0);
+      out.attrString("units/pressure", units("pressure"));
+    }
+    std::vector<int64_t> ibuf(n);
+    if (f.id) {
+      for (std::size_t k = 0; k < n; ++k) ibuf[k] = static_cast<int64_t>(s.id[idx[k]]);
+      out.int64s("id", ibuf);
+      out.attrString("units/id", units("id"));
+    }
+    std::iota(ibuf.begin(), ibuf.end(), int64_t{0});
+    out.int64s("connectivity", ibuf);
+
+    if (info) {
+      out.attrDouble("time", info->time);
+      out.attrInt64("step", static_cast<int64_t>(info->step));
+      out.attrString("units/time", units("time"));
+    }
+    out.attrInt64("particles", static_cast<int64_t>(n));
+    out.attrString("version", meta.version);
+    out.attrString("git_hash", meta.git_hash);
+    out.attrString("scene_hash", meta.scene_hash);
+    out.attrString("scene", meta.scene_name);
+    out.attrString("backend", meta.backend);
+    out.close();
+    syncFile(tmp);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  renameInto(tmp, path);
+}
+
+// ---- reading -----------------------------------------------------------------------------------
+
+class H5In {
+ public:
+  explicit H5In(const std::string& path) : m_path(path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+      int err = errno;
+      throw std::runtime_error("cannot open HDF5 file '" + path + "': " + std::strerror(err));
+    }
+    Handle fapl = makeFapl(path);
+    m_file = Handle(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
+                          "cannot open file (not an HDF5 file?)"),
+                    H5Fclose);
+  }
+
+  bool hasDataset(const std::string& name) {
+    htri_t r = H5Lexists(m_file.get(), name.c_str(), H5P_DEFAULT);
+    if (r < 0) fail(m_path, "cannot look up dataset /" + name);
+    return r > 0;
+  }
+
+  // Reads a dataset of the given type class and exact shape (cols == 0: one-dimensional).
+  void read(const std::string& name, H5T_class_t cls, hid_t mem_type, void* data, hsize_t rows,
+            hsize_t cols, hsize_t* rows_out = nullptr) {
+    const std::string ds = "/" + name;
+    Handle dset(check(H5Dopen2(m_file.get(), ds.c_str(), H5P_DEFAULT), m_path,
+                      "cannot open dataset " + ds),
+                H5Dclose);
+    Handle type(check(H5Dget_type(dset.get()), m_path, "cannot get type of dataset " + ds),
+                H5Tclose);
+    if (H5Tget_class(type.get()) != cls)
+      throw std::runtime_error("HDF5 file '" + m_path + "': dataset " + ds +
+                               " has the wrong type (expected " +
+                               (cls == H5T_FLOAT ? "float" : "integer") + ")");
+    Handle space(check(H5Dget_space(dset.get()), m_path, "cannot get dataspace of " + ds),
+                 H5Sclose);
+    int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank < 0) fail(m_path, "cannot get rank of dataset " + ds);
+    hsize_t dims[H5S_MAX_RANK] = {};
+    if (rank > 0) check(H5Sget_simple_extent_dims(space.get(), dims, nullptr), m_path,
+                        "cannot get dimensions of dataset " + ds);
+    const int want_rank = cols ? 2 : 1;
+    const bool shape_ok = rank == want_rank && (rows_out || dims[0] == rows) &&
+                          (want_rank == 1 || dims[1] == cols);
+    if (!shape_ok) {
+      std::string got;
+      for (int i = 0; i < rank; ++i) got += (i ? " x " : "") + std::to_string(dims[i]);
+      std::string want = (rows_out ? std::string("N") : std::to_string(rows)) +
+                         (cols ? " x " + std::to_string(cols) : std::string());
+      throw std::runtime_error("HDF5 file '" + m_path + "': dataset " + ds + " has shape [" +
+                               got + "], expected [" + want + "]");
+    }
+    if (rows_out) {
+      *rows_out = dims[0];
+      return;  // shape query only; the caller reads again with a buffer
+    }
+    if (rows > 0)
+      check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), m_path,
+            "cannot read dataset " + ds);
+  }
+
+  bool hasAttribute(const std::string& name) {
+    htri_t r = H5Aexists(m_file.get(), name.c_str());
+    if (r < 0) fail(m_path, "cannot look up attribute '" + name + "'");
+    return r > 0;
+  }
+
+  // Opens a root attribute holding exactly one value; returns it and its type.
+  Handle openAttribute(const std::string& name, Handle& type) {
+    Handle attr(check(H5Aopen(m_file.get(), name.c_str(), H5P_DEFAULT), m_path,
+                      "cannot open attribute '" + name + "'"),
+                H5Aclose);
+    type = Handle(check(H5Aget_type(attr.get()), m_path, "cannot get type of attribute '" + name + "'"),
+                  H5Tclose);
+    Handle space(check(H5Aget_space(attr.get()), m_path, "cannot get dataspace of attribute '" + name + "'"),
+                 H5Sclose);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1)
+      throw std::runtime_error("HDF5 file '" + m_path + "': attribute '" + name +
+                               "' is not a single value");
+    return attr;
+  }
+
+  template <typename T>
+  T numericAttribute(const std::string& name, H5T_class_t cls, hid_t mem_type) {
+    if (!hasAttribute(name))
+      throw std::runtime_error("HDF5 file '" + m_path + "': attribute '" + name + "' is missing");
+    Handle type;
+    Handle attr = openAttribute(name, type);
+    if (H5Tget_class(type.get()) != cls)
+      throw std::runtime_error("HDF5 file '" + m_path + "': attribute '" + name +
+                               "' has the wrong type");
+    T v{};
+    check(H5Aread(attr.get(), mem_type, &v), m_path, "cannot read attribute '" + name + "'");
+    return v;
+  }
+
+  std::string stringAttribute(const std::string& name) {
+    Handle type;
+    Handle attr = openAttribute(name, type);
+    if (H5Tget_class(type.get()) != H5T_STRING)
+      throw std::runtime_error("HDF5 file '" + m_path + "': attribute '" + name +
+                               "' is not a string");
+    const std::string what = "cannot read attribute '" + name + "'";
+    htri_t vlen = H5Tis_variable_str(type.get());
+    if (vlen < 0) fail(m_path, what);
+    if (vlen > 0) {
+      Handle mem(check(H5Tcopy(H5T_C_S1), m_path, what), H5Tclose);
+      check(H5Tset_size(mem.get(), H5T_VARIABLE), m_path, what);
+      check(H5Tset_cset(mem.get(), H5Tget_cset(type.get())), m_path, what);
+      char* s = nullptr;
+      check(H5Aread(attr.get(), mem.get(), &s), m_path, what);
+      std::string v = s ? s : "";
+      if (s) H5free_memory(s);
+      return v;
+    }
+    std::size_t size = H5Tget_size(type.get());
+    if (size == 0) fail(m_path, what);
+    std::vector<char> buf(size + 1, '\0');
+    check(H5Aread(attr.get(), type.get(), buf.data()), m_path, what);
+    std::string v(buf.data(), strnlen(buf.data(), size));
+    if (H5Tget_strpad(type.get()) == H5T_STR_SPACEPAD)
+      v.erase(v.find_last_not_of(' ') + 1);
+    return v;
+  }
+
+ private:
+  std::string m_path;
+  Handle m_file;
+};
+
+}  // namespace
+
+// ---- OutputWriter ------------------------------------------------------------------------------
+
+OutputWriter::OutputWriter(std::string dir, RunMetadata meta, OutputFields fields)
+    : m_dir(std::move(dir)), m_meta(std::move(meta)), m_fields(fields) {
+  if (!isDirectory(m_dir.empty() ? "." : m_dir))
+    throw std::runtime_error("output directory '" + m_dir + "' does not exist");
+}
+
+std::string OutputWriter::writeStep(long long step, double time, const ParticleStore& s) {
+  if (step < 0) throw std::invalid_argument("OutputWriter::writeStep: negative step number");
+  if (!std::isfinite(time)) throw std::invalid_argument("OutputWriter::writeStep: non-finite time");
+  checkStore(s, m_fields);
+  char name[64];
+  std::snprintf(name, sizeof name, "step_%06lld.h5", step);
+  const std::string path = joinPath(m_dir, name);
+
+  const std::vector<std::size_t> idx = selectById(s, kFluid);
+  const StepInfo info{step, time};
+  writeParticleFile(path, s, idx, m_fields, m_meta, &info);
+
+  Entry e{step, time, name, idx.size()};
+  auto it = std::find_if(m_entries.begin(), m_entries.end(),
+                         [step](const Entry& x) { return x.step == step; });
+  if (it != m_entries.end()) {
+    *it = e;  // the same step written again (e.g. after a restart): replace it
+  } else {
+    m_entries.push_back(e);
+    std::stable_sort(m_entries.begin(), m_entries.end(),
+                     [](const Entry& a, const Entry& b) { return a.step < b.step; });
+  }
+  writeXdmf();
+  return path;
+}
+
+std::string OutputWriter::writeBoundary(const ParticleStore& s) {
+  OutputFields f;
+  f.velocity = f.density = f.pressure = false;
+  f.id = true;
+  checkStore(s, f);
+  const std::string path = joinPath(m_dir, kBoundaryName);
+  const std::vector<std::size_t> idx = selectById(s, kBoundary);
+  writeParticleFile(path, s, idx, f, m_meta, nullptr);
+  m_boundary_file = kBoundaryName;
+  m_boundary_count = idx.size();
+  writeXdmf();
+  return path;
+}
+
+void OutputWriter::writeXdmf() const {
+  std::vector<std::string> scalars, vectors;
+  if (m_fields.density) scalars.push_back("density");
+  if (m_fields.pressure) scalars.push_back("pressure");
+  if (m_fields.id) scalars.push_back("id");
+  if (m_fields.velocity) vectors.push_back("velocity");
+
+  std::vector<XdmfGridEntry> steps;
+  steps.reserve(m_entries.size());
+  for (const auto& e : m_entries) steps.push_back({e.time, e.file, e.count, scalars, vectors});
+  // An empty boundary grid is left out: a zero-size Polyvertex grid only confuses readers.
+  const bool with_boundary = !m_boundary_file.empty() && m_boundary_count > 0;
+  XdmfGridEntry boundary{0.0, m_boundary_file, m_boundary_count, {"id"}, {}};
+  const std::string text = xdmfSeries(steps, with_boundary ? &boundary : nullptr);
+
+  const std::string path = joinPath(m_dir, kXdmfName);
+  const std::string tmp = path + ".tmp";
+  std::FILE* fp = std::fopen(tmp.c_str(), "wb");
+  if (!fp)
+    throw std::runtime_error("cannot create '" + tmp + "': " + std::strerror(errno));
+  bool ok = std::fwrite(text.data(), 1, text.size(), fp) == text.size();
+  ok = std::fflush(fp) == 0 && ok;
+  ok = ::fsync(::fileno(fp)) == 0 && ok;
+  int err = errno;
+  ok = std::fclose(fp) == 0 && ok;
+  if (!ok) {
+    if (err == 0) err = errno;
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(err));
+  }
+  renameInto(tmp, path);
+  syncDirectory(m_dir);
+}
+
+// ---- reading -----------------------------------------------------------------------------------
+
+ParticleStore readStep(const std::string& path, double* time, long long* step) {
+  ErrorSilencer quiet;
+  H5In in(path);
+  if (!in.hasDataset("position"))
+    throw std::runtime_error("HDF5 file '" + path + "': dataset /position is missing");
+  hsize_t n = 0;
+  in.read("position", H5T_FLOAT, H5T_NATIVE_FLOAT, nullptr, 0, 3, &n);
+
+  ParticleStore s;
+  s.resize(static_cast<std::size_t>(n));  // kind = kFluid (0), mass = 0
+  std::vector<float> buf(3 * n);
+  in.read("position", H5T_FLOAT, H5T_NATIVE_FLOAT, buf.data(), n, 3);
+  for (std::size_t k = 0; k < n; ++k) {
+    s.x[k] = buf[3 * k];
+    s.y[k] = buf[3 * k + 1];
+    s.z[k] = buf[3 * k + 2];
+  }
+  if (in.hasDataset("velocity")) {
+    in.read("velocity", H5T_FLOAT, H5T_NATIVE_FLOAT, buf.data(), n, 3);
+    for (std::size_t k = 0; k < n; ++k) {
+      s.vx[k] = buf[3 * k];
+      s.vy[k] = buf[3 * k + 1];
+      s.vz[k] = buf[3 * k + 2];
+    }
+  }
+  if (in.hasDataset("density")) in.read("density", H5T_FLOAT, H5T_NATIVE_FLOAT, s.rho.data(), n, 0);
+  if (in.hasDataset("pressure")) in.read("pressure", H5T_FLOAT, H5T_NATIVE_FLOAT, s.p.data(), n, 0);
+  if (in.hasDataset("id")) {
+    std::vector<int64_t> ids(n);
+    in.read("id", H5T_INTEGER, H5T_NATIVE_INT64, ids.data(), n, 0);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (ids[k] < 0 || ids[k] > static_cast<int64_t>(std::numeric_limits<uint32_t>::max()))
+        throw std::runtime_error("HDF5 file '" + path + "': dataset /id holds an out-of-range id " +
+                                 std::to_string(ids[k]));
+      s.id[k] = static_cast<uint32_t>(ids[k]);
+    }
+  } else {
+    std::iota(s.id.begin(), s.id.end(), 0u);
+  }
+  for (auto& k : s.kind) k = kFluid;
+  if (time) *time = in.numericAttribute<double>("time", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+  if (step)
+    *step = static_cast<long long>(in.numericAttribute<int64_t>("step", H5T_INTEGER, H5T_NATIVE_INT64));
+  return s;
+}
+
+std::string readAttribute(const std::string& path, const std::string& name) {
+  ErrorSilencer quiet;
+  H5In in(path);
+  if (!in.hasAttribute(name)) return "";
+  return in.stringAttribute(name);
+}
+
+}  // namespace sph

@@ -1,0 +1,63 @@
+// HDF5 output: one file per output step plus an XDMF time series (xdmf.h) that ParaView opens
+// as one dataset. Particles are written ordered by id, so files from different runs (and, later,
+// different rank counts) compare directly.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/particle_store.h"
+
+namespace sph {
+
+struct RunMetadata {
+  std::string version, git_hash, scene_hash, scene_name, backend;
+  // attribute name -> unit, written as "units/<name>" attributes
+  std::map<std::string, std::string> units{{"position", "m"},        {"velocity", "m/s"},
+                                           {"density", "kg/m^3"},    {"pressure", "Pa"},
+                                           {"time", "s"},            {"id", "1"}};
+};
+
+struct OutputFields {
+  bool velocity = true, density = true, pressure = true, id = true;  // position always
+};
+
+class OutputWriter {
+ public:
+  // dir must exist. Writes <dir>/series.xdmf and <dir>/step_NNNNNN.h5 files.
+  OutputWriter(std::string dir, RunMetadata meta, OutputFields fields);
+  // Writes the fluid particles (kind == kFluid) of s, ordered by id; returns the file path.
+  // Each file is written to a temporary name and renamed when complete, and the XDMF series
+  // is rewritten (also atomically) to include it.
+  std::string writeStep(long long step, double time, const ParticleStore& s);
+  // Writes the static boundary particles once (<dir>/boundary.h5); included in the XDMF.
+  std::string writeBoundary(const ParticleStore& s);
+  const std::string& dir() const { return m_dir; }
+
+ private:
+  struct Entry {
+    long long step;
+    double time;
+    std::string file;
+    std::size_t count;
+  };
+  std::string m_dir;
+  RunMetadata m_meta;
+  OutputFields m_fields;
+  std::vector<Entry> m_entries;
+  std::string m_boundary_file;
+  std::size_t m_boundary_count = 0;
+  void writeXdmf() const;
+};
+
+// Reads a step file back (for tests and `sph render`): fills x,y,z and whatever fields exist.
+ParticleStore readStep(const std::string& path, double* time = nullptr, long long* step = nullptr);
+// "1.10.8 (parallel)": the HDF5 library this build links.
+std::string hdf5Description();
+
+// Reads a string attribute of the root group ("" when absent).
+std::string readAttribute(const std::string& path, const std::string& name);
+
+}  // namespace sph

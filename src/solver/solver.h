@@ -1,0 +1,67 @@
+// Time stepping of one simulation on one backend. The step order (paper Figure 4):
+//   buildNeighbours -> computeDensity -> computeForces -> dt (CFL) -> integrate -> guards
+// Boundary particle masses psi_b = rho0 / sum_k W_bk (Akinci et al. 2012) are computed once at
+// initialisation on the CPU backend.
+#pragma once
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "backend/backend.h"
+#include "core/scene.h"
+
+namespace sph {
+
+// Numerical trouble found by the guards: names the step, the particle id and the value.
+class SimulationError : public std::runtime_error {
+ public:
+  SimulationError(const std::string& msg, long long step, uint32_t particle_id)
+      : std::runtime_error(msg), m_step(step), m_id(particle_id) {}
+  long long step() const { return m_step; }
+  uint32_t particleId() const { return m_id; }
+
+ private:
+  long long m_step;
+  uint32_t m_id;
+};
+
+// Sets psi_b for the boundary particles that have no mass yet (Akinci volumes, thin walls).
+void computeBoundaryMasses(ParticleStore& s, const PhysicsParams& phys, double rest_density);
+
+// Adaptive time step: CFL on the speed of sound plus flow speed, and the force criterion.
+double cflTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_speed,
+                   float max_accel);
+
+class Simulation {
+ public:
+  Simulation(Scene scene, std::unique_ptr<Backend> backend, int max_block_particles = 64);
+
+  // Boundary masses, upload, and the first neighbour/density/force passes.
+  void initialise();
+  // One full step. Throws SimulationError when a guard trips (the state is kept, so the caller
+  // can still write it out).
+  void step();
+
+  double time() const { return m_time; }
+  long long stepCount() const { return m_step; }
+  double lastDt() const { return m_dt; }
+  const StepStatus& lastStatus() const { return m_status; }
+  Backend& backend() { return *m_backend; }
+  const Scene& scene() const { return m_scene; }
+  // Current particle state (sorted order) copied to the host.
+  ParticleStore snapshot();
+
+ private:
+  Scene m_scene;
+  std::unique_ptr<Backend> m_backend;
+  StepStatus m_status;
+  double m_time = 0, m_dt = 0;
+  long long m_step = 0;
+  bool m_initialised = false;
+  bool m_forces_ready = false;  // forces of the current state computed (after initialise)
+};
+
+std::string describeStatus(const StepStatus& st, long long step, double time);
+
+}  // namespace sph

@@ -1,0 +1,423 @@
+// CUDA backend against the CPU reference (STYLE.md 10). Without a usable GPU every test skips,
+// unless SPH_REQUIRE_GPU=1, in which case they fail.
+//
+// What must be equal, and why:
+//  - keys, the sort permutation (ids in sorted order) and the whole BlockList: exactly; both
+//    backends compute the same integer functions of the same float positions.
+//  - densities after one pass: within 1e-5 relative. Same neighbours in the same order, but
+//    nvcc contracts a*b+c into FMA inside the shared kernel math (the host build does not), so
+//    sums differ in the last bits.
+//  - positions after 200 dam-break steps: max |dx| <= 1e-3 x domain extent (1.5 mm here). The
+//    FMA roundings above feed back through pressure and dt every step; the measured drift is
+//    printed and is far smaller (it is a bound, not an expectation).
+//  - surface particles: exactly (the GPU surface kernel accumulates with explicit
+//    round-to-nearest operations in the CPU's order, so only a particle whose |x - x_cm|^2 lies
+//    within an ulp of the threshold could differ; such particles are checked and at most 2 of
+//    them are tolerated, see SurfaceMatchesCpu).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <random>
+#include <set>
+#include <string>
+
+#include "backend/backend.h"
+#include "core/config.h"
+#include "core/scene.h"
+#include "pair_terms.cuh"
+#include "solver/solver.h"
+
+namespace sph {
+namespace {
+
+bool requireGpu() {
+  const char* v = std::getenv("SPH_REQUIRE_GPU");
+  return v && std::string(v) == "1";
+}
+
+#define SPH_NEED_GPU()                                                                  \
+  do {                                                                                  \
+    std::string why_;                                                                   \
+    if (cudaDeviceCount(&why_) == 0) {                                                  \
+      if (requireGpu()) FAIL() << "SPH_REQUIRE_GPU=1 but no usable GPU: " << why_;       \
+      GTEST_SKIP() << "no usable GPU: " << why_;                                         \
+    }                                                                                   \
+  } while (0)
+
+std::unique_ptr<Backend> gpu(int n_max = 64, bool timing = false) {
+  BackendOptions opt;
+  opt.max_block_particles = n_max;
+  opt.gpu_debug = true;  // synchronise and check after every launch
+  opt.stage_timing = timing;
+  std::string why;
+  auto b = makeCudaBackend(opt, &why);
+  if (!b) throw std::runtime_error("makeCudaBackend: " + why);
+  return b;
+}
+
+std::unique_ptr<Backend> cpu(int n_max = 64) {
+  BackendOptions opt;
+  opt.max_block_particles = n_max;
+  return makeCpuBackend(opt);
+}
+
+// Small dam break (~10k particles) from the paper's scene file.
+Scene damBreak(const std::string& kernel = "cubic_spline", double h_factor = 1.2) {
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
+  SceneConfig cfg = loadScene(
+      path, {"particles.spacing=0.04", "output.interval=0", "container.max=[0.8, 0.6, 0.85]",
+             "domain.min=[-0.2, -0.2, -0.2]", "domain.max=[1.0, 0.8, 1.2]", "sph.kernel=\"" + kernel + "\"",
+             "sph.h_factor=" + std::to_string(h_factor)});
+  Scene sc = buildScene(cfg);
+  computeBoundaryMasses(sc.particles, sc.phys, cfg.rest_density);
+  return sc;
+}
+
+// Seeded random particles: a uniform cloud, plus a dense clump so that some blocks hold more
+// than N particles and are split into several pieces.
+struct RandomScene {
+  ParticleStore s;
+  PhysicsParams phys{};
+  SurfaceParams surf{0.25f, 20};
+};
+
+RandomScene randomScene(std::size_t n, unsigned seed) {
+  RandomScene r;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> ux(0.0f, 1.0f), uy(0.0f, 0.5f), uz(0.0f, 0.7f);
+  std::uniform_real_distribution<float> uv(-1.0f, 1.0f), um(0.5f, 1.5f), u01(0.0f, 1.0f);
+  const double h = 0.02;
+  const float m0 = 1000.0f * float(std::pow(0.8 * h, 3));
+  for (std::size_t i = 0; i < n; ++i) {
+    float x = ux(rng), y = uy(rng), z = uz(rng);
+    if (i % 20 == 0) {  // clump of 0.02 m around (0.5, 0.25, 0.35)
+      x = 0.5f + 0.02f * (u01(rng) - 0.5f);
+      y = 0.25f + 0.02f * (u01(rng) - 0.5f);
+      z = 0.35f + 0.02f * (u01(rng) - 0.5f);
+    }
+    const uint32_t kind = (i % 10 == 3) ? kBoundary : kFluid;
+    r.s.push(x, y, z, uv(rng), uv(rng), uv(rng), m0 * um(rng), kind);
+    r.s.rho.back() = 1000.0f * um(rng);
+    r.s.p.back() = 10.0f * uv(rng);
+  }
+  PhysicsParams& P = r.phys;
+  P.h = float(h);
+  P.support2 = float(4 * h * h);
+  P.c0 = 20.0f;
+  P.eos = TaitEos::make(1000.0f, P.c0, 7, true);
+  P.alpha = 0.02f;
+  P.visc_eps = float(0.01 * h * h);
+  P.gravity = Vec3{0, 0, -9.81f};
+  P.domain_min = Vec3{-0.01f, -0.01f, -0.01f};
+  P.domain_max = Vec3{1.01f, 0.51f, 0.71f};
+  P.density_max = 1e9f;
+  P.density_min = 0.0f;
+  P.kernel = KernelType::kCubicSpline;
+  P.grid = makeGrid({-0.01, -0.01, -0.01}, {1.01, 0.51, 0.71}, 2 * h);
+  return r;
+}
+
+void expectSameBlocks(const BlockList& c, const BlockList& g) {
+  EXPECT_EQ(c.keys, g.keys);
+  EXPECT_EQ(c.block_keys, g.block_keys);
+  EXPECT_EQ(c.block_start, g.block_start);
+  EXPECT_EQ(c.piece_start, g.piece_start);
+  EXPECT_EQ(c.piece_count, g.piece_count);
+  EXPECT_EQ(c.piece_block, g.piece_block);
+}
+
+// Uploads the same store to both backends and builds the neighbour structure.
+void buildBoth(Backend& c, Backend& g, const ParticleStore& s, const PhysicsParams& P,
+               const SurfaceParams& S) {
+  c.setParams(P, S);
+  g.setParams(P, S);
+  c.upload(s);
+  g.upload(s);
+  c.buildNeighbours();
+  g.buildNeighbours();
+}
+
+TEST(GpuBackend, KeysSortAndBlocksMatchCpuOnRandomScene) {
+  SPH_NEED_GPU();
+  for (int n_max : {32, 64, 128}) {
+    SCOPED_TRACE("N = " + std::to_string(n_max));
+    RandomScene r = randomScene(40000, 1234u + unsigned(n_max));
+    auto c = cpu(n_max);
+    auto g = gpu(n_max);
+    buildBoth(*c, *g, r.s, r.phys, r.surf);
+    const BlockList bc = c->blockList(), bg = g->blockList();
+    expectSameBlocks(bc, bg);
+    // The clump must have produced split blocks (several pieces per block).
+    EXPECT_GT(bc.piece_start.size(), bc.block_keys.size());
+    ParticleStore sc, sg;
+    c->download(sc);
+    g->download(sg);
+    EXPECT_EQ(sc.id, sg.id) << "sort permutation differs";
+    EXPECT_EQ(sc.x, sg.x);
+    EXPECT_EQ(sc.vz, sg.vz);
+    EXPECT_EQ(sc.mass, sg.mass);
+    EXPECT_EQ(sc.kind, sg.kind);
+    EXPECT_EQ(sc.rho, sg.rho);
+    EXPECT_EQ(sc.p, sg.p);
+    // A second build on already sorted data (the steady state) must agree too.
+    c->buildNeighbours();
+    g->buildNeighbours();
+    expectSameBlocks(c->blockList(), g->blockList());
+  }
+}
+
+TEST(GpuBackend, BlocksMatchCpuOnDamBreak) {
+  SPH_NEED_GPU();
+  Scene sc = damBreak();
+  auto c = cpu();
+  auto g = gpu();
+  buildBoth(*c, *g, sc.particles, sc.phys, sc.surf);
+  expectSameBlocks(c->blockList(), g->blockList());
+  ParticleStore a, b;
+  c->download(a);
+  g->download(b);
+  EXPECT_EQ(a.id, b.id);
+  const NeighbourStats nc = c->neighbourStats(), ng = g->neighbourStats();
+  EXPECT_DOUBLE_EQ(nc.mean_neighbours, ng.mean_neighbours);
+  EXPECT_DOUBLE_EQ(nc.mean_candidates, ng.mean_candidates);
+}
+
+TEST(GpuBackend, EmptyAndSingleParticle) {
+  SPH_NEED_GPU();
+  for (std::size_t n : {std::size_t(0), std::size_t(1)}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    RandomScene r = randomScene(n, 7u);
+    auto c = cpu();
+    auto g = gpu();
+    buildBoth(*c, *g, r.s, r.phys, r.surf);
+    expectSameBlocks(c->blockList(), g->blockList());
+    c->computeDensity();
+    g->computeDensity();
+    c->computeForces();
+    g->computeForces();
+    EXPECT_EQ(c->integrate(1e-4f).flags, g->integrate(1e-4f).flags);
+    EXPECT_EQ(c->surfaceParticles(), g->surfaceParticles());
+    EXPECT_EQ(g->size(), n);
+  }
+}
+
+void expectDensityClose(Backend& c, Backend& g, const PhysicsParams& P) {
+  c.computeDensity();
+  g.computeDensity();
+  ParticleStore a, b;
+  c.download(a);
+  g.download(b);
+  ASSERT_EQ(a.size(), b.size());
+  double worst = 0, worst_p = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]);
+    worst = std::max(worst, std::abs(double(a.rho[i]) - b.rho[i]) / std::abs(double(a.rho[i])));
+    worst_p = std::max(worst_p, std::abs(double(a.p[i]) - b.p[i]) / (std::abs(a.p[i]) + P.eos.B));
+  }
+  EXPECT_LE(worst, 1e-5) << "max relative density difference";
+  EXPECT_LE(worst_p, 1e-4) << "max pressure difference relative to |p| + B";
+  std::printf("    density: max relative |drho| = %.3g, max |dp| / (|p| + B) = %.3g\n", worst,
+              worst_p);
+}
+
+TEST(GpuBackend, DensityMatchesCpu) {
+  SPH_NEED_GPU();
+  {
+    SCOPED_TRACE("random scene");
+    RandomScene r = randomScene(30000, 99u);
+    auto c = cpu();
+    auto g = gpu();
+    buildBoth(*c, *g, r.s, r.phys, r.surf);
+    expectDensityClose(*c, *g, r.phys);
+  }
+  for (const auto& [kernel, hf, n_max] :
+       {std::tuple<std::string, double, int>{"cubic_spline", 1.2, 64},
+        {"cubic_spline", 1.2, 32}, {"wendland_c2", 2.0, 64}, {"wendland_c2", 2.0, 128}}) {
+    SCOPED_TRACE("dam break, " + kernel + ", N = " + std::to_string(n_max));
+    Scene sc = damBreak(kernel, hf);
+    auto c = cpu(n_max);
+    auto g = gpu(n_max);
+    buildBoth(*c, *g, sc.particles, sc.phys, sc.surf);
+    expectSameBlocks(c->blockList(), g->blockList());
+    expectDensityClose(*c, *g, sc.phys);
+  }
+}
+
+TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
+  SPH_NEED_GPU();
+  Scene sc = damBreak();
+  auto c = cpu();
+  auto g = gpu();
+  buildBoth(*c, *g, sc.particles, sc.phys, sc.surf);
+  c->computeDensity();
+  g->computeDensity();
+  const StepStatus fc = c->computeForces(), fg = g->computeForces();
+  EXPECT_NEAR(fc.max_speed, fg.max_speed, 1e-6);
+  EXPECT_NEAR(fg.max_accel / fc.max_accel, 1.0, 1e-4);
+  const float dt = 1e-4f;
+  EXPECT_EQ(c->integrate(dt).flags, 0u);
+  EXPECT_EQ(g->integrate(dt).flags, 0u);
+  ParticleStore a, b;
+  c->download(a);
+  g->download(b);
+  double dv = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.id[i], b.id[i]);
+    dv = std::max({dv, std::abs(double(a.vx[i]) - b.vx[i]), std::abs(double(a.vy[i]) - b.vy[i]),
+                   std::abs(double(a.vz[i]) - b.vz[i])});
+  }
+  // |dv| relative to the largest velocity change dt * max|a|.
+  EXPECT_LE(dv, 1e-4 * dt * fc.max_accel + 1e-7);
+  std::printf("    forces: max |dv| = %.3g m/s (dt max|a| = %.3g m/s)\n", dv, dt * fc.max_accel);
+}
+
+TEST(GpuBackend, DamBreak200StepsMatchesCpu) {
+  SPH_NEED_GPU();
+  Scene base = damBreak();
+  Simulation sc(base, cpu(), 64);
+  Simulation sg(base, gpu(), 64);
+  sc.initialise();
+  sg.initialise();
+  for (int s = 0; s < 200; ++s) {
+    sc.step();
+    sg.step();
+  }
+  EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
+  ParticleStore a = sc.snapshot(), b = sg.snapshot();
+  ASSERT_EQ(a.size(), b.size());
+  std::vector<std::size_t> where(a.size());
+  for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
+  const double extent = std::max({base.cfg.domain.max[0] - base.cfg.domain.min[0],
+                                  base.cfg.domain.max[1] - base.cfg.domain.min[1],
+                                  base.cfg.domain.max[2] - base.cfg.domain.min[2]});
+  double dx = 0, moved = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t j = where[a.id[i]];
+    dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
+                   std::abs(double(a.z[i]) - b.z[j])});
+    const std::size_t k = a.id[i];
+    moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[k]));
+  }
+  std::printf("    200 steps (t = %.4f s, %zu particles): max |dx| CPU vs GPU = %.3g m, "
+              "max fall = %.3g m, bound = %.3g m\n",
+              sc.time(), a.size(), dx, moved, 1e-3 * extent);
+  EXPECT_LE(dx, 1e-3 * extent);
+  EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
+
+  // Surface particles of the GPU's state, found by both backends on identical input.
+  auto c = cpu();
+  auto g = gpu();
+  buildBoth(*c, *g, b, base.phys, base.surf);
+  const auto s_cpu = c->surfaceParticles(), s_gpu = g->surfaceParticles();
+  EXPECT_GT(s_cpu.size(), 0u);
+  EXPECT_EQ(s_cpu, s_gpu);
+}
+
+// Brute-force |x_i - x_cm|^2 / (thr h)^2 for the borderline check.
+double comRatio(const ParticleStore& s, std::size_t i, const PhysicsParams& P,
+                const SurfaceParams& S) {
+  double ox = 0, oy = 0, oz = 0, m = 0;
+  for (std::size_t j = 0; j < s.size(); ++j) {
+    if (s.kind[j] != kFluid) continue;
+    const double dx = s.x[j] - s.x[i], dy = s.y[j] - s.y[i], dz = s.z[j] - s.z[i];
+    if (dx * dx + dy * dy + dz * dz >= P.support2) continue;
+    ox += s.mass[j] * dx;
+    oy += s.mass[j] * dy;
+    oz += s.mass[j] * dz;
+    m += s.mass[j];
+  }
+  const double t = S.com_threshold * P.h;
+  return (ox * ox + oy * oy + oz * oz) / (m * m) / (t * t);
+}
+
+TEST(GpuBackend, SurfaceMatchesCpu) {
+  SPH_NEED_GPU();
+  Scene base = damBreak();
+  Simulation sc(base, cpu(), 64);
+  Simulation sg(base, gpu(), 64);
+  sc.initialise();
+  sg.initialise();
+  for (int s = 0; s < 3; ++s) {
+    const auto a = sc.backend().surfaceParticles(), b = sg.backend().surfaceParticles();
+    EXPECT_GT(a.size(), 0u);
+    if (s == 0) {
+      EXPECT_EQ(a, b) << "initial state: identical input, identical sorted indices";
+    }
+    // Later steps: positions differ by rounding, so compare the particles (ids); a difference
+    // is tolerated only for a particle on the threshold to rounding (ratio 1 within 1e-5), and
+    // at most 2 of them.
+    ParticleStore st_c = sc.snapshot(), st_g = sg.snapshot();
+    std::vector<uint32_t> ids_c, ids_g, diff;
+    for (uint32_t i : a) ids_c.push_back(st_c.id[i]);
+    for (uint32_t i : b) ids_g.push_back(st_g.id[i]);
+    std::sort(ids_c.begin(), ids_c.end());
+    std::sort(ids_g.begin(), ids_g.end());
+    std::set_symmetric_difference(ids_c.begin(), ids_c.end(), ids_g.begin(), ids_g.end(),
+                                  std::back_inserter(diff));
+    for (uint32_t id : diff) {
+      std::size_t i = 0;
+      while (st_c.id[i] != id) ++i;
+      EXPECT_NEAR(comRatio(st_c, i, base.phys, base.surf), 1.0, 1e-5) << "particle id " << id;
+    }
+    EXPECT_LE(diff.size(), 2u);
+    std::printf("    surface after step %d: %zu particles, %zu differ\n", s, a.size(),
+                diff.size());
+    sc.step();
+    sg.step();
+  }
+}
+
+TEST(GpuBackend, GuardReportsNaNVelocityWithId) {
+  SPH_NEED_GPU();
+  Scene base = damBreak();
+  const uint32_t bad_id = 1234;
+  ASSERT_LT(bad_id, base.n_fluid);
+  base.particles.vx[bad_id] = std::numeric_limits<float>::quiet_NaN();
+  for (int use_gpu = 0; use_gpu < 2; ++use_gpu) {
+    SCOPED_TRACE(use_gpu ? "gpu" : "cpu");
+    Simulation sim(base, use_gpu ? gpu() : cpu(), 64);
+    sim.initialise();
+    try {
+      sim.step();
+      ADD_FAILURE() << "no SimulationError";
+    } catch (const SimulationError& e) {
+      EXPECT_EQ(e.particleId(), bad_id);
+      EXPECT_EQ(e.step(), 1);
+      EXPECT_TRUE(sim.lastStatus().flags & kStatusNaN);
+      EXPECT_NE(std::string(e.what()).find(std::to_string(bad_id)), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(GpuBackend, StageTimesAndMemory) {
+  SPH_NEED_GPU();
+  RandomScene r = randomScene(300000, 5u);
+  r.phys.density_max = 1e30f;
+  auto g = gpu(64, true);
+  g->setParams(r.phys, r.surf);
+  g->upload(r.s);
+  g->buildNeighbours();
+  g->computeDensity();
+  g->computeForces();
+  g->integrate(1e-5f);
+  g->surfaceParticles();
+  const auto t = g->stageTimesMs();
+  std::set<std::string> names;
+  for (const auto& kv : t) {
+    names.insert(kv.first);
+    EXPECT_GE(kv.second, 0.0);
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"keys+sort", "blocks", "density", "forces+integrate",
+                                          "surface"}));
+  const double per = double(g->memoryBytes()) / double(r.s.size());
+  std::printf("    GPU memory: %zu bytes = %.1f bytes/particle\n", g->memoryBytes(), per);
+  EXPECT_LE(per, 120.0);
+  g->resetStageTimes();
+  EXPECT_TRUE(g->stageTimesMs().empty());
+}
+
+}  // namespace
+}  // namespace sph
