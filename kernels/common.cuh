@@ -45,6 +45,13 @@ SPH_HD float norm2(Vec3 a) { return dot(a, a); }
 // and carry their volume-weighted "mass" psi_b instead of a fluid mass.
 enum ParticleKind : uint32_t { kFluid = 0, kBoundary = 1 };
 
+// Ghost copies of particles owned by another MPI rank (the halo) carry this bit in `kind`; they
+// take part in sums as neighbours only. kind & kKindMask is the base kind (fluid, boundary).
+constexpr uint32_t kGhostFlag = 1u << 4;
+constexpr uint32_t kKindMask = 0xFu;
+SPH_HD uint32_t baseKind(uint32_t kind) { return kind & kKindMask; }
+SPH_HD bool isGhost(uint32_t kind) { return (kind & kGhostFlag) != 0; }
+
 // Device status word bits (data-dependent failures found inside kernels).
 enum StatusBits : uint32_t {
   kStatusOk = 0,

@@ -1,6 +1,7 @@
 // The small POD of everything the per-particle kernels need; built once from the scene.
 #pragma once
 
+#include "collision.cuh"
 #include "common.cuh"
 #include "eos.cuh"
 #include "morton.cuh"
@@ -22,6 +23,7 @@ struct PhysicsParams {
   float density_min;
   KernelType kernel;
   GridParams grid;
+  CollisionParams walls;  // container and obstacle boxes
 };
 
 // Surface-particle thresholds (paper 4.1).

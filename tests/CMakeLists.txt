@@ -5,6 +5,7 @@ include(GoogleTest)
 add_executable(sph_unit_tests
   unit/test_morton.cpp
   unit/test_kernels.cpp
+  unit/test_collision.cpp
   unit/test_neighbours.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp)

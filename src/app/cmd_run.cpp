@@ -16,6 +16,7 @@
 #include "core/build_info.h"
 #include "core/config.h"
 #include "core/log.h"
+#include "core/mpi_check.h"
 #include "io/hdf5_writer.h"
 #include "solver/solver.h"
 
@@ -35,6 +36,8 @@ struct RunArgs {
   bool overwrite = false;
   bool quiet = false;
 };
+
+}  // namespace
 
 // Files a previous run of ours leaves in an output folder.
 bool isOurOutput(const fs::path& p) {
@@ -77,6 +80,8 @@ void writeText(const std::string& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+namespace {
+
 int doRun(const RunArgs& a) {
   if (a.quiet) setLogLevel(LogLevel::kQuiet);
   SceneConfig cfg;
@@ -88,6 +93,7 @@ int doRun(const RunArgs& a) {
   }
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
+  if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
   std::unique_ptr<Backend> backend;
   Scene scene;
   try {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "backend/backend.h"
+#include "core/scene_config.h"
 
 namespace sph::app {
 
@@ -12,5 +13,16 @@ namespace sph::app {
 // device is an error (ConfigError naming --backend).
 std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_particles,
                                        bool gpu_debug, bool stage_timing = false);
+
+// Output folder preparation and atomic text files (cmd_run.cpp), shared with the MPI driver.
+void prepareOutputDir(const std::string& dir, bool overwrite);
+void writeText(const std::string& path, const std::string& text);
+
+// `sph run` with more than one MPI rank (cmd_run_dist.cpp): the distributed CPU driver.
+struct DistributedRunOptions {
+  std::string scene_path, out, backend = "auto";
+  bool overwrite = false;
+};
+int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& opt);
 
 }  // namespace sph::app

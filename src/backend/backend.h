@@ -4,13 +4,19 @@
 //   computeDensity:  4 density and pressure (Tait) over the 27 neighbour blocks
 //   computeForces:   5 pressure + viscosity + gravity accelerations; max |v|, max |a|
 //   integrate(dt):   6 symplectic Euler (v += a dt, x += v dt), guards, new keys
-// After buildNeighbours the particles are held in key order; download() returns that order.
+// After buildNeighbours the particles are held in key order (ties by id); download() returns
+// that order.
+// Under MPI (src/solver/distributed.h) the store also holds ghost particles (kind has
+// kGhostFlag): neighbours only, never updated. computeDensity() is then run as its two passes,
+// computeFluidDensity() and computeWallPressure(), with a halo refresh of the ghosts' density
+// and pressure (readField/writeField) after each.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,6 +56,9 @@ struct BackendOptions {
   int device = 0;
 };
 
+// Per-particle scalar arrays a backend can read and write by sorted index (halo refresh).
+enum class ScalarField { kX, kY, kZ, kVx, kVy, kVz, kDensity, kPressure, kMass };
+
 class Backend {
  public:
   virtual ~Backend() = default;
@@ -63,6 +72,21 @@ class Backend {
   virtual void buildNeighbours() = 0;
   virtual void computeDensity() = 0;
   virtual StepStatus computeForces() = 0;
+  // The two passes of computeDensity(): fluid density + Tait pressure, then the wall pressure of
+  // boundary particles from their fluid neighbours. Backends without the split run both in the
+  // first and report supportsGhosts() == false (the distributed driver then refuses them).
+  virtual void computeFluidDensity() { computeDensity(); }
+  virtual void computeWallPressure() {}
+  // Ghost particles (kGhostFlag) are honoured and readField/writeField work.
+  virtual bool supportsGhosts() const { return false; }
+  // out[k] = field[idx[k]] / field[idx[k]] = in[k], indices in the current (sorted) order.
+  virtual void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) {
+    throw std::logic_error(name() + " backend: readField is not supported (no MPI halo)");
+  }
+  virtual void writeField(ScalarField f, const std::vector<uint32_t>& idx,
+                          const std::vector<float>& in) {
+    throw std::logic_error(name() + " backend: writeField is not supported (no MPI halo)");
+  }
   virtual StepStatus integrate(float dt) = 0;
 
   // Sorted indices of fluid particles on the free surface (paper 4.1).

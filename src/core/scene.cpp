@@ -179,6 +179,20 @@ Scene buildScene(const SceneConfig& cfg) {
   P.density_min = float(cfg.density_min_ratio * rho0);
   P.kernel = kernel;
   P.grid = makeGrid(cfg.domain.min, cfg.domain.max, 2.0 * h);
+  // Collision boxes: the container's inner faces and each obstacle's faces (the boundary
+  // particles sit half a spacing behind them).
+  auto v3 = [](const Vec3d& a, double d) {
+    return Vec3{float(a[0] + d), float(a[1] + d), float(a[2] + d)};
+  };
+  P.walls.count = 0;
+  if (cfg.has_container)
+    P.walls.box[P.walls.count++] = CollisionBox{v3(cfg.container.min, 0), v3(cfg.container.max, 0),
+                                                1, cfg.container_open_top ? 1 : 0};
+  if (cfg.obstacles.size() + P.walls.count > std::size_t(kMaxCollisionBoxes))
+    throw ConfigError(fmt::format("{}: at most {} obstacles are supported", cfg.name,
+                                  kMaxCollisionBoxes - P.walls.count));
+  for (const auto& o : cfg.obstacles)
+    P.walls.box[P.walls.count++] = CollisionBox{v3(o.box.min, 0), v3(o.box.max, 0), 0, 0};
   sc.surf.com_threshold = float(cfg.surface_com_threshold);
   sc.surf.min_neighbours = cfg.surface_min_neighbours;
   return sc;

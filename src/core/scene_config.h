@@ -69,6 +69,9 @@ struct SceneConfig {
 
   double density_max_ratio = 1.5;    // guards.density_max_ratio (1): rho <= ratio * rho0, (1, 100]
   double density_min_ratio = 0.0;    // guards.density_min_ratio (1): rho >= ratio * rho0, [0, 1)
+
+  double rebalance_threshold = 0.1;  // distribution.rebalance_threshold (1): MPI ranks re-split the
+                                     // key range when max/mean particles - 1 exceeds it, (0, 10]
 };
 
 }  // namespace sph

@@ -158,6 +158,7 @@ const std::vector<Section>& sections() {
       {"output", SectionKind::Table, 0, "HDF5/XDMF output"},
       {"surface", SectionKind::Table, 0, "free-surface detection"},
       {"guards", SectionKind::Table, 0, "run-time sanity guards"},
+      {"distribution", SectionKind::Table, 0, "MPI domain decomposition"},
       {"fluid", SectionKind::ArrayOfTables, 1, "boxes filled with fluid particles (one or more)"},
       {"obstacle", SectionKind::ArrayOfTables, 0, "solid boxes of boundary particles"},
   };
@@ -280,6 +281,10 @@ const std::vector<Key>& keys() {
        "abort when rho > ratio * rho0", setD<&C::density_max_ratio>, getD<&C::density_max_ratio>},
       {"guards", "density_min_ratio", T::Number, "1", false, nullptr, closedOpen(0, 1), kNone,
        "abort when rho < ratio * rho0", setD<&C::density_min_ratio>, getD<&C::density_min_ratio>},
+      // distribution
+      {"distribution", "rebalance_threshold", T::Number, "1", false, nullptr, openClosed(0, 10),
+       kNone, "re-split the Z-order key range over the MPI ranks when max/mean load - 1 exceeds this",
+       setD<&C::rebalance_threshold>, getD<&C::rebalance_threshold>},
       // [[fluid]]
       {"fluid", "min", T::Vec3, "m", true, nullptr, none, kNone, "lower corner of the fluid box",
        [](C& c, std::size_t i, const Value& v) { c.fluids.at(i).box.min = v.vec; },

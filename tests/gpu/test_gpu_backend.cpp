@@ -217,6 +217,30 @@ void expectDensityClose(Backend& c, Backend& g, const PhysicsParams& P) {
     worst = std::max(worst, std::abs(double(a.rho[i]) - b.rho[i]) / std::abs(double(a.rho[i])));
     worst_p = std::max(worst_p, std::abs(double(a.p[i]) - b.p[i]) / (std::abs(a.p[i]) + P.eos.B));
   }
+  int shown = 0;
+  std::size_t bad[2] = {0, 0};
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double rel = std::abs(double(a.rho[i]) - b.rho[i]) / std::abs(double(a.rho[i]));
+    if (rel <= 1e-5) continue;
+    ++bad[a.kind[i] == kFluid ? 0 : 1];
+    if (shown++ >= 6) continue;
+    double bf = 0;
+    int nbrs = 0;
+    for (std::size_t j = 0; j < a.size(); ++j) {
+      const float dx = a.x[i] - a.x[j], dy = a.y[i] - a.y[j], dz = a.z[i] - a.z[j];
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= P.support2) continue;
+      ++nbrs;
+      bf += P.kernel == KernelType::kWendlandC2 ? a.mass[j] * WendlandC2::make(P.h).W(r2)
+                                                : a.mass[j] * CubicSpline::make(P.h).W(r2);
+    }
+    std::printf("    mismatch: sorted %zu id %u kind cpu %u gpu %u x=(%.5f %.5f %.5f) rho cpu %.7g "
+                "gpu %.7g brute %.7g (%d within R) mass %.6g/%.6g\n",
+                i, a.id[i], a.kind[i], b.kind[i], a.x[i], a.y[i], a.z[i], a.rho[i], b.rho[i], bf,
+                nbrs, a.mass[i], b.mass[i]);
+  }
+  if (bad[0] + bad[1])
+    std::printf("    mismatches: %zu fluid, %zu boundary of %zu\n", bad[0], bad[1], a.size());
   EXPECT_LE(worst, 1e-5) << "max relative density difference";
   EXPECT_LE(worst_p, 1e-4) << "max pressure difference relative to |p| + B";
   std::printf("    density: max relative |drho| = %.3g, max |dp| / (|p| + B) = %.3g\n", worst,

@@ -85,6 +85,7 @@ void expectSameConfig(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_EQ(a.surface_min_neighbours, b.surface_min_neighbours);
   EXPECT_EQ(a.density_max_ratio, b.density_max_ratio);
   EXPECT_EQ(a.density_min_ratio, b.density_min_ratio);
+  EXPECT_EQ(a.rebalance_threshold, b.rebalance_threshold);
 }
 
 TEST(Config, MinimalSceneHasDocumentedDefaults) {
@@ -123,6 +124,7 @@ TEST(Config, MinimalSceneHasDocumentedDefaults) {
   EXPECT_EQ(c.surface_min_neighbours, 20);
   EXPECT_EQ(c.density_max_ratio, 1.5);
   EXPECT_EQ(c.density_min_ratio, 0.0);
+  EXPECT_EQ(c.rebalance_threshold, 0.1);
   EXPECT_EQ(parseScene(kMinimal, "").name, "scene");
 }
 

@@ -1,6 +1,8 @@
 // CPU reference backend (OpenMP). It walks the same block list as the GPU: for every piece of
 // at most N particles, the 27 neighbour blocks in the fixed order of neighbourRange, particles
 // of each block in sorted order; so its sums run in the same order as the CUDA kernels'.
+// Ghost particles (kGhostFlag, MPI halo) enter the sums as neighbours with their base kind and
+// are never updated themselves.
 #include <omp.h>
 
 #include <algorithm>
@@ -39,7 +41,7 @@ class CpuBackend final : public Backend {
   void buildNeighbours() override {
     Timer t(this, "keys+sort");
     computeKeys(m_tables, m_phys.grid, m_s, m_keys);
-    const auto order = sortOrder(m_keys);
+    const auto order = sortOrder(m_keys, m_s.id);
     m_s.permute(order);
     std::vector<uint32_t> sorted(order.size());
     for (std::size_t i = 0; i < order.size(); ++i) sorted[i] = m_keys[order[i]];
@@ -49,9 +51,30 @@ class CpuBackend final : public Backend {
   }
 
   void computeDensity() override {
+    computeFluidDensity();
+    computeWallPressure();
+  }
+  void computeFluidDensity() override {
     Timer t(this, "density");
     if (m_phys.kernel == KernelType::kWendlandC2) densityImpl(WendlandC2::make(m_phys.h));
     else densityImpl(CubicSpline::make(m_phys.h));
+  }
+  void computeWallPressure() override {
+    Timer t(this, "density");
+    if (m_phys.kernel == KernelType::kWendlandC2) wallPressureImpl(WendlandC2::make(m_phys.h));
+    else wallPressureImpl(CubicSpline::make(m_phys.h));
+  }
+
+  bool supportsGhosts() const override { return true; }
+  void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
+    const std::vector<float>& v = field(f);
+    out.resize(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) out[k] = v[idx[k]];
+  }
+  void writeField(ScalarField f, const std::vector<uint32_t>& idx,
+                  const std::vector<float>& in) override {
+    std::vector<float>& v = field(f);
+    for (std::size_t k = 0; k < idx.size(); ++k) v[idx[k]] = in[k];
   }
 
   StepStatus computeForces() override {
@@ -63,23 +86,18 @@ class CpuBackend final : public Backend {
   StepStatus integrate(float dt) override {
     Timer t(this, "forces+integrate");
     const std::size_t n = m_s.size();
-    const PhysicsParams& P = m_phys;
     uint32_t first_bad = std::numeric_limits<uint32_t>::max();
 #pragma omp parallel for schedule(static) reduction(min : first_bad)
     for (std::size_t i = 0; i < n; ++i) {
       if (m_s.kind[i] != kFluid) continue;
-      // Symplectic (semi-implicit) Euler: kick with the new acceleration, then drift.
-      m_s.vx[i] += dt * m_ax[i];
-      m_s.vy[i] += dt * m_ay[i];
-      m_s.vz[i] += dt * m_az[i];
-      m_s.x[i] += dt * m_s.vx[i];
-      m_s.y[i] += dt * m_s.vy[i];
-      m_s.z[i] += dt * m_s.vz[i];
+      Vec3 x{m_s.x[i], m_s.y[i], m_s.z[i]}, v{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
+      integrateParticle(m_phys.walls, dt, Vec3{m_ax[i], m_ay[i], m_az[i]}, x, v);
+      m_s.x[i] = x.x, m_s.y[i] = x.y, m_s.z[i] = x.z;
+      m_s.vx[i] = v.x, m_s.vy[i] = v.y, m_s.vz[i] = v.z;
       if (guardFlags(i) != 0) first_bad = std::min(first_bad, uint32_t(i));
     }
     StepStatus st;
     if (first_bad != std::numeric_limits<uint32_t>::max()) describe(first_bad, st);
-    (void)P;
     return st;
   }
 
@@ -88,8 +106,6 @@ class CpuBackend final : public Backend {
     std::vector<uint8_t> flag(m_s.size(), 0);
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
-    const auto k = CubicSpline::make(m_phys.h);  // kernel only for the support radius
-    (void)k;
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
       uint32_t rb[27], re[27];
@@ -102,7 +118,7 @@ class CpuBackend final : public Backend {
         int count = 0;
         for (int t = 0; t < 27; ++t)
           for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            if (m_s.kind[j] != kFluid) continue;
+            if (baseKind(m_s.kind[j]) != kFluid) continue;
             const Vec3 d = Vec3{m_s.x[j], m_s.y[j], m_s.z[j]} - xi;
             const float r2 = norm2(d);
             if (r2 >= m_phys.support2) continue;
@@ -180,6 +196,21 @@ class CpuBackend final : public Backend {
     ~Timer() { stop(); }
   };
 
+  std::vector<float>& field(ScalarField f) {
+    switch (f) {
+      case ScalarField::kX: return m_s.x;
+      case ScalarField::kY: return m_s.y;
+      case ScalarField::kZ: return m_s.z;
+      case ScalarField::kVx: return m_s.vx;
+      case ScalarField::kVy: return m_s.vy;
+      case ScalarField::kVz: return m_s.vz;
+      case ScalarField::kDensity: return m_s.rho;
+      case ScalarField::kPressure: return m_s.p;
+      case ScalarField::kMass: return m_s.mass;
+    }
+    return m_s.x;
+  }
+
   void ranges(int piece, uint32_t* rb, uint32_t* re) const {
     const auto& B = m_blocks;
     const uint32_t bk = B.block_keys[B.piece_block[piece]];
@@ -210,22 +241,28 @@ class CpuBackend final : public Backend {
         m_s.p[i] = m_phys.eos.pressure(rho);
       }
     }
-    // Second pass, boundary particles only: wall pressure from the fluid just computed.
+  }
+
+  // Second pass, owned boundary particles only: wall pressure from the fluid just computed.
+  template <class K>
+  void wallPressureImpl(const K& k) {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
       uint32_t rb[27], re[27];
       bool have = false;
       for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i)
-        have |= m_s.kind[i] != kFluid;
+        have |= m_s.kind[i] == kBoundary;
       if (!have) continue;
       ranges(pc, rb, re);
       for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
-        if (m_s.kind[i] == kFluid) continue;
+        if (m_s.kind[i] != kBoundary) continue;  // fluid, or a ghost
         const Vec3 xb{m_s.x[i], m_s.y[i], m_s.z[i]};
         WallSums acc;
         for (int t = 0; t < 27; ++t)
           for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            if (m_s.kind[j] != kFluid) continue;
+            if (baseKind(m_s.kind[j]) != kFluid) continue;
             const Vec3 r = xb - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
             const float r2 = norm2(r);
             if (r2 < m_phys.support2) wallPressureTerm(k, m_phys, acc, r, r2, m_s.p[j], m_s.rho[j]);
@@ -260,7 +297,7 @@ class CpuBackend final : public Backend {
         Vec3 a = m_phys.gravity;
         for (int t = 0; t < 27; ++t)
           for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            const bool bnd = m_s.kind[j] != kFluid;
+            const bool bnd = baseKind(m_s.kind[j]) != kFluid;
             const Vec3 xj{m_s.x[j], m_s.y[j], m_s.z[j]};
             const Vec3 vj = bnd ? Vec3{0, 0, 0} : Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]};
             const float inv_rho_j = 1.0f / m_s.rho[j];

@@ -31,6 +31,23 @@ std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys) {
   return idx;
 }
 
+std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys, const std::vector<uint32_t>& ids) {
+  // Stable key sort, then runs of equal keys (a few particles in one cell) ordered by id: the
+  // order is then a function of (key, id) alone, not of the previous order, so every MPI rank
+  // sorts its owned + ghost particles exactly as the whole set is sorted on one rank.
+  std::vector<uint32_t> idx = sortOrder(keys);
+  const std::size_t n = idx.size();
+  for (std::size_t a = 0; a < n;) {
+    std::size_t b = a + 1;
+    while (b < n && keys[idx[b]] == keys[idx[a]]) ++b;
+    if (b - a > 1)
+      std::sort(idx.begin() + a, idx.begin() + b,
+                [&](uint32_t u, uint32_t v) { return ids[u] < ids[v]; });
+    a = b;
+  }
+  return idx;
+}
+
 void buildBlockList(const std::vector<uint32_t>& keys, int shift, int max_per_piece,
                     BlockList& out) {
   out.keys = keys;

@@ -16,6 +16,9 @@ void computeKeys(const MortonTables& tables, const GridParams& grid, const Parti
 
 // Stable ascending order of the keys (what CUB's LSD radix sort of (key, index) gives).
 std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys);
+// Ascending (key, id) order: equal keys ordered by particle id (what the backends use, so the
+// order does not depend on the order before the sort; MPI ranks rely on it).
+std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys, const std::vector<uint32_t>& ids);
 
 // Block list from sorted keys: occupied blocks (ascending keys), their starts, and pieces.
 void buildBlockList(const std::vector<uint32_t>& sorted_keys, int block_shift, int max_per_piece,

@@ -1,0 +1,160 @@
+// sph run under mpirun with more than one rank: the distributed driver (solver/distributed.h).
+// Every rank loads the scene and builds it identically; rank 0 prepares the output folder and
+// writes every file (the ranks' particles are gathered to it), so the output is the same as a
+// one-rank run's. Any exception on one rank ends the whole job with that rank's message.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+
+#include "app/run_setup.h"
+#include "core/build_info.h"
+#include "core/config.h"
+#include "core/log.h"
+#include "core/mpi_check.h"
+#include "io/hdf5_writer.h"
+#include "solver/distributed.h"
+
+namespace sph::app {
+
+namespace {
+
+// Rank 0 runs f(); its ConfigError (if any) is shared so every rank returns the same way.
+bool onRootShared(MPI_Comm comm, const std::function<void()>& f) {
+  int rank = mpiRank(comm);
+  char msg[1024] = {0};
+  int ok = 1;
+  if (rank == 0) {
+    try {
+      f();
+    } catch (const ConfigError& e) {
+      ok = 0;
+      std::strncpy(msg, e.what(), sizeof msg - 1);
+    }
+  }
+  MPI_CHECK(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
+  if (!ok && rank == 0) logError(msg);
+  return ok != 0;
+}
+
+int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
+  MPI_Comm comm = MPI_COMM_WORLD;
+  const int rank = mpiRank(comm), size = mpiSize(comm);
+  if (rank != 0) setLogLevel(LogLevel::kQuiet);  // errors still print, with the rank
+  if (o.backend == "cuda") {
+    if (rank == 0)
+      logError("--backend cuda: distributed runs (mpirun -np > 1) support only the cpu backend "
+               "so far; use --backend cpu or auto");
+    return 2;
+  }
+  Scene scene;
+  try {
+    scene = buildScene(cfg);
+  } catch (const ConfigError& e) {
+    if (rank == 0) logError(e.what());
+    return 2;
+  }
+  const std::string resolved = resolvedSceneToml(cfg);
+  if (!onRootShared(comm, [&] {
+        prepareOutputDir(o.out, o.overwrite);
+        writeText(o.out + "/scene.toml", resolved);
+      }))
+    return 2;
+  BackendOptions bopt;
+  bopt.max_block_particles = cfg.max_block_particles;
+  auto backend = makeCpuBackend(bopt);
+  const std::string device = backend->name();
+
+  RunMetadata meta;
+  meta.version = SPH_VERSION;
+  meta.git_hash = SPH_GIT_HASH;
+  meta.scene_hash = hashText(resolved);
+  meta.scene_name = cfg.name;
+  meta.backend = fmt::format("{} x {} MPI ranks", device, size);
+  OutputFields fields;
+  auto has = [&](const char* f) {
+    return std::find(cfg.fields.begin(), cfg.fields.end(), f) != cfg.fields.end();
+  };
+  fields.velocity = has("velocity");
+  fields.density = has("density");
+  fields.pressure = has("pressure");
+  fields.id = has("id");
+  logInfo(fmt::format("scene '{}' ({}): {} fluid + {} boundary particles, spacing {} m, h = {:.4g} "
+                      "m, c0 = {:.4g} m/s, backend {} on {} MPI ranks; output to {}",
+                      cfg.name, o.scene_path, scene.n_fluid, scene.n_boundary, cfg.spacing,
+                      scene.phys.h, scene.phys.c0, device, size, o.out));
+
+  std::unique_ptr<OutputWriter> writer;
+  if (rank == 0) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
+  DistributedSimulation sim(comm, std::move(scene), std::move(backend));
+  sim.initialise();
+  const std::string map = rankMap(comm, device, sim.owned().size(), sim.owned().countKind(kFluid));
+  if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
+  auto writeStep = [&](bool boundary) {
+    ParticleStore all = sim.gather(0);
+    std::string f;
+    if (rank == 0) {
+      if (boundary && all.countKind(kBoundary) > 0) writer->writeBoundary(all);
+      f = writer->writeStep(sim.stepCount(), sim.time(), all);
+    }
+    return f;
+  };
+  writeStep(true);
+  const double interval = cfg.output_interval;
+  double next_out = interval;
+  int outputs = 1;
+  ProgressLine progress(cfg.end_time);
+  const std::size_t n = sim.globalCount();
+  const auto t0 = std::chrono::steady_clock::now();
+  const CommStats halo0 = sim.haloStats(), comm0 = sim.commStats();
+  try {
+    while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
+      sim.step();
+      if (interval > 0 && sim.time() >= next_out - 1e-12) {
+        writeStep(false);
+        ++outputs;
+        while (next_out <= sim.time() + 1e-12) next_out += interval;
+      }
+      progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
+    }
+  } catch (const SimulationError& e) {
+    // Every rank throws it (the guards are all-reduced): write the state, then report.
+    const std::string f = writeStep(false);
+    if (rank == 0) logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
+    return 3;
+  }
+  if (interval > 0 && next_out - interval < sim.time() - 1e-12) writeStep(false), ++outputs;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+  // Communication per step: halo (build, ghost import, refreshes) and the rest (migration,
+  // balance, reductions); time as the slowest rank's, bytes summed over the ranks.
+  const double steps = double(std::max<long long>(sim.stepCount(), 1));
+  double loc[2] = {sim.haloStats().seconds - halo0.seconds, sim.commStats().seconds - comm0.seconds};
+  double mx[2] = {0, 0};
+  unsigned long long lb[2] = {sim.haloStats().bytes_sent - halo0.bytes_sent,
+                              sim.commStats().bytes_sent - comm0.bytes_sent};
+  unsigned long long sb[2] = {0, 0};
+  unsigned long long ghosts = sim.numGhosts(), gsum = 0;
+  MPI_CHECK(MPI_Allreduce(loc, mx, 2, MPI_DOUBLE, MPI_MAX, comm));
+  MPI_CHECK(MPI_Allreduce(lb, sb, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
+  MPI_CHECK(MPI_Allreduce(&ghosts, &gsum, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
+  logInfo(fmt::format("communication per step: halo {:.0f} bytes, {:.3f} ms; migration + "
+                      "reductions {:.0f} bytes, {:.3f} ms (slowest rank); {} ghosts in all; "
+                      "{} rebalances",
+                      double(sb[0]) / steps, 1e3 * mx[0] / steps, double(sb[1]) / steps,
+                      1e3 * mx[1] / steps, gsum, sim.decomposition().rebalances()));
+  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
+                      "particle-steps/s) on {} ranks; {} output steps in {}/series.xdmf",
+                      sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
+                      double(n) * sim.stepCount() / std::max(wall, 1e-9), size, outputs, o.out));
+  return 0;
+}
+
+}  // namespace
+
+int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& o) {
+  return runOrAbort(MPI_COMM_WORLD, [&] { return runDistributedImpl(cfg, o); });
+}
+
+}  // namespace sph::app
