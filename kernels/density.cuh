@@ -1,5 +1,6 @@
-// Launcher of stage 4 (paper 3.3, Figure 4): density and Tait pressure per particle, one CUDA
-// block of N threads per piece of B', neighbours staged through shared memory.
+// Launchers of stage 4 (paper 3.3, Figure 4): density and Tait pressure of the fluid, then the
+// wall pressure of the boundary particles (Adami et al. 2012), one CUDA block of N threads per
+// piece of B', neighbours staged through shared memory.
 #pragma once
 
 #include <cuda_runtime.h>
@@ -12,9 +13,16 @@
 
 namespace sph {
 
-// rhop[i] = (rho_i, p_i) for fluid particles; (rho0, 0) for boundary particles.
+// Pass 1: rhop[i] = (rho_i, p_i) for fluid particles (kind == kFluid); others untouched.
 // threads = N (the piece size bound); num_pieces CUDA blocks.
-void launchDensity(const DeviceParticles& d, const DeviceNeighbours& nb, uint32_t num_pieces,
-                   int threads, const PhysicsParams& phys, cudaStream_t stream);
+void launchFluidDensity(const DeviceParticles& d, const DeviceNeighbours& nb,
+                        uint32_t num_pieces, int threads, const PhysicsParams& phys,
+                        cudaStream_t stream);
+
+// Pass 2 (after pass 1): rhop[b] = (eos.density(p_b), p_b) for boundary particles
+// (kind == kBoundary), p_b = wallPressure over their fluid neighbours.
+void launchWallPressure(const DeviceParticles& d, const DeviceNeighbours& nb,
+                        uint32_t num_pieces, int threads, const PhysicsParams& phys,
+                        cudaStream_t stream);
 
 }  // namespace sph

@@ -62,12 +62,12 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
           const float4 pj = s_pos[s];
           const float4 vj = s_vel[s];
           const float2 q = s_rp[s];
-          // Boundary neighbours mirror i's pressure and density and are at rest
-          // (Akinci et al. 2012, eq. 10).
-          const bool bnd = kindOf(vj) != kFluid;
+          // Boundary neighbours enter with their wall pressure and density (Adami et al. 2012,
+          // from launchWallPressure) and zero velocity.
+          const bool bnd = baseKind(kindOf(vj)) != kFluid;
           const Vec3 v_j = bnd ? Vec3{0.0f, 0.0f, 0.0f} : Vec3{vj.x, vj.y, vj.z};
-          const float inv_rho_j = bnd ? self.inv_rho : q.x;
-          const float p_j = bnd ? self.p : q.y;
+          const float inv_rho_j = q.x;
+          const float p_j = q.y;
           a += pairAcceleration(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w, inv_rho_j, p_j);
         }
       });
@@ -90,25 +90,21 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
 
 __device__ __forceinline__ bool finite(float v) { return isfinite(v); }
 
-// Symplectic Euler exactly as the CPU backend (no FMA contraction: the same roundings).
+// Symplectic Euler and wall collisions (integrateParticle, shared with the CPU backend), then
+// the guards.
 __global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ vel,
                                 const float4* __restrict__ acc, const float2* __restrict__ rhop,
                                 uint32_t n, float dt, PhysicsParams P,
                                 DeviceScalars* __restrict__ scalars) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= n) return;
-  float4 v = vel[i];
-  if (__float_as_uint(v.w) != kFluid) return;
-  float4 x = pos[i];
-  const float4 a = acc[i];
-  v.x = __fadd_rn(v.x, __fmul_rn(dt, a.x));
-  v.y = __fadd_rn(v.y, __fmul_rn(dt, a.y));
-  v.z = __fadd_rn(v.z, __fmul_rn(dt, a.z));
-  x.x = __fadd_rn(x.x, __fmul_rn(dt, v.x));
-  x.y = __fadd_rn(x.y, __fmul_rn(dt, v.y));
-  x.z = __fadd_rn(x.z, __fmul_rn(dt, v.z));
-  vel[i] = v;
-  pos[i] = x;
+  const float4 v4 = vel[i];
+  if (kindOf(v4) != kFluid) return;
+  const float4 x4 = pos[i], a4 = acc[i];
+  Vec3 x{x4.x, x4.y, x4.z}, v{v4.x, v4.y, v4.z};
+  integrateParticle(P.walls, dt, Vec3{a4.x, a4.y, a4.z}, x, v);
+  vel[i] = make_float4(v.x, v.y, v.z, v4.w);
+  pos[i] = make_float4(x.x, x.y, x.z, x4.w);
   const float rho = rhop[i].x;
   uint32_t f = 0;
   if (!finite(x.x) || !finite(x.y) || !finite(x.z) || !finite(v.x) || !finite(v.y) ||

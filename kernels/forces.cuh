@@ -32,8 +32,9 @@ void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours&
                   uint32_t num_pieces, int threads, const PhysicsParams& phys,
                   DeviceScalars* scalars, cudaStream_t stream);
 
-// v += dt a; x += dt v for fluid particles, then the guards (NaN/inf, escaped, density band):
-// scalars->status |= flags, scalars->first_bad = min(index) (reset them before).
+// v += dt a; x += dt v and wall collisions for fluid particles (integrateParticle), then the
+// guards (NaN/inf, escaped, density band): scalars->status |= flags, scalars->first_bad =
+// min(index) (reset them before).
 void launchIntegrate(const DeviceParticles& d, const float4* acc, uint32_t n, float dt,
                      const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream);
 

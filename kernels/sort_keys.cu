@@ -31,6 +31,25 @@ __global__ void gatherKernel(DeviceParticles in, DeviceParticles out,
   out.id[i] = in.id[j];
 }
 
+__global__ void sortRunsByIdKernel(const uint32_t* __restrict__ keys, uint32_t* __restrict__ perm,
+                                   const uint32_t* __restrict__ ids, uint32_t n) {
+  const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i + 1 >= n) return;
+  const uint32_t k = keys[i];
+  if ((i > 0 && keys[i - 1] == k) || keys[i + 1] != k) return;  // not the head of a run of >= 2
+  uint32_t e = i + 2;
+  while (e < n && keys[e] == k) ++e;
+  for (uint32_t a = i + 1; a < e; ++a) {
+    const uint32_t p = perm[a], id = ids[p];
+    uint32_t b = a;
+    while (b > i && ids[perm[b - 1]] > id) {
+      perm[b] = perm[b - 1];
+      --b;
+    }
+    perm[b] = p;
+  }
+}
+
 constexpr int kThreads = 256;
 uint32_t gridFor(uint32_t n) { return (n + kThreads - 1) / kThreads; }
 
@@ -71,6 +90,13 @@ void launchSortPairs(void* temp, std::size_t temp_bytes, uint32_t* keys[2], int*
   // DoubleBuffer flips its selector per pass; map it back onto our two buffers.
   *key_sel = (k.Current() == keys[0]) ? 0 : 1;
   *val_sel = (v.Current() == vals[0]) ? 0 : 1;
+}
+
+void launchSortRunsById(const uint32_t* sorted_keys, uint32_t* perm, const uint32_t* ids,
+                        uint32_t n, cudaStream_t stream) {
+  if (n < 2) return;
+  sortRunsByIdKernel<<<gridFor(n), kThreads, 0, stream>>>(sorted_keys, perm, ids, n);
+  CUDA_CHECK_LAUNCH();
 }
 
 void launchGather(const DeviceParticles& in, const DeviceParticles& out, const uint32_t* perm,

@@ -42,6 +42,12 @@ void launchSortPairs(void* temp, std::size_t temp_bytes, uint32_t* keys[2], int*
                      uint32_t* vals[2], int* val_sel, uint32_t n, int end_bit,
                      cudaStream_t stream);
 
+// Orders each run of equal sorted keys by particle id (ids[perm[.]]), so that the order is a
+// function of (key, id) alone, as in the CPU backend's sortOrder(keys, ids). Runs are a few
+// particles (one grid cell); each run is insertion-sorted by the thread at its head.
+void launchSortRunsById(const uint32_t* sorted_keys, uint32_t* perm, const uint32_t* ids,
+                        uint32_t n, cudaStream_t stream);
+
 // out.f[i] = in.f[perm[i]] for every array.
 void launchGather(const DeviceParticles& in, const DeviceParticles& out, const uint32_t* perm,
                   uint32_t n, cudaStream_t stream);

@@ -42,7 +42,7 @@ __global__ void surfaceKernel(const float4* __restrict__ pos, const float4* __re
       r,
       [&](int slot, uint32_t j) {
         s_pos[slot] = pos[j];
-        s_idx[slot] = j | (kindOf(vel[j]) == kFluid ? 0u : kNotFluidBit);
+        s_idx[slot] = j | (baseKind(kindOf(vel[j])) == kFluid ? 0u : kNotFluidBit);
       },
       [&](int m) {
         if (!fluid) return;

@@ -37,3 +37,27 @@ add_test(NAME cli.dam_break_xdmf
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/dam_break_xdmf.sh)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf PROPERTIES LABELS cli)
+
+# MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
+# rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores
+# need oversubscription; set here so that a plain `ctest` works too.
+set(SPH_MPI_TEST_ENV OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+    OMPI_MCA_rmaps_base_oversubscribe=1)
+add_executable(sph_mpi_tests mpi/mpi_main.cpp mpi/test_dist.cpp)
+target_link_libraries(sph_mpi_tests PRIVATE sph_solver GTest::gtest sph_warnings)
+target_compile_definitions(sph_mpi_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_executable(sph_mpi_abort_helper mpi/abort_helper.cpp)
+target_link_libraries(sph_mpi_abort_helper PRIVATE sph_solver sph_warnings)
+foreach(np 1 2 3 4)
+  add_test(NAME mpi.dist_np${np}
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS}
+            $<TARGET_FILE:sph_mpi_tests> ${MPIEXEC_POSTFLAGS})
+  set_tests_properties(mpi.dist_np${np} PROPERTIES PROCESSORS ${np} LABELS mpi TIMEOUT 300
+    ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+endforeach()
+# One rank throws while the other waits in a collective: the job must end non-zero, quickly,
+# with that rank's message (timeout 60 turns a hang into exit code 124).
+add_test(NAME mpi.failing_rank_aborts
+  COMMAND bash -c "out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph_mpi_abort_helper> ${MPIEXEC_POSTFLAGS} 2>&1); rc=$?; echo \"$out\"; test $rc -ne 0 -a $rc -ne 124 && echo \"$out\" | grep -q 'rank 1 of 2: deliberate failure'")
+set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")

@@ -36,8 +36,8 @@ inline int mpiSize(MPI_Comm comm = MPI_COMM_WORLD) {
 
 }  // namespace sph
 
-// Errors are returned (not fatal) only where the communicator uses MPI_ERRORS_RETURN; the
-// distributed driver sets that on its communicator so that the message carries the rank.
+// Errors come back (rather than abort inside MPI) only on communicators with MPI_ERRORS_RETURN;
+// DistributedSimulation sets that on its private duplicate so that the message carries the rank.
 #define MPI_CHECK(call)                                              \
   do {                                                               \
     const int sph_mpi_rc_ = (call);                                  \

@@ -184,15 +184,20 @@ Scene buildScene(const SceneConfig& cfg) {
   auto v3 = [](const Vec3d& a, double d) {
     return Vec3{float(a[0] + d), float(a[1] + d), float(a[2] + d)};
   };
+  // Collision surfaces sit where the fluid lattice starts, one spacing from the first wall
+  // layer: a particle put back there has about the rest density (on the face itself it would be
+  // half a spacing from the wall particles, and the stiff equation of state would shoot it off).
+  const double margin = 0.5 * dx;
   P.walls.count = 0;
   if (cfg.has_container)
-    P.walls.box[P.walls.count++] = CollisionBox{v3(cfg.container.min, 0), v3(cfg.container.max, 0),
-                                                1, cfg.container_open_top ? 1 : 0};
+    P.walls.box[P.walls.count++] = CollisionBox{v3(cfg.container.min, margin),
+                                                v3(cfg.container.max, -margin), 1,
+                                                cfg.container_open_top ? 1 : 0};
   if (cfg.obstacles.size() + P.walls.count > std::size_t(kMaxCollisionBoxes))
     throw ConfigError(fmt::format("{}: at most {} obstacles are supported", cfg.name,
                                   kMaxCollisionBoxes - P.walls.count));
   for (const auto& o : cfg.obstacles)
-    P.walls.box[P.walls.count++] = CollisionBox{v3(o.box.min, 0), v3(o.box.max, 0), 0, 0};
+    P.walls.box[P.walls.count++] = CollisionBox{v3(o.box.min, -margin), v3(o.box.max, margin), 0, 0};
   sc.surf.com_threshold = float(cfg.surface_com_threshold);
   sc.surf.min_neighbours = cfg.surface_min_neighbours;
   return sc;

@@ -13,14 +13,31 @@
 
 namespace sph {
 
+namespace {
+// A private communicator (no tag clashes with the caller) whose errors come back to MPI_CHECK,
+// which throws with the rank in the message.
+MPI_Comm dupWithReturnedErrors(MPI_Comm comm) {
+  MPI_Comm c = MPI_COMM_NULL;
+  MPI_CHECK(MPI_Comm_dup(comm, &c));
+  MPI_CHECK(MPI_Comm_set_errhandler(c, MPI_ERRORS_RETURN));
+  return c;
+}
+}  // namespace
+
+DistributedSimulation::~DistributedSimulation() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized && m_comm != MPI_COMM_NULL) MPI_Comm_free(&m_comm);
+}
+
 DistributedSimulation::DistributedSimulation(MPI_Comm comm, Scene scene,
                                              std::unique_ptr<Backend> backend)
-    : m_comm(comm),
+    : m_comm(dupWithReturnedErrors(comm)),
       m_scene(std::move(scene)),
       m_backend(std::move(backend)),
-      m_decomp(comm, &m_comm_stats) {
-  MPI_CHECK(MPI_Comm_rank(comm, &m_rank));
-  MPI_CHECK(MPI_Comm_size(comm, &m_size));
+      m_decomp(m_comm, &m_comm_stats) {
+  MPI_CHECK(MPI_Comm_rank(m_comm, &m_rank));
+  MPI_CHECK(MPI_Comm_size(m_comm, &m_size));
   if (!m_backend->supportsGhosts())
     throw std::runtime_error(fmt::format(
         "rank {}: the {} backend has no ghost-particle support; distributed runs need the cpu "
@@ -160,6 +177,12 @@ void DistributedSimulation::downloadOwned() {
     if (!isGhost(local.kind[i])) keep.push_back(uint32_t(i));
   local.permute(keep);
   m_owned = std::move(local);
+}
+
+void DistributedSimulation::prepareStep() {
+  if (!m_initialised) initialise();
+  if (!m_forces_ready) prepare();
+  m_forces_ready = true;
 }
 
 void DistributedSimulation::step() {

@@ -36,13 +36,20 @@ class DistributedSimulation {
  public:
   // `scene` must be the same on every rank (built deterministically from the same config);
   // each rank keeps its share of it.
+  // The simulation communicates on a duplicate of `comm` (errors returned to MPI_CHECK).
   DistributedSimulation(MPI_Comm comm, Scene scene, std::unique_ptr<Backend> backend);
+  ~DistributedSimulation();
+  DistributedSimulation(const DistributedSimulation&) = delete;
+  DistributedSimulation& operator=(const DistributedSimulation&) = delete;
 
   // Boundary masses (whole scene, identically on every rank), initial split and balance,
   // then the first neighbour/density/force passes. Collective.
   void initialise();
   // One full step. Collective. Throws SimulationError on every rank when a guard trips on any.
   void step();
+  // Steps 1-7 of the next step now (step() then goes straight to the time step): owned() and
+  // ghosts() are then the state the halo was built from. Collective; for tests.
+  void prepareStep();
 
   double time() const { return m_time; }
   long long stepCount() const { return m_step; }

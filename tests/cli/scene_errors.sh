@@ -32,7 +32,7 @@ expect_error out_of_range "time.cfl" "$base" --set time.cfl=50
 expect_error bad_enum "cubic_spline" "$base" --set sph.kernel=gaussian
 printf '[domain\nmin = [0,0,0]\n' >"$tmp/broken.toml"
 expect_error malformed "broken.toml" "$tmp/broken.toml"
-sed 's/^max = \[0.4, 0.6, 0.8\]/max = [0.4, 0.6, 3.0]/' "$base" >"$tmp/outside.toml"
+sed 's/^max = \[0.4, 0.6, 0.8\]/max = [0.4, 0.6, 5.0]/' "$base" >"$tmp/outside.toml"
 expect_error fluid_outside "fluid" "$tmp/outside.toml"
 
 # An existing, non-empty output folder is never overwritten without --overwrite.

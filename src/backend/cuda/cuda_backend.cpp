@@ -10,7 +10,9 @@
 //   block_keys  -> the alternate key buffer        block_start -> value buffer 0
 //   block counts (scratch) -> value buffer 1       pieces B'   -> the alternate pos buffer
 //   accelerations -> the alternate vel buffer      surface flags/output -> alternate rhop
-// so after buildNeighbours nothing else is allocated per step.
+// so after buildNeighbours nothing else is allocated per step. Density runs as the CPU's two
+// passes: fluid density + Tait pressure, then the wall pressure of boundary particles.
+// Ghost particles (MPI halo) are not supported (supportsGhosts() == false).
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -155,6 +157,9 @@ class CudaBackend final : public Backend {
       launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n, m_end_bit,
                       m_stream);
       debugSync();
+      // Equal keys (one grid cell) in id order: the order depends on (key, id) only.
+      launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], n, m_stream);
+      debugSync();
       launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
       debugSync();
       m_cur = 1 - m_cur;
@@ -182,9 +187,20 @@ class CudaBackend final : public Backend {
   }
 
   void computeDensity() override {
+    computeFluidDensity();
+    computeWallPressure();
+  }
+  void computeFluidDensity() override {
     beginStage("density");
-    launchDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
-                  m_stream);
+    launchFluidDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                       m_stream);
+    debugSync();
+    endStage();
+  }
+  void computeWallPressure() override {
+    beginStage("density");
+    launchWallPressure(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                       m_stream);
     debugSync();
     endStage();
   }
