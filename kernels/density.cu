@@ -12,13 +12,16 @@ namespace {
 template <class Kernel>
 __global__ void fluidDensityKernel(const float4* __restrict__ pos,
                                    const float4* __restrict__ vel, float2* __restrict__ rhop,
-                                   DeviceNeighbours nb, PhysicsParams P, Kernel k) {
+                                   DeviceNeighbours nb, PhysicsParams P, Kernel k, int tpp) {
   extern __shared__ float4 s_pos[];  // (x, y, z, m) of the staged particles
   __shared__ StagedRanges r;
   const uint32_t piece = blockIdx.x;
   const uint32_t count = nb.piece_count[piece];
-  const uint32_t i = nb.piece_start[piece] + threadIdx.x;
-  const bool active = threadIdx.x < count;
+  // tpp threads per particle: lane `sub` sums staged slots sub, sub + tpp, ...
+  const uint32_t slot_i = threadIdx.x / tpp;
+  const int sub = int(threadIdx.x % tpp);
+  const uint32_t i = nb.piece_start[piece] + slot_i;
+  const bool active = slot_i < count;
   const bool fluid = active && kindOf(vel[i]) == kFluid;
   if (!__syncthreads_or(fluid)) return;  // walls only: their pass is launchWallPressure
   loadStagedRanges(nb, piece, r);
@@ -30,19 +33,20 @@ __global__ void fluidDensityKernel(const float4* __restrict__ pos,
       r, [&](int slot, uint32_t j) { s_pos[slot] = pos[j]; },
       [&](int m) {
         if (!fluid) return;
-        for (int s = 0; s < m; ++s) {
+        for (int s = sub; s < m; s += tpp) {
           const float4 pj = s_pos[s];
           const float r2 = distance2Rn(xi.x, xi.y, xi.z, pj.x, pj.y, pj.z);
           if (r2 < support2) rho += densityTerm(k, pj.w, r2);
         }
       });
-  if (fluid) rhop[i] = make_float2(rho, P.eos.pressure(rho));
+  rho = groupSum(rho, tpp);
+  if (fluid && sub == 0) rhop[i] = make_float2(rho, P.eos.pressure(rho));
 }
 
 template <class Kernel>
 __global__ void wallPressureKernel(const float4* __restrict__ pos,
                                    const float4* __restrict__ vel, float2* __restrict__ rhop,
-                                   DeviceNeighbours nb, PhysicsParams P, Kernel k) {
+                                   DeviceNeighbours nb, PhysicsParams P, Kernel k, int tpp) {
   // Staged: (x, y, z, m), (rho, p) and whether the particle is fluid.
   extern __shared__ float4 smem[];
   float4* s_pos = smem;
@@ -51,8 +55,10 @@ __global__ void wallPressureKernel(const float4* __restrict__ pos,
   __shared__ StagedRanges r;
   const uint32_t piece = blockIdx.x;
   const uint32_t count = nb.piece_count[piece];
-  const uint32_t i = nb.piece_start[piece] + threadIdx.x;
-  const bool active = threadIdx.x < count;
+  const uint32_t slot_i = threadIdx.x / tpp;
+  const int sub = int(threadIdx.x % tpp);
+  const uint32_t i = nb.piece_start[piece] + slot_i;
+  const bool active = slot_i < count;
   const bool wall = active && kindOf(vel[i]) == kBoundary;
   if (!__syncthreads_or(wall)) return;
   loadStagedRanges(nb, piece, r);
@@ -69,7 +75,7 @@ __global__ void wallPressureKernel(const float4* __restrict__ pos,
       },
       [&](int m) {
         if (!wall) return;
-        for (int s = 0; s < m; ++s) {
+        for (int s = sub; s < m; s += tpp) {
           if (!s_fluid[s]) continue;
           const float4 pj = s_pos[s];
           const Vec3 rv{__fsub_rn(xb.x, pj.x), __fsub_rn(xb.y, pj.y), __fsub_rn(xb.z, pj.z)};
@@ -77,7 +83,10 @@ __global__ void wallPressureKernel(const float4* __restrict__ pos,
           if (r2 < P.support2) wallPressureTerm(k, P, acc, rv, r2, s_q[s].y, s_q[s].x);
         }
       });
-  if (wall) {
+  acc.pw = groupSum(acc.pw, tpp);
+  acc.rg = groupSum(acc.rg, tpp);
+  acc.w = groupSum(acc.w, tpp);
+  if (wall && sub == 0) {
     const float p = wallPressure(P, acc);
     rhop[i] = make_float2(P.eos.density(p), p);
   }
@@ -86,42 +95,44 @@ __global__ void wallPressureKernel(const float4* __restrict__ pos,
 template <class Kernel>
 void launchPasses(bool wall_pass, const DeviceParticles& d, const DeviceNeighbours& nb,
                   uint32_t num_pieces, int threads, const PhysicsParams& phys, Kernel k,
-                  cudaStream_t stream) {
+                  cudaStream_t stream, int tpp) {
   if (!wall_pass) {
     const std::size_t smem = std::size_t(threads) * sizeof(float4);
     fluidDensityKernel<Kernel>
-        <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k);
+        <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k, tpp);
   } else {
     const std::size_t smem =
         std::size_t(threads) * (sizeof(float4) + sizeof(float2) + sizeof(uint32_t));
     wallPressureKernel<Kernel>
-        <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k);
+        <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k, tpp);
   }
   CUDA_CHECK_LAUNCH();
 }
 
 void launchPass(bool wall_pass, const DeviceParticles& d, const DeviceNeighbours& nb,
                 uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                cudaStream_t stream) {
+                cudaStream_t stream, int tpp) {
   if (num_pieces == 0) return;
   if (phys.kernel == KernelType::kWendlandC2)
-    launchPasses(wall_pass, d, nb, num_pieces, threads, phys, WendlandC2::make(phys.h), stream);
+    launchPasses(wall_pass, d, nb, num_pieces, threads, phys, WendlandC2::make(phys.h), stream,
+                 tpp);
   else
-    launchPasses(wall_pass, d, nb, num_pieces, threads, phys, CubicSpline::make(phys.h), stream);
+    launchPasses(wall_pass, d, nb, num_pieces, threads, phys, CubicSpline::make(phys.h), stream,
+                 tpp);
 }
 
 }  // namespace
 
 void launchFluidDensity(const DeviceParticles& d, const DeviceNeighbours& nb,
                         uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                        cudaStream_t stream) {
-  launchPass(false, d, nb, num_pieces, threads, phys, stream);
+                        cudaStream_t stream, int tpp) {
+  launchPass(false, d, nb, num_pieces, threads, phys, stream, tpp);
 }
 
 void launchWallPressure(const DeviceParticles& d, const DeviceNeighbours& nb,
                         uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                        cudaStream_t stream) {
-  launchPass(true, d, nb, num_pieces, threads, phys, stream);
+                        cudaStream_t stream, int tpp) {
+  launchPass(true, d, nb, num_pieces, threads, phys, stream, tpp);
 }
 
 }  // namespace sph

@@ -14,15 +14,16 @@
 namespace sph {
 
 // Pass 1: rhop[i] = (rho_i, p_i) for fluid particles (kind == kFluid); others untouched.
-// threads = N (the piece size bound); num_pieces CUDA blocks.
+// threads = N * tpp (N the piece size bound, tpp threads per particle, a power of two <= 32);
+// num_pieces CUDA blocks.
 void launchFluidDensity(const DeviceParticles& d, const DeviceNeighbours& nb,
                         uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                        cudaStream_t stream);
+                        cudaStream_t stream, int tpp = 1);
 
 // Pass 2 (after pass 1): rhop[b] = (eos.density(p_b), p_b) for boundary particles
 // (kind == kBoundary), p_b = wallPressure over their fluid neighbours.
 void launchWallPressure(const DeviceParticles& d, const DeviceNeighbours& nb,
                         uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                        cudaStream_t stream);
+                        cudaStream_t stream, int tpp = 1);
 
 }  // namespace sph

@@ -12,7 +12,7 @@ template <class Kernel>
 __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __restrict__ vel,
                              const float2* __restrict__ rhop, float4* __restrict__ acc,
                              DeviceNeighbours nb, PhysicsParams P, Kernel k,
-                             DeviceScalars* __restrict__ scalars) {
+                             DeviceScalars* __restrict__ scalars, int tpp) {
   // Staged per neighbour, computed once per staged particle: (x, y, z, m), (v, kind),
   // (1/rho, p).
   extern __shared__ float4 smem[];
@@ -23,13 +23,15 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
   __shared__ uint32_t s_vmax2, s_amax2;
   const uint32_t piece = blockIdx.x;
   const uint32_t count = nb.piece_count[piece];
-  const uint32_t i = nb.piece_start[piece] + threadIdx.x;
-  const bool active = threadIdx.x < count;
+  const uint32_t slot_i = threadIdx.x / tpp;  // tpp threads per particle
+  const int sub = int(threadIdx.x % tpp);
+  const uint32_t i = nb.piece_start[piece] + slot_i;
+  const bool active = slot_i < count;
   float4 vi4 = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
   if (active) vi4 = vel[i];
   const bool fluid = active && kindOf(vi4) == kFluid;
   if (!__syncthreads_or(fluid)) {  // walls only: no acceleration
-    if (active) acc[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (active && sub == 0) acc[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     return;
   }
   if (threadIdx.x == 0) s_vmax2 = s_amax2 = 0u;
@@ -47,7 +49,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
   } else {
     self = ForceSelf{Vec3{0, 0, 0}, Vec3{0, 0, 0}, 1.0f, 1.0f, 0.0f};
   }
-  Vec3 a = P.gravity;
+  Vec3 a{0.0f, 0.0f, 0.0f};
   forEachStaged(
       r,
       [&](int slot, uint32_t j) {
@@ -58,7 +60,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
       },
       [&](int m) {
         if (!fluid) return;
-        for (int s = 0; s < m; ++s) {
+        for (int s = sub; s < m; s += tpp) {
           const float4 pj = s_pos[s];
           const float4 vj = s_vel[s];
           const float2 q = s_rp[s];
@@ -71,7 +73,8 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
           a += pairAcceleration(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w, inv_rho_j, p_j);
         }
       });
-  if (active) {
+  a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
+  if (active && sub == 0) {
     acc[i] = fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     if (fluid) {
       // Block maxima in shared memory, then one global atomic per block (deterministic: max).
@@ -125,10 +128,10 @@ __global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ v
 template <class Kernel>
 void launchForcesT(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
                    uint32_t num_pieces, int threads, const PhysicsParams& phys, Kernel k,
-                   DeviceScalars* scalars, cudaStream_t stream) {
+                   DeviceScalars* scalars, cudaStream_t stream, int tpp) {
   const std::size_t smem = std::size_t(threads) * (2 * sizeof(float4) + sizeof(float2));
   forcesKernel<Kernel><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc, nb, phys,
-                                                               k, scalars);
+                                                               k, scalars, tpp);
   CUDA_CHECK_LAUNCH();
 }
 
@@ -136,14 +139,14 @@ void launchForcesT(const DeviceParticles& d, float4* acc, const DeviceNeighbours
 
 void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
                   uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                  DeviceScalars* scalars, cudaStream_t stream) {
+                  DeviceScalars* scalars, cudaStream_t stream, int tpp) {
   if (num_pieces == 0) return;
   if (phys.kernel == KernelType::kWendlandC2)
     launchForcesT(d, acc, nb, num_pieces, threads, phys, WendlandC2::make(phys.h), scalars,
-                  stream);
+                  stream, tpp);
   else
     launchForcesT(d, acc, nb, num_pieces, threads, phys, CubicSpline::make(phys.h), scalars,
-                  stream);
+                  stream, tpp);
 }
 
 void launchIntegrate(const DeviceParticles& d, const float4* acc, uint32_t n, float dt,

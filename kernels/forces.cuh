@@ -30,7 +30,7 @@ struct DeviceScalars {
 // scalars->vmax2 / amax2 (reset them before).
 void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
                   uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                  DeviceScalars* scalars, cudaStream_t stream);
+                  DeviceScalars* scalars, cudaStream_t stream, int tpp = 1);
 
 // v += dt a; x += dt v and wall collisions for fluid particles (integrateParticle), then the
 // guards (NaN/inf, escaped, density band): scalars->status |= flags, scalars->first_bad =

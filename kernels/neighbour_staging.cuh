@@ -83,4 +83,13 @@ __device__ __forceinline__ float distance2Rn(float ax, float ay, float az, float
   return __fadd_rn(__fadd_rn(__fmul_rn(dx, dx), __fmul_rn(dy, dy)), __fmul_rn(dz, dz));
 }
 
+// Sum over the tpp consecutive lanes that share one particle (tpp a power of two <= 32): an
+// xor butterfly, so every lane ends with the same, deterministic value. All lanes of the warp
+// must call it (converged; a partial last warp is fine since groups never straddle warps).
+__device__ __forceinline__ float groupSum(float v, int tpp) {
+  const unsigned mask = __activemask();
+  for (int o = tpp >> 1; o > 0; o >>= 1) v += __shfl_xor_sync(mask, v, o);
+  return v;
+}
+
 }  // namespace sph

@@ -39,7 +39,8 @@ struct BenchArgs {
   int repeats = 3;
   std::string kernel;
   double h_factor = 0;
-  int block = 64;
+  int block = 16;
+  int tpp = 4;
   std::string json;
 };
 
@@ -150,7 +151,7 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
   const double n = double(std::max<std::size_t>(r.particles(), 1));
   return fmt::format(
       "  {{\"target\": {}, \"status\": \"{}\", \"backend\": \"{}\", \"card\": \"{}\", "
-      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"column\": [{}, {}, {}], "
+      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"tpp\": {}, \"column\": [{}, {}, {}], "
       "\"spacing_m\": {}, \"particles\": {}, \"fluid\": {}, \"boundary\": {}, "
       "\"steps\": {}, \"warmup\": {}, \"repeats\": {}, \"ms\": {{{}}}, \"step_ms\": {}, "
       "\"surface_wall_ms\": {}, \"steps_per_s\": {}, \"particle_steps_per_s\": {}, "
@@ -159,7 +160,7 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"pieces\": {}, \"mean_particles_per_piece\": {}, \"memory_bytes\": {}, "
       "\"bytes_per_particle\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
-      a.block, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
+      a.block, a.tpp, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
       a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
       jsonNumber(r.stepsPerS()), jsonNumber(r.particleStepsPerS()), jsonNumber(r.fluidStepsPerS()),
       jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
@@ -187,7 +188,7 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   Scene scene = buildScene(cfg);
   r.fluid = scene.n_fluid;
   r.boundary = scene.n_boundary;
-  auto backend = selectBackend(which, a.block, false, true);
+  auto backend = selectBackend(which, a.block, false, true, a.tpp);
   Simulation sim(std::move(scene), std::move(backend), a.block);
   sim.initialise();
   Backend& b = sim.backend();
@@ -257,7 +258,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
   cmd->add_option("--h-factor,--spacing-factor", a->h_factor,
                   "h = factor x spacing (support radius 2h; default: the scene's)")
       ->check(CLI::Range(0.5, 3.0));
-  cmd->add_option("--block", a->block, "N: particles per piece = threads per CUDA block")
+  cmd->add_option("--tpp", a->tpp, "CUDA threads per particle in the pair passes (1, 2, 4, 8)")
+      ->check(CLI::IsMember({1, 2, 4, 8}));
+  cmd->add_option("--block", a->block, "N: particles per piece (CUDA block = N x tpp threads)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write one JSON record per size to this file");
@@ -281,9 +284,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     const std::string card = which == "cuda" ? cudaDeviceName(0) : cpuName();
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
-    fmt::print("scene {} ({}), kernel {}, h = {} x spacing, N = {}, {} warm-up + {} timed steps "
-               "x {} repeats (median)\n",
-               path, base.name, base.kernel, base.h_factor, a->block, a->warmup, a->steps,
+    fmt::print("scene {} ({}), kernel {}, h = {} x spacing, N = {}, tpp = {}, {} warm-up + {} "
+               "timed steps x {} repeats (median)\n",
+               path, base.name, base.kernel, base.h_factor, a->block, a->tpp, a->warmup, a->steps,
                a->repeats);
     fmt::print("{:>10} {:>10} {:>9} | {:>9} {:>7} {:>8} {:>9} {:>8} | {:>8} {:>8} {:>9} | "
                "{:>5} {:>6} {:>8} | {:>5}\n",

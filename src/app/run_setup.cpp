@@ -8,8 +8,10 @@
 namespace sph::app {
 
 std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_particles,
-                                       bool gpu_debug, bool stage_timing) {
+                                       bool gpu_debug, bool stage_timing,
+                                       int threads_per_particle) {
   BackendOptions opt;
+  opt.threads_per_particle = threads_per_particle;
   opt.max_block_particles = max_block_particles;
   opt.gpu_debug = gpu_debug;
   opt.stage_timing = stage_timing;

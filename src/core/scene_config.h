@@ -46,7 +46,7 @@ struct SceneConfig {
 
   std::string kernel = "cubic_spline";  // sph.kernel: cubic_spline | wendland_c2
   double h_factor = 1.2;             // sph.h_factor (1): h = h_factor * spacing, [0.5, 3]
-  int max_block_particles = 64;      // sph.max_block_particles (1): N, [8, 1024]
+  int max_block_particles = 16;      // sph.max_block_particles (1): N, [8, 1024]
 
   std::string solver = "wcsph";      // solver.method: wcsph
   double max_speed = 0.0;            // eos.max_speed (m/s): 0 = sqrt(2 g H_fluid), [0, 1e3]

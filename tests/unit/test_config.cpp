@@ -107,7 +107,7 @@ TEST(Config, MinimalSceneHasDocumentedDefaults) {
   EXPECT_EQ(c.viscosity_alpha, 0.02);
   EXPECT_EQ(c.kernel, "cubic_spline");
   EXPECT_EQ(c.h_factor, 1.2);
-  EXPECT_EQ(c.max_block_particles, 64);
+  EXPECT_EQ(c.max_block_particles, 16);
   EXPECT_EQ(c.solver, "wcsph");
   EXPECT_EQ(c.max_speed, 0.0);
   EXPECT_EQ(c.sound_speed_factor, 10.0);

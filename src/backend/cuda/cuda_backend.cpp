@@ -192,15 +192,15 @@ class CudaBackend final : public Backend {
   }
   void computeFluidDensity() override {
     beginStage("density");
-    launchFluidDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
-                       m_stream);
+    launchFluidDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), pairThreads(),
+                       m_phys, m_stream, tpp());
     debugSync();
     endStage();
   }
   void computeWallPressure() override {
     beginStage("density");
-    launchWallPressure(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
-                       m_stream);
+    launchWallPressure(particles(m_cur), neighbours(), uint32_t(m_num_pieces), pairThreads(),
+                       m_phys, m_stream, tpp());
     debugSync();
     endStage();
   }
@@ -209,7 +209,7 @@ class CudaBackend final : public Backend {
     beginStage("forces+integrate");
     CUDA_CHECK(cudaMemsetAsync(&m_scalars->vmax2, 0, 2 * sizeof(uint32_t), m_stream));
     launchForces(particles(m_cur), acceleration(), neighbours(), uint32_t(m_num_pieces),
-                 threads(), m_phys, m_scalars, m_stream);
+                 pairThreads(), m_phys, m_scalars, m_stream, tpp());
     debugSync();
     const DeviceScalars sc = readScalars();
     endStage();
@@ -368,6 +368,16 @@ class CudaBackend final : public Backend {
                             pieceBlock(), m_num_blocks, m_phys.grid.block_shift};
   }
   int threads() const { return m_opt.max_block_particles; }
+  // Density, wall pressure and forces give each particle tpp threads: a piece holds about
+  // (R / spacing)^3 particles (~14 at h = 1.2 dx), so one thread per particle leaves most lanes
+  // idle. tpp = 1 gives the CPU backend's exact summation order.
+  int tpp() const {
+    int t = 1;
+    while (t * 2 <= m_opt.threads_per_particle && t < 32 && m_opt.max_block_particles * t * 2 <= 1024)
+      t *= 2;
+    return t;
+  }
+  int pairThreads() const { return m_opt.max_block_particles * tpp(); }
 
   // ---- host <-> device scalars --------------------------------------------------------------
   int readScalar(const int* d) {

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# One batch on a GPU machine: build, GPU tests, compute-sanitizer, bench variants, a profile of
+# the force kernel and the dam break run. Logs go to $OUT (or /tmp/sph-gpu-check).
+set -uo pipefail
+out=${OUT:-/tmp/sph-gpu-check}
+mkdir -p "$out"
+b=build-gpu
+t0=$(date +%s)
+bash jobs/device_build.sh $b >"$out/build.log" 2>&1 || { tail -40 "$out/build.log"; exit 1; }
+echo "build: $(( $(date +%s) - t0 )) s"
+$b/sph info | tee "$out/info.log"
+SPH_REQUIRE_GPU=1 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1; echo "gpu tests rc=$?"
+grep -E "^\[  (PASSED|FAILED)|OK \]|FAILED \]|max \|" "$out/gpu_tests.log" | head -30
+compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
+  --gtest_filter='*Density*:*Guard*:*Empty*:*Forces*:*Surface*' >"$out/memcheck.log" 2>&1
+echo "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
+timeout 200 $b/sph run configs/dam_break.toml --out /tmp/db --overwrite >"$out/dam_break.log" 2>&1
+echo "dam break rc=$?"; tail -2 "$out/dam_break.log"
+$b/sph bench --json "$out/bench.json" 2>&1 | tee "$out/bench.log" | tail -9
+for v in "--block 32 --tpp 1" "--block 16 --tpp 2" "--block 8 --tpp 8" "--block 32 --tpp 4"; do
+  echo "== $v"; $b/sph bench $v --sizes 255600,1M 2>&1 | tail -2
+done | tee "$out/bench_variants.log"
+echo "== wendland h=2dx"; $b/sph bench --kernel wendland_c2 --h-factor 2.0 --block 32 --tpp 4 \
+  --sizes 1M,2M,4M --json "$out/bench_wc2.json" 2>&1 | tee "$out/bench_wc2.log" | tail -3
+ncu --clock-control none -k regex:forcesKernel -c 1 --section SpeedOfLight --section Occupancy \
+  --section LaunchStats --section WarpStateStats $b/sph bench --sizes 1M --steps 2 --repeats 1 \
+  --warmup 1 >"$out/ncu_forces.log" 2>&1
+grep -E "Duration|Throughput|Achieved Occupancy|Theoretical Occupancy|Registers Per|Warp Cycles Per Issued|Block Size" "$out/ncu_forces.log" | head -16
+echo "total: $(( $(date +%s) - t0 )) s"
