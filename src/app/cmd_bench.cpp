@@ -40,7 +40,7 @@ struct BenchArgs {
   std::string kernel;
   double h_factor = 0;
   int block = 16;
-  int tpp = 4;
+  int tpp = 2;
   std::string json;
 };
 

@@ -13,7 +13,7 @@ namespace sph::app {
 // device is an error (ConfigError naming --backend).
 std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_particles,
                                        bool gpu_debug, bool stage_timing = false,
-                                       int threads_per_particle = 4);
+                                       int threads_per_particle = 2);
 
 // Output folder preparation and atomic text files (cmd_run.cpp), shared with the MPI driver.
 void prepareOutputDir(const std::string& dir, bool overwrite);

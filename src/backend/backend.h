@@ -51,7 +51,7 @@ struct NeighbourStats {
 
 struct BackendOptions {
   int max_block_particles = 64;  // N
-  int threads_per_particle = 4;  // CUDA: threads sharing one particle's sums (1, 2, 4, 8)
+  int threads_per_particle = 2;  // CUDA: threads sharing one particle's sums (1, 2, 4, 8)
   bool gpu_debug = false;        // synchronise and check after every launch
   bool stage_timing = false;     // accumulate per-stage times (bench)
   int device = 0;

@@ -280,7 +280,9 @@ TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
   g->computeDensity();
   const StepStatus fc = c->computeForces(), fg = g->computeForces();
   EXPECT_NEAR(fc.max_speed, fg.max_speed, 1e-6);
-  EXPECT_NEAR(fg.max_accel / fc.max_accel, 1.0, 1e-4);
+  // max|a| is a net value of about g left after pair terms of order c0^2 / h cancel: compare
+  // it on that scale (see the bound on dv below).
+  EXPECT_NEAR(fg.max_accel, fc.max_accel, 1e-6 * double(sc.phys.c0) * sc.phys.c0 / sc.phys.h);
   const float dt = 1e-4f;
   EXPECT_EQ(c->integrate(dt).flags, 0u);
   EXPECT_EQ(g->integrate(dt).flags, 0u);

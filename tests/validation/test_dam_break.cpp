@@ -38,7 +38,8 @@ TEST(DamBreak, ThreeHundredStepsStayFiniteAndInside) {
 
 TEST(DamBreak, GuardReportsStepAndParticle) {
   const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
-  SceneConfig cfg = loadScene(path, {"particles.spacing=0.05", "output.interval=0"});
+  SceneConfig cfg = loadScene(path, {"particles.spacing=0.05", "output.interval=0",
+                                     "container.open_top=true"});
   Scene scene = buildScene(cfg);
   // Particle 7 sits just under the domain's top and flies upwards: it leaves in step 1.
   scene.particles.z[7] = float(cfg.domain.max[2] - 1e-4);
