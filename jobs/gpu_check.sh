@@ -16,14 +16,15 @@ compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
 echo "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
 timeout 200 $b/sph run configs/dam_break.toml --out /tmp/db --overwrite >"$out/dam_break.log" 2>&1
 echo "dam break rc=$?"; tail -2 "$out/dam_break.log"
-$b/sph bench --json "$out/bench.json" 2>&1 | tee "$out/bench.log" | tail -9
-for v in "--block 32 --tpp 1" "--block 16 --tpp 2" "--block 8 --tpp 8" "--block 32 --tpp 4"; do
-  echo "== $v"; $b/sph bench $v --sizes 255600,1M 2>&1 | tail -2
+$b/sph bench --json "$out/bench.json" 2>&1 | tee "$out/bench.log" | grep -E "^ +[0-9]|particles"
+for v in "--block 32 --tpp 1" "--block 16 --tpp 4" "--block 8 --tpp 4"; do
+  echo "== $v"; $b/sph bench $v --sizes 255600,1M 2>&1 | grep -E "^ +[0-9]"
 done | tee "$out/bench_variants.log"
 echo "== wendland h=2dx"; $b/sph bench --kernel wendland_c2 --h-factor 2.0 --block 32 --tpp 4 \
-  --sizes 1M,2M,4M --json "$out/bench_wc2.json" 2>&1 | tee "$out/bench_wc2.log" | tail -3
+  --sizes 1M,2M,4M --json "$out/bench_wc2.json" 2>&1 | tee "$out/bench_wc2.log" | grep -E "^ +[0-9]"
 ncu --clock-control none -k regex:forcesKernel -c 1 --section SpeedOfLight --section Occupancy \
   --section LaunchStats --section WarpStateStats $b/sph bench --sizes 1M --steps 2 --repeats 1 \
   --warmup 1 >"$out/ncu_forces.log" 2>&1
-grep -E "Duration|Throughput|Achieved Occupancy|Theoretical Occupancy|Registers Per|Warp Cycles Per Issued|Block Size" "$out/ncu_forces.log" | head -16
+grep -E "Duration|Throughput|Achieved Occupancy|Theoretical Occupancy|Registers Per|Warp Cycles Per Issued|Block Size|Block Limit" "$out/ncu_forces.log" | head -20
+tar czf "$out/logs.tgz" -C "$out" gpu_tests.log memcheck.log ncu_forces.log info.log 2>/dev/null
 echo "total: $(( $(date +%s) - t0 )) s"
