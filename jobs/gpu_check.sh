@@ -20,6 +20,15 @@ $b/sph bench --json "$out/bench.json" 2>&1 | tee "$out/bench.log" | grep -E "^ +
 for v in "--block 32 --tpp 1" "--block 16 --tpp 4" "--block 8 --tpp 4"; do
   echo "== $v"; $b/sph bench $v --sizes 255600,1M 2>&1 | grep -E "^ +[0-9]"
 done | tee "$out/bench_variants.log"
+# 1 vs 2 MPI ranks sharing the GPU (exercises the GPU halo path; no speed-up expected).
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+for np in 1 2; do
+  s0=$(date +%s.%N)
+  mpirun -np $np $b/sph run configs/dam_break.toml --backend cuda --set particles.spacing=0.03 \
+    --set output.interval=0.005 --max-steps 100 --out /tmp/mpi$np --overwrite >"$out/mpi$np.log" 2>&1
+  echo "mpi np=$np rc=$? wall $(echo "$(date +%s.%N) - $s0" | bc) s"; grep -iE "rank|comm|halo|done" "$out/mpi$np.log" | tail -6
+done
+python3 jobs/compare_runs.py /tmp/mpi1 /tmp/mpi2
 echo "== wendland h=2dx"; $b/sph bench --kernel wendland_c2 --h-factor 2.0 --block 32 --tpp 4 \
   --sizes 1M,2M,4M --json "$out/bench_wc2.json" 2>&1 | tee "$out/bench_wc2.log" | grep -E "^ +[0-9]"
 ncu --clock-control none -k regex:forcesKernel -c 1 --section SpeedOfLight --section Occupancy \

@@ -42,12 +42,6 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   MPI_Comm comm = MPI_COMM_WORLD;
   const int rank = mpiRank(comm), size = mpiSize(comm);
   if (rank != 0) setLogLevel(LogLevel::kQuiet);  // errors still print, with the rank
-  if (o.backend == "cuda") {
-    if (rank == 0)
-      logError("--backend cuda: distributed runs (mpirun -np > 1) support only the cpu backend "
-               "so far; use --backend cpu or auto");
-    return 2;
-  }
   Scene scene;
   try {
     scene = buildScene(cfg);
@@ -63,7 +57,31 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     return 2;
   BackendOptions bopt;
   bopt.max_block_particles = cfg.max_block_particles;
-  auto backend = makeCpuBackend(bopt);
+  // One rank per GPU, chosen from the node-local rank (CUDA_VISIBLE_DEVICES is honoured by the
+  // runtime); ranks beyond the GPU count share them round-robin.
+  std::unique_ptr<Backend> backend;
+  std::string why, device_name = "cpu";
+  const int gpus = o.backend == "cpu" ? 0 : cudaDeviceCount(&why);
+  if (gpus > 0) {
+    MPI_Comm node;
+    MPI_CHECK(MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node));
+    int local = 0;
+    MPI_CHECK(MPI_Comm_rank(node, &local));
+    MPI_CHECK(MPI_Comm_free(&node));
+    bopt.device = local % gpus;
+    backend = makeCudaBackend(bopt, &why);
+    if (backend) device_name = fmt::format("GPU {} {}", bopt.device, cudaDeviceName(bopt.device));
+  }
+  int have_cuda = backend ? 1 : 0, all_cuda = 0;
+  MPI_CHECK(MPI_Allreduce(&have_cuda, &all_cuda, 1, MPI_INT, MPI_MIN, comm));
+  if (o.backend == "cuda" && !all_cuda) {
+    if (rank == 0) logError(fmt::format("--backend cuda: no usable CUDA device on every rank ({})", why));
+    return 2;
+  }
+  if (!all_cuda) {  // every rank runs the same backend
+    backend = makeCpuBackend(bopt);
+    device_name = "cpu";
+  }
   const std::string device = backend->name();
 
   RunMetadata meta;
@@ -89,7 +107,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   if (rank == 0) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
   DistributedSimulation sim(comm, std::move(scene), std::move(backend));
   sim.initialise();
-  const std::string map = rankMap(comm, device, sim.owned().size(), sim.owned().countKind(kFluid));
+  const std::string map =
+      rankMap(comm, device_name, sim.owned().size(), sim.owned().countKind(kFluid));
   if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
   auto writeStep = [&](bool boundary) {
     ParticleStore all = sim.gather(0);

@@ -12,7 +12,7 @@
 //   accelerations -> the alternate vel buffer      surface flags/output -> alternate rhop
 // so after buildNeighbours nothing else is allocated per step. Density runs as the CPU's two
 // passes: fluid density + Tait pressure, then the wall pressure of boundary particles.
-// Ghost particles (MPI halo) are not supported (supportsGhosts() == false).
+// Ghost particles (MPI halo) are neighbours only; readField/writeField move rho and p.
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -367,6 +367,40 @@ class CudaBackend final : public Backend {
     return DeviceNeighbours{blockKeys(), blockStart(), pieceStart(), pieceCount(),
                             pieceBlock(), m_num_blocks, m_phys.grid.block_shift};
   }
+  // MPI halo refresh: the kernels honour kGhostFlag already (ghosts are neighbours only). The
+  // fields go through a host copy of the whole (rho, p) array: simple and correct; the halo is a
+  // small part of a rank's particles but the copy is O(n) (see the MPI issue's note).
+ public:
+  bool supportsGhosts() const override { return true; }
+  void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
+    const auto h = hostRhoP(f);
+    out.resize(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      out[k] = f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y;
+  }
+  void writeField(ScalarField f, const std::vector<uint32_t>& idx,
+                  const std::vector<float>& in) override {
+    auto h = hostRhoP(f);
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      (f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y) = in[k];
+    CUDA_CHECK(cudaMemcpyAsync(m_rhop[m_cur], h.data(), h.size() * sizeof(float2),
+                               cudaMemcpyHostToDevice, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+
+ private:
+  std::vector<float2> hostRhoP(ScalarField f) {
+    if (f != ScalarField::kDensity && f != ScalarField::kPressure)
+      throw std::logic_error("cuda backend: readField/writeField support density and pressure");
+    std::vector<float2> h(m_n);
+    if (m_n > 0) {
+      CUDA_CHECK(cudaMemcpyAsync(h.data(), m_rhop[m_cur], m_n * sizeof(float2),
+                                 cudaMemcpyDeviceToHost, m_stream));
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    }
+    return h;
+  }
+
   int threads() const { return m_opt.max_block_particles; }
   // Density, wall pressure and forces give each particle tpp threads: a piece holds about
   // (R / spacing)^3 particles (~14 at h = 1.2 dx), so one thread per particle leaves most lanes
