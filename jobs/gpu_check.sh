@@ -26,7 +26,7 @@ for np in 1 2; do
   s0=$(date +%s.%N)
   mpirun -np $np $b/sph run configs/dam_break.toml --backend cuda --set particles.spacing=0.03 \
     --set output.interval=0.005 --max-steps 100 --out /tmp/mpi$np --overwrite >"$out/mpi$np.log" 2>&1
-  echo "mpi np=$np rc=$? wall $(echo "$(date +%s.%N) - $s0" | bc) s"; grep -iE "rank|comm|halo|done" "$out/mpi$np.log" | tail -6
+  echo "mpi np=$np rc=$? wall $(awk "BEGIN{print $(date +%s.%N) - $s0}") s"; grep -iE "rank|comm|halo|done" "$out/mpi$np.log" | tail -6
 done
 python3 jobs/compare_runs.py /tmp/mpi1 /tmp/mpi2
 echo "== wendland h=2dx"; $b/sph bench --kernel wendland_c2 --h-factor 2.0 --block 32 --tpp 4 \
