@@ -107,20 +107,8 @@ int doRun(const RunArgs& a) {
   const std::string resolved = resolvedSceneToml(cfg);
   writeText(out + "/scene.toml", resolved);
 
-  RunMetadata meta;
-  meta.version = SPH_VERSION;
-  meta.git_hash = SPH_GIT_HASH;
-  meta.scene_hash = hashText(resolved);
-  meta.scene_name = cfg.name;
-  meta.backend = backend->name();
-  OutputFields fields;
-  auto has = [&](const char* f) {
-    return std::find(cfg.fields.begin(), cfg.fields.end(), f) != cfg.fields.end();
-  };
-  fields.velocity = has("velocity");
-  fields.density = has("density");
-  fields.pressure = has("pressure");
-  fields.id = has("id");
+  const RunMetadata meta = runMetadata(cfg, resolved, backend->name());
+  const OutputFields fields = outputFields(cfg);
 
   logInfo(fmt::format("scene '{}' ({}): {} fluid + {} boundary particles, spacing {} m, h = {:.4g} m, "
                       "c0 = {:.4g} m/s, backend {}",

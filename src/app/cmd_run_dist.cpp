@@ -84,20 +84,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   }
   const std::string device = backend->name();
 
-  RunMetadata meta;
-  meta.version = SPH_VERSION;
-  meta.git_hash = SPH_GIT_HASH;
-  meta.scene_hash = hashText(resolved);
-  meta.scene_name = cfg.name;
-  meta.backend = fmt::format("{} x {} MPI ranks", device, size);
-  OutputFields fields;
-  auto has = [&](const char* f) {
-    return std::find(cfg.fields.begin(), cfg.fields.end(), f) != cfg.fields.end();
-  };
-  fields.velocity = has("velocity");
-  fields.density = has("density");
-  fields.pressure = has("pressure");
-  fields.id = has("id");
+  const RunMetadata meta = runMetadata(cfg, resolved, fmt::format("{} x {} MPI ranks", device, size));
+  const OutputFields fields = outputFields(cfg);
   logInfo(fmt::format("scene '{}' ({}): {} fluid + {} boundary particles, spacing {} m, h = {:.4g} "
                       "m, c0 = {:.4g} m/s, backend {} on {} MPI ranks; output to {}",
                       cfg.name, o.scene_path, scene.n_fluid, scene.n_boundary, cfg.spacing,

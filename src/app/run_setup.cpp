@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
+#include "core/build_info.h"
 #include "core/config.h"
 #include "core/log.h"
 
@@ -28,6 +31,29 @@ std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_p
     throw ConfigError(fmt::format("--backend cuda: no usable CUDA device ({})", why));
   logInfo(fmt::format("no usable GPU ({}); using the CPU backend", why));
   return makeCpuBackend(opt);
+}
+
+RunMetadata runMetadata(const SceneConfig& cfg, const std::string& resolved_toml,
+                        const std::string& backend) {
+  RunMetadata meta;
+  meta.version = SPH_VERSION;
+  meta.git_hash = SPH_GIT_HASH;
+  meta.scene_hash = hashText(resolved_toml);
+  meta.scene_name = cfg.name;
+  meta.backend = backend;
+  return meta;
+}
+
+OutputFields outputFields(const SceneConfig& cfg) {
+  auto has = [&](const char* f) {
+    return std::find(cfg.fields.begin(), cfg.fields.end(), f) != cfg.fields.end();
+  };
+  OutputFields fields;
+  fields.velocity = has("velocity");
+  fields.density = has("density");
+  fields.pressure = has("pressure");
+  fields.id = has("id");
+  return fields;
 }
 
 }  // namespace sph::app

@@ -6,6 +6,8 @@
 
 #include "backend/backend.h"
 #include "core/scene_config.h"
+#include "io/hdf5_writer.h"
+#include "core/scene_config.h"
 
 namespace sph::app {
 
@@ -25,5 +27,11 @@ struct DistributedRunOptions {
   bool overwrite = false;
 };
 int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& opt);
+
+// Run metadata for the output files (version, git hash, hash of the resolved scene text).
+RunMetadata runMetadata(const SceneConfig& cfg, const std::string& resolved_toml,
+                        const std::string& backend);
+// Which optional fields the scene's output.fields asks for.
+OutputFields outputFields(const SceneConfig& cfg);
 
 }  // namespace sph::app
