@@ -2,6 +2,11 @@
 // Every rank loads the scene and builds it identically; rank 0 prepares the output folder and
 // writes every file (the ranks' particles are gathered to it), so the output is the same as a
 // one-rank run's. Any exception on one rank ends the whole job with that rank's message.
+#include <mpi.h>
+#if __has_include(<mpi-ext.h>)
+#include <mpi-ext.h>  // Open MPI: MPIX_Query_cuda_support
+#endif
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -36,6 +41,15 @@ bool onRootShared(MPI_Comm comm, const std::function<void()>& f) {
   MPI_CHECK(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
   if (!ok && rank == 0) logError(msg);
   return ok != 0;
+}
+
+// Open MPI's run-time answer to "can device pointers be passed?" (false where unknown).
+bool mpiCudaAware() {
+#if defined(MPIX_CUDA_AWARE_SUPPORT) && MPIX_CUDA_AWARE_SUPPORT
+  return MPIX_Query_cuda_support() == 1;
+#else
+  return false;
+#endif
 }
 
 int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
@@ -83,6 +97,10 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     device_name = "cpu";
   }
   const std::string device = backend->name();
+  if (all_cuda && rank == 0)
+    logInfo(fmt::format("MPI CUDA-aware: {}; halo and migration data are staged through pinned "
+                        "host memory (device pointers are not passed to MPI)",
+                        mpiCudaAware() ? "yes" : "no"));
 
   const RunMetadata meta = runMetadata(cfg, resolved, fmt::format("{} x {} MPI ranks", device, size));
   const OutputFields fields = outputFields(cfg);
