@@ -61,3 +61,12 @@ add_test(NAME mpi.failing_rank_aborts
   COMMAND bash -c "out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph_mpi_abort_helper> ${MPIEXEC_POSTFLAGS} 2>&1); rc=$?; echo \"$out\"; test $rc -ne 0 -a $rc -ne 124 && echo \"$out\" | grep -q 'rank 1 of 2: deliberate failure'")
 set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
+# Output at several ranks equals the one-rank output (collective parallel-HDF5 writes).
+foreach(np 2 4)
+  add_test(NAME mpi.output_np${np}
+    COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+            NP=${np} MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/collective_output.sh)
+  set_tests_properties(mpi.output_np${np} PROPERTIES PROCESSORS ${np} LABELS mpi TIMEOUT 300
+    ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+endforeach()

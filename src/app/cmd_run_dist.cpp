@@ -109,16 +109,21 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
                       cfg.name, o.scene_path, scene.n_fluid, scene.n_boundary, cfg.spacing,
                       scene.phys.h, scene.phys.c0, device, size, o.out));
 
+  // Parallel HDF5: every rank writes its own rows collectively; serial HDF5: rank 0 writes the
+  // gathered particles. Either way one file per output step, ordered by id.
+  const bool collective = OutputWriter::parallelAvailable();
   std::unique_ptr<OutputWriter> writer;
-  if (rank == 0) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
+  if (rank == 0 || collective) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
   DistributedSimulation sim(comm, std::move(scene), std::move(backend));
   sim.initialise();
   const std::string map =
       rankMap(comm, device_name, sim.owned().size(), sim.owned().countKind(kFluid));
   if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
   auto writeStep = [&](bool boundary) {
-    ParticleStore all = sim.gather(0);
     std::string f;
+    if (collective && !boundary)
+      return writer->writeStepCollective(comm, sim.stepCount(), sim.time(), sim.owned());
+    ParticleStore all = sim.gather(0);
     if (rank == 0) {
       if (boundary && all.countKind(kBoundary) > 0) writer->writeBoundary(all);
       f = writer->writeStep(sim.stepCount(), sim.time(), all);

@@ -196,6 +196,60 @@ class H5Out {
                           m_label, "cannot create file '" + actual + "'"),
                     H5Fclose);
   }
+#ifdef SPH_HDF5_PARALLEL
+  // Collective: every rank of comm opens the file through MPI-IO.
+  H5Out(const std::string& actual, std::string label, MPI_Comm comm) : m_label(std::move(label)) {
+    Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), m_label, "cannot create file access list"),
+                H5Pclose);
+    check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), m_label, "cannot select MPI-IO");
+    m_file = Handle(check(H5Fcreate(actual.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+                          m_label, "cannot create file '" + actual + "'"),
+                    H5Fclose);
+    m_xfer = Handle(check(H5Pcreate(H5P_DATASET_XFER), m_label, "cannot create transfer list"),
+                    H5Pclose);
+    check(H5Pset_dxpl_mpio(m_xfer.get(), H5FD_MPIO_COLLECTIVE), m_label,
+          "cannot select collective transfers");
+  }
+
+  // Collective: a rows x cols dataset of which this rank writes the given rows (its local data
+  // holds those rows in order, cols values each). Every rank calls it, with or without rows.
+  void datasetRows(const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
+                   hsize_t rows, hsize_t cols, const std::vector<hsize_t>& my_rows) {
+    const std::string ds = "/" + name;
+    const int rank = cols ? 2 : 1;
+    hsize_t dims[2] = {rows, cols};
+    Handle space(check(H5Screate_simple(rank, dims, nullptr), m_label,
+                       "cannot create dataspace for dataset " + ds),
+                 H5Sclose);
+    Handle dset(check(H5Dcreate2(m_file.get(), ds.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                 H5P_DEFAULT, H5P_DEFAULT),
+                      m_label, "cannot create dataset " + ds),
+                H5Dclose);
+    const hsize_t per = cols ? cols : 1;
+    const hsize_t n = hsize_t(my_rows.size()) * per;
+    Handle mem(check(H5Screate_simple(1, &n, nullptr), m_label, "cannot create memory space"),
+               H5Sclose);
+    if (n == 0) {
+      check(H5Sselect_none(space.get()), m_label, "cannot select nothing in " + ds);
+      check(H5Sselect_none(mem.get()), m_label, "cannot select nothing in memory");
+    } else {
+      std::vector<hsize_t> coords(std::size_t(n) * std::size_t(rank));
+      std::size_t c = 0;
+      for (hsize_t r : my_rows)
+        for (hsize_t k = 0; k < per; ++k) {
+          coords[c++] = r;
+          if (cols) coords[c++] = k;
+        }
+      check(H5Sselect_elements(space.get(), H5S_SELECT_SET, std::size_t(n), coords.data()),
+            m_label, "cannot select rows of " + ds);
+    }
+    if (rows > 0)
+      check(H5Dwrite(dset.get(), mem_type, mem.get(), space.get(), m_xfer.get(),
+                     n ? data : nullptr),
+            m_label, "cannot write dataset " + ds);
+    check(dset.close(), m_label, "cannot close dataset " + ds);
+  }
+#endif
 
   // rows x cols dataset (cols == 0: one-dimensional).
   void dataset(const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
@@ -247,11 +301,15 @@ class H5Out {
     attribute(name, H5T_STD_I64LE, H5T_NATIVE_INT64, &v);
   }
 
-  void close() { check(m_file.close(), m_label, "cannot close file"); }
+  void close() {
+    m_xfer.close();
+    check(m_file.close(), m_label, "cannot close file");
+  }
 
  private:
   std::string m_label;
   Handle m_file;
+  Handle m_xfer;
 };
 
 // Indices of the particles of one kind, ordered by id (ties by index, so the order is defined).
@@ -518,6 +576,108 @@ std::string OutputWriter::writeStep(long long step, double time, const ParticleS
   }
   writeXdmf();
   return path;
+}
+
+bool OutputWriter::parallelAvailable() {
+#ifdef SPH_HDF5_PARALLEL
+  return true;
+#else
+  return false;
+#endif
+}
+
+std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, double time,
+                                              const ParticleStore& owned) {
+#ifndef SPH_HDF5_PARALLEL
+  (void)comm, (void)step, (void)time, (void)owned;
+  throw std::logic_error("OutputWriter::writeStepCollective: this HDF5 is not parallel");
+#else
+  if (step < 0) throw std::invalid_argument("OutputWriter::writeStep: negative step number");
+  checkStore(owned, m_fields);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  char name[64];
+  std::snprintf(name, sizeof name, "step_%06lld.h5", step);
+  const std::string path = joinPath(m_dir, name);
+  const std::string tmp = path + ".tmp";
+
+  // Rows are particle ids: fluid particles are numbered 0..n-1 at creation, so each rank writes
+  // its own fluid particles straight into their rows, and the file is ordered by id.
+  const std::vector<std::size_t> idx = selectById(owned, kFluid);
+  unsigned long long local = idx.size(), total = 0, max_id = 0, local_max = 0;
+  for (std::size_t i : idx) local_max = std::max<unsigned long long>(local_max, owned.id[i]);
+  MPI_Allreduce(&local, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm);
+  MPI_Allreduce(&local_max, &max_id, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, comm);
+  if (total > 0 && max_id + 1 != total)
+    throw std::runtime_error("OutputWriter::writeStepCollective: fluid ids are not 0..n-1");
+  if (rank == 0) std::remove(tmp.c_str());
+  MPI_Barrier(comm);
+  std::vector<hsize_t> rows(idx.size());
+  for (std::size_t k = 0; k < idx.size(); ++k) rows[k] = owned.id[idx[k]];
+  {
+    ErrorSilencer quiet;
+    H5Out out(tmp, path, comm);
+    auto units = [this](const std::string& field) {
+      auto it = m_meta.units.find(field);
+      return it == m_meta.units.end() ? std::string() : it->second;
+    };
+    const std::size_t n = idx.size();
+    std::vector<float> buf(3 * n);
+    auto vec3 = [&](const std::vector<float>& a, const std::vector<float>& b,
+                    const std::vector<float>& c, const char* field) {
+      for (std::size_t k = 0; k < n; ++k) {
+        buf[3 * k] = a[idx[k]];
+        buf[3 * k + 1] = b[idx[k]];
+        buf[3 * k + 2] = c[idx[k]];
+      }
+      out.datasetRows(field, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, buf.data(), total, 3, rows);
+      out.attrString(std::string("units/") + field, units(field));
+    };
+    auto scalar = [&](const std::vector<float>& a, const char* field) {
+      for (std::size_t k = 0; k < n; ++k) buf[k] = a[idx[k]];
+      out.datasetRows(field, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, buf.data(), total, 0, rows);
+      out.attrString(std::string("units/") + field, units(field));
+    };
+    vec3(owned.x, owned.y, owned.z, "position");
+    if (m_fields.velocity) vec3(owned.vx, owned.vy, owned.vz, "velocity");
+    if (m_fields.density) scalar(owned.rho, "density");
+    if (m_fields.pressure) scalar(owned.p, "pressure");
+    std::vector<int64_t> ibuf(n);
+    for (std::size_t k = 0; k < n; ++k) ibuf[k] = int64_t(rows[k]);
+    if (m_fields.id) {
+      out.datasetRows("id", H5T_STD_I64LE, H5T_NATIVE_INT64, ibuf.data(), total, 0, rows);
+      out.attrString("units/id", units("id"));
+    }
+    out.datasetRows("connectivity", H5T_STD_I64LE, H5T_NATIVE_INT64, ibuf.data(), total, 0, rows);
+    out.attrDouble("time", time);
+    out.attrInt64("step", static_cast<int64_t>(step));
+    out.attrString("units/time", units("time"));
+    out.attrInt64("particles", static_cast<int64_t>(total));
+    out.attrString("version", m_meta.version);
+    out.attrString("git_hash", m_meta.git_hash);
+    out.attrString("scene_hash", m_meta.scene_hash);
+    out.attrString("scene", m_meta.scene_name);
+    out.attrString("backend", m_meta.backend);
+    out.close();
+  }
+  MPI_Barrier(comm);
+  if (rank == 0) {
+    syncFile(tmp);
+    renameInto(tmp, path);
+  }
+  Entry e{step, time, name, std::size_t(total)};
+  auto it = std::find_if(m_entries.begin(), m_entries.end(),
+                         [step](const Entry& x) { return x.step == step; });
+  if (it != m_entries.end()) *it = e;
+  else {
+    m_entries.push_back(e);
+    std::stable_sort(m_entries.begin(), m_entries.end(),
+                     [](const Entry& a, const Entry& b) { return a.step < b.step; });
+  }
+  if (rank == 0) writeXdmf();
+  MPI_Barrier(comm);
+  return path;
+#endif
 }
 
 std::string OutputWriter::writeBoundary(const ParticleStore& s) {

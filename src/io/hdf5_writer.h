@@ -3,6 +3,8 @@
 // different rank counts) compare directly.
 #pragma once
 
+#include <mpi.h>
+
 #include <cstdint>
 #include <map>
 #include <string>
@@ -32,6 +34,13 @@ class OutputWriter {
   // Each file is written to a temporary name and renamed when complete, and the XDMF series
   // is rewritten (also atomically) to include it.
   std::string writeStep(long long step, double time, const ParticleStore& s);
+  // Collective over comm (parallel HDF5 builds): every rank passes its own particles (no ghosts);
+  // each writes its fluid particles into their rows (row = id) with collective MPI-IO, and rank 0
+  // renames the file and rewrites the XDMF. The result is the file writeStep would write from the
+  // gathered particles. Every rank needs an OutputWriter on the same folder.
+  std::string writeStepCollective(MPI_Comm comm, long long step, double time,
+                                  const ParticleStore& owned);
+  static bool parallelAvailable();
   // Writes the static boundary particles once (<dir>/boundary.h5); included in the XDMF.
   std::string writeBoundary(const ParticleStore& s);
   const std::string& dir() const { return m_dir; }

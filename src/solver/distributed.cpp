@@ -66,6 +66,7 @@ void DistributedSimulation::initialise() {
   m_decomp.balance(sk);
   m_backend->setParams(m_scene.phys, m_scene.surf);
   prepare();
+  downloadOwned();  // owned() carries the first densities and pressures (the step-0 output)
   m_initialised = true;
   m_forces_ready = true;
 }
