@@ -17,7 +17,7 @@ echo "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
 timeout 200 $b/sph run configs/dam_break.toml --out /tmp/db --overwrite >"$out/dam_break.log" 2>&1
 echo "dam break rc=$?"; tail -2 "$out/dam_break.log"
 $b/sph bench --json "$out/bench.json" 2>&1 | tee "$out/bench.log" | grep -E "^ +[0-9]|particles"
-for v in "--block 32 --tpp 1" "--block 16 --tpp 4" "--block 8 --tpp 4" "--block 32 --tpp 2" "--block 8 --tpp 2"; do
+for v in "--block 32 --tpp 1" "--block 16 --tpp 4" "--block 8 --tpp 4"; do
   echo "== $v"; $b/sph bench $v --sizes 255600,1M 2>&1 | grep -E "^ +[0-9]"
 done | tee "$out/bench_variants.log"
 # 1 vs 2 MPI ranks sharing the GPU (exercises the GPU halo path; no speed-up expected).

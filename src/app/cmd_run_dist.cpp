@@ -98,8 +98,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   }
   const std::string device = backend->name();
   if (all_cuda && rank == 0)
-    logInfo(fmt::format("MPI CUDA-aware: {}; halo and migration data are staged through pinned "
-                        "host memory (device pointers are not passed to MPI)",
+    logInfo(fmt::format("MPI CUDA-aware: {}; halo and migration data go through host memory "
+                        "(device pointers are not passed to MPI)",
                         mpiCudaAware() ? "yes" : "no"));
 
   const RunMetadata meta = runMetadata(cfg, resolved, fmt::format("{} x {} MPI ranks", device, size));

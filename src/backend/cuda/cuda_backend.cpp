@@ -70,8 +70,6 @@ class CudaBackend final : public Backend {
       cudaEventDestroy(p.events.second);
     }
     for (void* p : m_allocs) cudaFree(p);
-    for (void* p : m_stage)
-      if (p) cudaFreeHost(p);
     if (m_stream) cudaStreamDestroy(m_stream);
   }
 
@@ -81,21 +79,6 @@ class CudaBackend final : public Backend {
     m_phys = phys;
     m_surf = surf;
     m_end_bit = keyEndBit(m_tables, phys.grid, phys.domain_max);
-  }
-
-  // Pinned host staging, reused across calls (uploads, downloads, halo refreshes): transfers from
-  // pageable memory go through a driver bounce buffer and cannot overlap.
-  template <class T>
-  T* staging(int which, std::size_t n) {
-    std::size_t bytes = n * sizeof(T);
-    if (bytes > m_stage_bytes[which]) {
-      if (m_stage[which]) CUDA_CHECK(cudaFreeHost(m_stage[which]));
-      m_stage[which] = nullptr;
-      bytes = std::max(bytes, m_stage_bytes[which] * 3 / 2);
-      CUDA_CHECK(cudaMallocHost(&m_stage[which], bytes));
-      m_stage_bytes[which] = bytes;
-    }
-    return static_cast<T*>(m_stage[which]);
   }
 
   void upload(const ParticleStore& s) override {
@@ -111,20 +94,19 @@ class CudaBackend final : public Backend {
     m_num_blocks = m_num_pieces = 0;
     m_n_fluid = 0;
     if (n == 0) return;
-    float4* pos = staging<float4>(0, n);
-    float4* vel = staging<float4>(1, n);
-    float2* rhop = staging<float2>(2, n);
+    std::vector<float4> pos(n), vel(n);
+    std::vector<float2> rhop(n);
     for (std::size_t i = 0; i < n; ++i) {
       pos[i] = make_float4(s.x[i], s.y[i], s.z[i], s.mass[i]);
       vel[i] = make_float4(s.vx[i], s.vy[i], s.vz[i], bitsToFloat(s.kind[i]));
       rhop[i] = make_float2(s.rho[i], s.p[i]);
       m_n_fluid += (s.kind[i] == kFluid);
     }
-    CUDA_CHECK(cudaMemcpyAsync(m_pos[0], pos, n * sizeof(float4), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_pos[0], pos.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
                                m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(m_vel[0], vel, n * sizeof(float4), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_vel[0], vel.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
                                m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(m_rhop[0], rhop, n * sizeof(float2), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_rhop[0], rhop.data(), n * sizeof(float2), cudaMemcpyHostToDevice,
                                m_stream));
     CUDA_CHECK(cudaMemcpyAsync(m_id[0], s.id.data(), n * sizeof(uint32_t), cudaMemcpyHostToDevice,
                                m_stream));
@@ -137,15 +119,14 @@ class CudaBackend final : public Backend {
     const std::size_t n = m_n;
     s.resize(n);
     if (n == 0) return;
-    float4* pos = staging<float4>(0, n);
-    float4* vel = staging<float4>(1, n);
-    float2* rhop = staging<float2>(2, n);
-    CUDA_CHECK(cudaMemcpyAsync(pos, m_pos[m_cur], n * sizeof(float4), cudaMemcpyDeviceToHost,
-                               m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(vel, m_vel[m_cur], n * sizeof(float4), cudaMemcpyDeviceToHost,
-                               m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(rhop, m_rhop[m_cur], n * sizeof(float2), cudaMemcpyDeviceToHost,
-                               m_stream));
+    std::vector<float4> pos(n), vel(n);
+    std::vector<float2> rhop(n);
+    CUDA_CHECK(cudaMemcpyAsync(pos.data(), m_pos[m_cur], n * sizeof(float4),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], n * sizeof(float4),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(rhop.data(), m_rhop[m_cur], n * sizeof(float2),
+                               cudaMemcpyDeviceToHost, m_stream));
     CUDA_CHECK(cudaMemcpyAsync(s.id.data(), m_id[m_cur], n * sizeof(uint32_t),
                                cudaMemcpyDeviceToHost, m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
@@ -392,29 +373,29 @@ class CudaBackend final : public Backend {
  public:
   bool supportsGhosts() const override { return true; }
   void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
-    const float2* h = hostRhoP(f);
+    const auto h = hostRhoP(f);
     out.resize(idx.size());
     for (std::size_t k = 0; k < idx.size(); ++k)
       out[k] = f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y;
   }
   void writeField(ScalarField f, const std::vector<uint32_t>& idx,
                   const std::vector<float>& in) override {
-    float2* h = hostRhoP(f);
+    auto h = hostRhoP(f);
     for (std::size_t k = 0; k < idx.size(); ++k)
       (f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y) = in[k];
-    CUDA_CHECK(cudaMemcpyAsync(m_rhop[m_cur], h, m_n * sizeof(float2), cudaMemcpyHostToDevice,
-                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(m_rhop[m_cur], h.data(), h.size() * sizeof(float2),
+                               cudaMemcpyHostToDevice, m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
   }
 
  private:
-  float2* hostRhoP(ScalarField f) {
+  std::vector<float2> hostRhoP(ScalarField f) {
     if (f != ScalarField::kDensity && f != ScalarField::kPressure)
       throw std::logic_error("cuda backend: readField/writeField support density and pressure");
-    float2* h = staging<float2>(2, std::max<std::size_t>(m_n, 1));
+    std::vector<float2> h(m_n);
     if (m_n > 0) {
-      CUDA_CHECK(cudaMemcpyAsync(h, m_rhop[m_cur], m_n * sizeof(float2), cudaMemcpyDeviceToHost,
-                                 m_stream));
+      CUDA_CHECK(cudaMemcpyAsync(h.data(), m_rhop[m_cur], m_n * sizeof(float2),
+                                 cudaMemcpyDeviceToHost, m_stream));
       CUDA_CHECK(cudaStreamSynchronize(m_stream));
     }
     return h;
@@ -538,8 +519,6 @@ class CudaBackend final : public Backend {
   float4* m_pos[2] = {nullptr, nullptr};
   float4* m_vel[2] = {nullptr, nullptr};
   float2* m_rhop[2] = {nullptr, nullptr};
-  void* m_stage[3] = {nullptr, nullptr, nullptr};  // pinned host staging (pos, vel, rho/p)
-  std::size_t m_stage_bytes[3] = {0, 0, 0};
   uint32_t* m_id[2] = {nullptr, nullptr};
   uint32_t* m_keys[2] = {nullptr, nullptr};
   uint32_t* m_vals[2] = {nullptr, nullptr};
