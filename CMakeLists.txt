@@ -105,7 +105,7 @@ target_include_directories(sph_core PRIVATE ${TOMLPP_INCLUDE_DIR})
 target_link_libraries(sph_core PUBLIC sph_kernels fmt::fmt MPI::MPI_CXX PRIVATE sph_warnings)
 
 # io: HDF5 + XDMF time series
-add_library(sph_io STATIC src/io/hdf5_writer.cpp src/io/xdmf.cpp src/io/io_info.cpp)
+add_library(sph_io STATIC src/io/hdf5_writer.cpp src/io/h5_util.cpp src/io/checkpoint.cpp src/io/xdmf.cpp src/io/io_info.cpp)
 target_link_libraries(sph_io PUBLIC sph_core PRIVATE sph_warnings)
 target_include_directories(sph_io PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_io PRIVATE ${HDF5_C_LIBRARIES})

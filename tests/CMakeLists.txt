@@ -8,7 +8,8 @@ add_executable(sph_unit_tests
   unit/test_collision.cpp
   unit/test_neighbours.cpp
   unit/test_config.cpp
-  unit/test_hdf5.cpp)
+  unit/test_hdf5.cpp
+  unit/test_checkpoint.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -16,7 +17,9 @@ target_compile_definitions(sph_unit_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE
 gtest_discover_tests(sph_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
 # Validation: physics against analytic results (hydrostatic tank, dam break stability).
-add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/test_dam_break.cpp)
+add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/test_dam_break.cpp
+  validation/test_free_fall.cpp
+  validation/test_restart.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
@@ -36,7 +39,10 @@ add_test(NAME cli.scene_errors
 add_test(NAME cli.dam_break_xdmf
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/dam_break_xdmf.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf PROPERTIES LABELS cli)
+add_test(NAME cli.restart
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          bash ${CLI_DIR}/restart.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores

@@ -1,12 +1,16 @@
 // sph run SCENE: load and validate the scene, build particles, step to the end time, and write
 // HDF5 + XDMF output with the resolved scene beside it.
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +21,7 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
+#include "io/checkpoint.h"
 #include "io/hdf5_writer.h"
 #include "solver/solver.h"
 
@@ -35,14 +40,55 @@ struct RunArgs {
   bool gpu_debug = false;
   bool overwrite = false;
   bool quiet = false;
+  std::string restart;  // "latest" or a checkpoint file; "" = a new run
 };
+
+// Set by SIGTERM / SIGUSR1; the step loop checks it after each step.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void onStopSignal(int sig) { g_stop_signal = sig; }
+
+void installStopHandlers() {
+  g_stop_signal = 0;
+  struct sigaction sa {};
+  sa.sa_handler = onStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGUSR1, &sa, nullptr);
+}
+
+// The hash a checkpoint is matched against: the resolved scene without the keys that only say
+// how long to run and how to checkpoint (time.end, time.max_steps, checkpoint.*), which a restart
+// may change.
+std::string restartSceneHash(SceneConfig cfg) {
+  const SceneConfig defaults;
+  cfg.end_time = defaults.end_time;
+  cfg.max_steps = defaults.max_steps;
+  cfg.checkpoint_interval_steps = defaults.checkpoint_interval_steps;
+  cfg.checkpoint_keep = defaults.checkpoint_keep;
+  cfg.checkpoint_wall_limit = defaults.checkpoint_wall_limit;
+  return hashText(resolvedSceneToml(cfg));
+}
+
+// step_NNNNNN.h5 -> NNNNNN (-1 for other names).
+long long stepFileNumber(const fs::path& p) {
+  const std::string n = p.filename().string();
+  long long step = -1;
+  char tail = 0;
+  if (n.rfind("step_", 0) != 0 || p.extension() != ".h5" ||
+      std::sscanf(n.c_str(), "step_%lld.h5%c", &step, &tail) != 1)
+    return -1;
+  return step;
+}
 
 }  // namespace
 
 // Files a previous run of ours leaves in an output folder.
 bool isOurOutput(const fs::path& p) {
   const std::string n = p.filename().string();
-  return (n.rfind("step_", 0) == 0 && p.extension() == ".h5") || n == "series.xdmf" ||
+  return (n.rfind("step_", 0) == 0 && p.extension() == ".h5") ||
+         (n.rfind("checkpoint_", 0) == 0 && p.extension() == ".h5") || n == "series.xdmf" ||
          n == "boundary.h5" || n == "scene.toml" || n == "run.log";
 }
 
@@ -93,18 +139,69 @@ int doRun(const RunArgs& a) {
   }
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
+  const bool restart = !a.restart.empty();
+  if (restart && mpiSize() > 1) {
+    if (mpiRank() == 0)
+      logError(fmt::format("--restart is not supported yet with more than one MPI rank ({} ranks); "
+                           "restart on one rank",
+                           mpiSize()));
+    return 2;
+  }
   if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
+  const std::string resolved = resolvedSceneToml(cfg);
+  const std::string ckpt_hash = restartSceneHash(cfg);
+
+  // Restart: the checkpoint must exist, be intact and belong to this scene before anything is
+  // written.
+  CheckpointState ckpt;
+  std::string ckpt_path;
+  if (restart) {
+    std::error_code ec;
+    if (!fs::is_directory(out, ec)) {
+      logError(fmt::format("--restart: output folder '{}' does not exist (pass the --out of the "
+                           "run to continue)",
+                           out));
+      return 2;
+    }
+    ckpt_path = a.restart == "latest" ? latestCheckpoint(out) : a.restart;
+    if (ckpt_path.empty()) {
+      logError(fmt::format("--restart latest: no checkpoint_*.h5 in '{}'", out));
+      return 2;
+    }
+    try {
+      ckpt = readCheckpoint(ckpt_path);
+    } catch (const std::exception& e) {
+      logError(fmt::format("--restart: cannot use checkpoint '{}': {}", ckpt_path, e.what()));
+      return 2;
+    }
+    if (ckpt.scene_hash != ckpt_hash) {
+      logError(fmt::format(
+          "--restart: checkpoint '{}' was written for a different scene (scene hash {}) than "
+          "'{}' with the given --set overrides (scene hash {}); only time.end, time.max_steps and "
+          "checkpoint.* may change on a restart",
+          ckpt_path, ckpt.scene_hash, a.scene, ckpt_hash));
+      return 2;
+    }
+  }
+
   std::unique_ptr<Backend> backend;
   Scene scene;
   try {
     scene = buildScene(cfg);
-    prepareOutputDir(out, a.overwrite);
+    if (restart) {
+      if (access(out.c_str(), W_OK) != 0)
+        throw ConfigError(fmt::format("output folder '{}' is not writable: {}", out, std::strerror(errno)));
+      if (ckpt.particles.size() != scene.particles.size())
+        throw ConfigError(fmt::format("--restart: checkpoint '{}' holds {} particles, the scene {}",
+                                      ckpt_path, ckpt.particles.size(), scene.particles.size()));
+    } else {
+      prepareOutputDir(out, a.overwrite);
+    }
     backend = selectBackend(a.backend, cfg.max_block_particles, a.gpu_debug);
   } catch (const ConfigError& e) {
     logError(e.what());
     return 2;
   }
-  const std::string resolved = resolvedSceneToml(cfg);
   writeText(out + "/scene.toml", resolved);
 
   const RunMetadata meta = runMetadata(cfg, resolved, backend->name());
@@ -122,15 +219,51 @@ int doRun(const RunArgs& a) {
 
   OutputWriter writer(out, meta, fields);
   Simulation sim(std::move(scene), std::move(backend), cfg.max_block_particles);
-  sim.initialise();
-  {
+  const double interval = cfg.output_interval;
+  double next_out = interval;
+  long long outputs = 1;
+  if (restart) {
+    // Step files after the checkpoint belong to the interrupted continuation: superseded.
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec))
+      if (stepFileNumber(e.path()) > ckpt.step) fs::remove(e.path(), ec);
+    writer.adoptExisting(ckpt.step);
+    next_out = ckpt.next_output;
+    // The step files listed now (the checkpoint's own count misses a final output step written
+    // after it).
+    outputs = std::max<long long>(ckpt.outputs, static_cast<long long>(writer.stepFiles()));
+    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt);
+    sim.initialise();
+    logInfo(fmt::format("restarted from {} at step {}, t = {:.6g} s", ckpt_path, sim.stepCount(),
+                        sim.time()));
+  } else {
+    sim.initialise();
     ParticleStore s = sim.snapshot();
     if (s.countKind(kBoundary) > 0) writer.writeBoundary(s);
     writer.writeStep(0, 0.0, s);
   }
-  const double interval = cfg.output_interval;
-  double next_out = interval;
-  int outputs = 1;
+
+  long long last_ckpt = restart ? sim.stepCount() : -1;
+  auto checkpoint = [&]() {
+    CheckpointState st;
+    st.particles = sim.snapshot();
+    st.time = sim.time();
+    st.dt = sim.lastDt();
+    st.step = sim.stepCount();
+    st.outputs = outputs;
+    st.next_output = next_out;
+    st.scene_toml = resolved;
+    st.scene_hash = ckpt_hash;
+    const std::string path = out + "/" + checkpointName(st.step);
+    writeCheckpoint(path, st);
+    pruneCheckpoints(out, cfg.checkpoint_keep);
+    last_ckpt = st.step;
+    return path;
+  };
+
+  installStopHandlers();
+  const long long ckpt_every = cfg.checkpoint_interval_steps;
+  long long last_out_step = restart ? -1 : 0;
   ProgressLine progress(cfg.end_time);
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = sim.backend().size();
@@ -139,10 +272,36 @@ int doRun(const RunArgs& a) {
       sim.step();
       if (interval > 0 && sim.time() >= next_out - 1e-12) {
         writer.writeStep(sim.stepCount(), sim.time(), sim.snapshot());
+        last_out_step = sim.stepCount();
         ++outputs;
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
+      if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const int sig = g_stop_signal;
+      const bool wall_out = cfg.checkpoint_wall_limit > 0 && wall >= cfg.checkpoint_wall_limit;
+      if (sig != 0 || wall_out) {
+        std::string step_file;
+        if (interval > 0 && last_out_step != sim.stepCount()) {
+          step_file = writer.writeStep(sim.stepCount(), sim.time(), sim.snapshot());
+          ++outputs;
+        }
+        const std::string cp = last_ckpt == sim.stepCount()
+                                   ? out + "/" + checkpointName(sim.stepCount())
+                                   : checkpoint();
+        const std::string why = sig == SIGTERM   ? std::string("received SIGTERM")
+                                : sig == SIGUSR1 ? std::string("received SIGUSR1")
+                                                 : fmt::format("wall-time limit of {} s reached",
+                                                               cfg.checkpoint_wall_limit);
+        progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+        logInfo(fmt::format("{} at step {} (t = {:.6g} s): checkpoint written to {}{}; continue "
+                            "with: sph run {} --out {} --restart latest",
+                            why, sim.stepCount(), sim.time(), cp,
+                            step_file.empty() ? "" : ", output step to " + step_file, a.scene, out));
+        return 0;
+      }
     }
   } catch (const SimulationError& e) {
     // Keep what was computed: the state at the failing step goes out as a last output step.
@@ -153,9 +312,11 @@ int doRun(const RunArgs& a) {
   if (interval > 0 && outputs > 0) {
     // Always finish with the final state.
     ParticleStore last = sim.snapshot();
-    if (next_out - interval < sim.time() - 1e-12)
+    if (next_out - interval < sim.time() - 1e-12 && last_out_step != sim.stepCount())
       writer.writeStep(sim.stepCount(), sim.time(), last), ++outputs;
   }
+  // A run that checkpoints ends with a checkpoint of its final state, so it can be extended.
+  if (ckpt_every > 0 && last_ckpt != sim.stepCount()) checkpoint();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
   logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
@@ -179,6 +340,9 @@ std::function<int()> addRunCommand(CLI::App& app) {
   cmd->add_flag("--gpu-debug", a->gpu_debug, "Synchronise and check after every GPU launch");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing output folder");
   cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
+  cmd->add_option("--restart", a->restart,
+                  "Continue from a checkpoint in the existing --out folder: 'latest' or a "
+                  "checkpoint file (one MPI rank only)");
   cmd->footer("Scene keys (section.key  type  unit  default  range  description):\n" + schemaHelp());
   return [a]() { return doRun(*a); };
 }

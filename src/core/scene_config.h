@@ -72,6 +72,11 @@ struct SceneConfig {
 
   double rebalance_threshold = 0.1;  // distribution.rebalance_threshold (1): MPI ranks re-split the
                                      // key range when max/mean particles - 1 exceeds it, (0, 10]
+
+  long long checkpoint_interval_steps = 0;  // checkpoint.interval_steps (1): 0 = off, [0, 1e9]
+  int checkpoint_keep = 3;           // checkpoint.keep (1): checkpoints kept, [1, 100]
+  double checkpoint_wall_limit = 0.0;  // checkpoint.wall_limit (s): checkpoint and stop after this
+                                     // much wall time, 0 = none, [0, 1e7]
 };
 
 }  // namespace sph

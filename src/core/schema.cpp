@@ -159,6 +159,7 @@ const std::vector<Section>& sections() {
       {"surface", SectionKind::Table, 0, "free-surface detection"},
       {"guards", SectionKind::Table, 0, "run-time sanity guards"},
       {"distribution", SectionKind::Table, 0, "MPI domain decomposition"},
+      {"checkpoint", SectionKind::Table, 0, "restart checkpoints (sph run --restart)"},
       {"fluid", SectionKind::ArrayOfTables, 1, "boxes filled with fluid particles (one or more)"},
       {"obstacle", SectionKind::ArrayOfTables, 0, "solid boxes of boundary particles"},
   };
@@ -285,6 +286,16 @@ const std::vector<Key>& keys() {
       {"distribution", "rebalance_threshold", T::Number, "1", false, nullptr, openClosed(0, 10),
        kNone, "re-split the Z-order key range over the MPI ranks when max/mean load - 1 exceeds this",
        setD<&C::rebalance_threshold>, getD<&C::rebalance_threshold>},
+      // checkpoint
+      {"checkpoint", "interval_steps", T::Integer, "1", false, nullptr, closed(0, 1e9), kNone,
+       "write a restart checkpoint every this many steps (0 = off)",
+       setL<&C::checkpoint_interval_steps>, getL<&C::checkpoint_interval_steps>},
+      {"checkpoint", "keep", T::Integer, "1", false, nullptr, closed(1, 100), kNone,
+       "number of most recent checkpoints kept", setI<&C::checkpoint_keep>,
+       getI<&C::checkpoint_keep>},
+      {"checkpoint", "wall_limit", T::Number, "s", false, nullptr, closed(0, 1e7), kNone,
+       "checkpoint and stop after this much wall-clock time (0 = none)",
+       setD<&C::checkpoint_wall_limit>, getD<&C::checkpoint_wall_limit>},
       // [[fluid]]
       {"fluid", "min", T::Vec3, "m", true, nullptr, none, kNone, "lower corner of the fluid box",
        [](C& c, std::size_t i, const Value& v) { c.fluids.at(i).box.min = v.vec; },

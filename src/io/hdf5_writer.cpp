@@ -20,12 +20,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <utility>
 
 #include "common.cuh"
+#include "io/h5_util.h"
 #include "io/xdmf.h"
 
 namespace sph {
@@ -35,155 +37,16 @@ namespace {
 constexpr const char* kXdmfName = "series.xdmf";
 constexpr const char* kBoundaryName = "boundary.h5";
 
-// ---- HDF5 error handling -----------------------------------------------------------------------
-
-// Turns off HDF5's automatic error-stack printing for its lifetime (restores the old handler).
-class ErrorSilencer {
- public:
-  ErrorSilencer() {
-    m_saved = H5Eget_auto2(H5E_DEFAULT, &m_func, &m_data) >= 0;
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~ErrorSilencer() {
-    if (m_saved) H5Eset_auto2(H5E_DEFAULT, m_func, m_data);
-  }
-  ErrorSilencer(const ErrorSilencer&) = delete;
-  ErrorSilencer& operator=(const ErrorSilencer&) = delete;
-
- private:
-  H5E_auto2_t m_func = nullptr;
-  void* m_data = nullptr;
-  bool m_saved = false;
-};
-
-struct ErrorWalk {
-  std::string api, inner;
-};
-
-herr_t walkError(unsigned n, const H5E_error2_t* e, void* data) {
-  auto* w = static_cast<ErrorWalk*>(data);
-  std::string msg = std::string(e->func_name ? e->func_name : "?") + ": " +
-                    (e->desc && *e->desc ? e->desc : "(no description)");
-  if (n == 0) w->api = msg;
-  w->inner = std::move(msg);
-  return 0;
-}
-
-// The current HDF5 error stack as one line (API call and innermost cause); clears the stack.
-std::string takeHdf5Error() {
-  ErrorWalk w;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, walkError, &w);
-  H5Eclear2(H5E_DEFAULT);
-  if (w.api.empty()) return "";
-  if (w.inner == w.api) return " [" + w.api + "]";
-  return " [" + w.api + " <- " + w.inner + "]";
-}
-
-[[noreturn]] void fail(const std::string& file, const std::string& what) {
-  throw std::runtime_error("HDF5 error in '" + file + "': " + what + takeHdf5Error());
-}
-
-hid_t check(hid_t id, const std::string& file, const std::string& what) {
-  if (id < 0) fail(file, what);
-  return id;
-}
-
-void check(herr_t r, const std::string& file, const std::string& what) {
-  if (r < 0) fail(file, what);
-}
-
-// Owns one HDF5 identifier.
-class Handle {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Handle() = default;
-  Handle(hid_t id, Closer closer) : m_id(id), m_close(closer) {}
-  Handle(Handle&& o) noexcept : m_id(std::exchange(o.m_id, H5I_INVALID_HID)), m_close(o.m_close) {}
-  Handle& operator=(Handle&& o) noexcept {
-    if (this != &o) {
-      reset();
-      m_id = std::exchange(o.m_id, H5I_INVALID_HID);
-      m_close = o.m_close;
-    }
-    return *this;
-  }
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() { reset(); }
-
-  hid_t get() const { return m_id; }
-  // Closes now and reports the result (for the checked close of files and datasets).
-  herr_t close() {
-    herr_t r = 0;
-    if (m_id >= 0 && m_close) r = m_close(m_id);
-    m_id = H5I_INVALID_HID;
-    return r;
-  }
-
- private:
-  void reset() {
-    if (m_id >= 0 && m_close && H5Iis_valid(m_id) > 0) {
-      ErrorSilencer quiet;
-      m_close(m_id);
-      H5Eclear2(H5E_DEFAULT);
-    }
-    m_id = H5I_INVALID_HID;
-  }
-  hid_t m_id = H5I_INVALID_HID;
-  Closer m_close = nullptr;
-};
-
-// sec2 (POSIX) driver; STRONG close so H5Fclose really flushes and closes everything; best-effort
-// file locking (don't fail on file systems without flock, e.g. some NFS mounts).
-Handle makeFapl(const std::string& file) {
-  Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), file, "cannot create file access property list"),
-              H5Pclose);
-  check(H5Pset_fapl_sec2(fapl.get()), file, "cannot select the sec2 file driver");
-  check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG), file, "cannot set the close degree");
-#if H5_VERSION_GE(1, 10, 7)
-  check(H5Pset_file_locking(fapl.get(), true, true), file, "cannot set file locking");
-#endif
-  return fapl;
-}
-
-// ---- POSIX helpers -----------------------------------------------------------------------------
-
-std::string joinPath(const std::string& dir, const std::string& name) {
-  if (dir.empty()) return name;
-  if (dir.back() == '/') return dir + name;
-  return dir + "/" + name;
-}
-
-bool isDirectory(const std::string& path) {
-  struct stat st {};
-  return ::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
-}
-
-void syncFile(const std::string& path) {
-  int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0 || ::fsync(fd) != 0) {
-    int err = errno;
-    if (fd >= 0) ::close(fd);
-    throw std::runtime_error("cannot sync '" + path + "': " + std::strerror(err));
-  }
-  ::close(fd);
-}
-
-// Makes a rename durable; failures are ignored (not every file system supports it).
-void syncDirectory(const std::string& dir) {
-  int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY);
-  if (fd < 0) return;
-  (void)::fsync(fd);
-  ::close(fd);
-}
-
-void renameInto(const std::string& tmp, const std::string& path) {
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    int err = errno;
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(err));
-  }
-}
+using h5::check;
+using h5::ErrorSilencer;
+using h5::fail;
+using h5::Handle;
+using h5::isDirectory;
+using h5::joinPath;
+using h5::makeFapl;
+using h5::renameInto;
+using h5::syncDirectory;
+using h5::syncFile;
 
 // ---- writing -----------------------------------------------------------------------------------
 
@@ -692,6 +555,40 @@ std::string OutputWriter::writeBoundary(const ParticleStore& s) {
   m_boundary_count = idx.size();
   writeXdmf();
   return path;
+}
+
+void OutputWriter::adoptExisting(long long max_step) {
+  ErrorSilencer quiet;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(m_dir.empty() ? "." : m_dir, ec)) {
+    const std::string name = e.path().filename().string();
+    long long step = -1;
+    char tail = 0;
+    // exactly step_<digits>.h5 (not .h5.tmp)
+    if (name.size() < 9 || name.rfind("step_", 0) != 0 || e.path().extension() != ".h5" ||
+        std::sscanf(name.c_str(), "step_%lld.h5%c", &step, &tail) != 1 || step < 0)
+      continue;
+    if (step > max_step) continue;
+    H5In in(e.path().string());
+    const double time = in.numericAttribute<double>("time", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+    const auto count = in.numericAttribute<int64_t>("particles", H5T_INTEGER, H5T_NATIVE_INT64);
+    Entry entry{step, time, name, std::size_t(count)};
+    auto it = std::find_if(m_entries.begin(), m_entries.end(),
+                           [step](const Entry& x) { return x.step == step; });
+    if (it != m_entries.end()) *it = entry;
+    else m_entries.push_back(entry);
+  }
+  if (ec) throw std::runtime_error("cannot list output folder '" + m_dir + "': " + ec.message());
+  std::stable_sort(m_entries.begin(), m_entries.end(),
+                   [](const Entry& a, const Entry& b) { return a.step < b.step; });
+  const std::string bpath = joinPath(m_dir, kBoundaryName);
+  if (std::filesystem::exists(bpath, ec)) {
+    H5In in(bpath);
+    m_boundary_file = kBoundaryName;
+    m_boundary_count =
+        std::size_t(in.numericAttribute<int64_t>("particles", H5T_INTEGER, H5T_NATIVE_INT64));
+  }
+  writeXdmf();
 }
 
 void OutputWriter::writeXdmf() const {

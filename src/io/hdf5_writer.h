@@ -43,7 +43,13 @@ class OutputWriter {
   static bool parallelAvailable();
   // Writes the static boundary particles once (<dir>/boundary.h5); included in the XDMF.
   std::string writeBoundary(const ParticleStore& s);
+  // Restart: learns the step files already in the folder (step_NNNNNN.h5 with step <= max_step,
+  // reading their time and particle count) and boundary.h5, so that later writeStep calls extend
+  // the same XDMF series; rewrites the XDMF. Files of later steps are left alone and not listed.
+  void adoptExisting(long long max_step);
   const std::string& dir() const { return m_dir; }
+  // Number of step files in the series (written or adopted).
+  std::size_t stepFiles() const { return m_entries.size(); }
 
  private:
   struct Entry {

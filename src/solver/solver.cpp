@@ -45,8 +45,18 @@ double cflTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_
 Simulation::Simulation(Scene scene, std::unique_ptr<Backend> backend, int)
     : m_scene(std::move(scene)), m_backend(std::move(backend)) {}
 
+void Simulation::restore(ParticleStore particles, double time, long long step, double last_dt) {
+  if (m_initialised) throw std::logic_error("Simulation::restore: call it before initialise()");
+  m_scene.particles = std::move(particles);
+  m_time = time;
+  m_step = step;
+  m_dt = last_dt;
+  m_restored = true;
+}
+
 void Simulation::initialise() {
-  computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
+  if (!m_restored)
+    computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
   m_backend->setParams(m_scene.phys, m_scene.surf);
   m_backend->upload(m_scene.particles);
   m_backend->buildNeighbours();

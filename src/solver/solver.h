@@ -37,7 +37,12 @@ class Simulation {
  public:
   Simulation(Scene scene, std::unique_ptr<Backend> backend, int max_block_particles = 64);
 
-  // Boundary masses, upload, and the first neighbour/density/force passes.
+  // Restart: replaces the scene's initial particles by a saved state (e.g. a CheckpointState's
+  // particles, in any order, masses included) at the given time and step count. Call before
+  // initialise(), which then uploads these particles as they are (no boundary masses computed).
+  void restore(ParticleStore particles, double time, long long step, double last_dt = 0);
+
+  // Boundary masses (not after restore()), upload, and the first neighbour/density/force passes.
   void initialise();
   // One full step. Throws SimulationError when a guard trips (the state is kept, so the caller
   // can still write it out).
@@ -59,6 +64,7 @@ class Simulation {
   double m_time = 0, m_dt = 0;
   long long m_step = 0;
   bool m_initialised = false;
+  bool m_restored = false;  // particles come from restore(): masses are already set
   bool m_forces_ready = false;  // forces of the current state computed (after initialise)
 };
 

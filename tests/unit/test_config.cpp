@@ -86,6 +86,9 @@ void expectSameConfig(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_EQ(a.density_max_ratio, b.density_max_ratio);
   EXPECT_EQ(a.density_min_ratio, b.density_min_ratio);
   EXPECT_EQ(a.rebalance_threshold, b.rebalance_threshold);
+  EXPECT_EQ(a.checkpoint_interval_steps, b.checkpoint_interval_steps);
+  EXPECT_EQ(a.checkpoint_keep, b.checkpoint_keep);
+  EXPECT_EQ(a.checkpoint_wall_limit, b.checkpoint_wall_limit);
 }
 
 TEST(Config, MinimalSceneHasDocumentedDefaults) {
@@ -125,6 +128,9 @@ TEST(Config, MinimalSceneHasDocumentedDefaults) {
   EXPECT_EQ(c.density_max_ratio, 1.5);
   EXPECT_EQ(c.density_min_ratio, 0.0);
   EXPECT_EQ(c.rebalance_threshold, 0.1);
+  EXPECT_EQ(c.checkpoint_interval_steps, 0);
+  EXPECT_EQ(c.checkpoint_keep, 3);
+  EXPECT_EQ(c.checkpoint_wall_limit, 0.0);
   EXPECT_EQ(parseScene(kMinimal, "").name, "scene");
 }
 

@@ -12,7 +12,7 @@
 using namespace sph;
 
 TEST(Hydrostatic, PressureFollowsRhoGDepth) {
-  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/hydrostatic_tank.toml";
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/validation/hydrostatic_tank.toml";
   SceneConfig cfg = loadScene(path, {"output.interval=0"});
   Scene scene = buildScene(cfg);
   const double H = cfg.fluids[0].box.max[2] - cfg.fluids[0].box.min[2];

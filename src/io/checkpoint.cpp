@@ -1,0 +1,285 @@
+// Restart checkpoints (see checkpoint.h), HDF5 C API through the shared helpers of h5_util.h.
+#include "io/checkpoint.h"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#include "io/h5_util.h"
+
+namespace sph {
+
+namespace {
+
+using h5::check;
+using h5::ErrorSilencer;
+using h5::fail;
+using h5::Handle;
+
+namespace fs = std::filesystem;
+
+constexpr const char* kFormat = "sph-checkpoint";
+constexpr int64_t kFormatVersion = 1;
+constexpr const char* kChecksumAttr = "fnv1a64";
+
+[[noreturn]] void bad(const std::string& path, const std::string& what) {
+  throw std::runtime_error("checkpoint '" + path + "': " + what);
+}
+
+// ---- writing -----------------------------------------------------------------------------------
+
+void writeAttr(hid_t obj, const std::string& label, const std::string& name, hid_t file_type,
+               hid_t mem_type, const void* data) {
+  const std::string what = "attribute '" + name + "'";
+  Handle space(check(H5Screate(H5S_SCALAR), label, "cannot create dataspace for " + what),
+               H5Sclose);
+  Handle attr(check(H5Acreate2(obj, name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                    label, "cannot create " + what),
+              H5Aclose);
+  check(H5Awrite(attr.get(), mem_type, data), label, "cannot write " + what);
+  check(attr.close(), label, "cannot close " + what);
+}
+
+void writeString(hid_t obj, const std::string& label, const std::string& name,
+                 const std::string& value) {
+  Handle type(check(H5Tcopy(H5T_C_S1), label, "cannot create string type"), H5Tclose);
+  check(H5Tset_size(type.get(), value.size() + 1), label, "cannot size string type");
+  check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), label, "cannot set string padding");
+  check(H5Tset_cset(type.get(), H5T_CSET_UTF8), label, "cannot set string character set");
+  writeAttr(obj, label, name, type.get(), type.get(), value.c_str());
+}
+
+template <typename T>
+void writeArray(hid_t file, const std::string& label, const std::string& name,
+                const std::vector<T>& v, hid_t file_type, hid_t mem_type) {
+  const std::string ds = "/" + name;
+  const hsize_t n = v.size();
+  Handle space(check(H5Screate_simple(1, &n, nullptr), label, "cannot create dataspace for " + ds),
+               H5Sclose);
+  Handle dset(check(H5Dcreate2(file, ds.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                               H5P_DEFAULT),
+                    label, "cannot create dataset " + ds),
+              H5Dclose);
+  if (n > 0)
+    check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), label,
+          "cannot write dataset " + ds);
+  const uint64_t sum = fnv1a64(v.data(), v.size() * sizeof(T));
+  writeAttr(dset.get(), label, kChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &sum);
+  check(dset.close(), label, "cannot close dataset " + ds);
+}
+
+// ---- reading -----------------------------------------------------------------------------------
+
+Handle openAttr(hid_t obj, const std::string& path, const std::string& name, const std::string& on) {
+  htri_t r = H5Aexists(obj, name.c_str());
+  if (r < 0) fail(path, "cannot look up attribute '" + name + "'" + on);
+  if (r == 0) bad(path, "attribute '" + name + "'" + on + " is missing");
+  return Handle(check(H5Aopen(obj, name.c_str(), H5P_DEFAULT), path,
+                      "cannot open attribute '" + name + "'" + on),
+                H5Aclose);
+}
+
+template <typename T>
+T readScalar(hid_t obj, const std::string& path, const std::string& name, H5T_class_t cls,
+             hid_t mem_type, const std::string& on = "") {
+  Handle attr = openAttr(obj, path, name, on);
+  Handle type(check(H5Aget_type(attr.get()), path, "cannot get type of attribute '" + name + "'"),
+              H5Tclose);
+  Handle space(check(H5Aget_space(attr.get()), path, "cannot get dataspace of '" + name + "'"),
+               H5Sclose);
+  if (H5Tget_class(type.get()) != cls || H5Sget_simple_extent_npoints(space.get()) != 1)
+    bad(path, "attribute '" + name + "'" + on + " has the wrong type or shape");
+  T v{};
+  check(H5Aread(attr.get(), mem_type, &v), path, "cannot read attribute '" + name + "'" + on);
+  return v;
+}
+
+std::string readString(hid_t obj, const std::string& path, const std::string& name) {
+  Handle attr = openAttr(obj, path, name, "");
+  Handle type(check(H5Aget_type(attr.get()), path, "cannot get type of attribute '" + name + "'"),
+              H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING || H5Tis_variable_str(type.get()) != 0)
+    bad(path, "attribute '" + name + "' is not a fixed-length string");
+  const std::size_t size = H5Tget_size(type.get());
+  if (size == 0) fail(path, "cannot size attribute '" + name + "'");
+  std::vector<char> buf(size + 1, '\0');
+  check(H5Aread(attr.get(), type.get(), buf.data()), path, "cannot read attribute '" + name + "'");
+  return std::string(buf.data(), strnlen(buf.data(), size));
+}
+
+template <typename T>
+void readArray(hid_t file, const std::string& path, const std::string& name, std::vector<T>& v,
+               hsize_t n, H5T_class_t cls, hid_t mem_type) {
+  const std::string ds = "/" + name;
+  htri_t r = H5Lexists(file, name.c_str(), H5P_DEFAULT);
+  if (r < 0) fail(path, "cannot look up dataset " + ds);
+  if (r == 0) bad(path, "dataset " + ds + " is missing");
+  Handle dset(check(H5Dopen2(file, ds.c_str(), H5P_DEFAULT), path, "cannot open dataset " + ds),
+              H5Dclose);
+  Handle type(check(H5Dget_type(dset.get()), path, "cannot get type of dataset " + ds), H5Tclose);
+  if (H5Tget_class(type.get()) != cls || H5Tget_size(type.get()) != sizeof(T))
+    bad(path, "dataset " + ds + " has the wrong element type");
+  Handle space(check(H5Dget_space(dset.get()), path, "cannot get dataspace of dataset " + ds),
+               H5Sclose);
+  hsize_t dims[H5S_MAX_RANK] = {};
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank != 1 || H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0 || dims[0] != n)
+    bad(path, "dataset " + ds + " has shape [" + (rank == 1 ? std::to_string(dims[0]) : "?") +
+                  "] (rank " + std::to_string(rank) + "), expected [" + std::to_string(n) + "]");
+  v.assign(std::size_t(n), T{});
+  if (n > 0)
+    check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), path,
+          "cannot read dataset " + ds + " (truncated or corrupted file?)");
+  const uint64_t stored =
+      readScalar<uint64_t>(dset.get(), path, kChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64,
+                           " of dataset " + ds);
+  const uint64_t actual = fnv1a64(v.data(), v.size() * sizeof(T));
+  if (stored != actual) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "checksum mismatch (stored %016llx, computed %016llx)",
+                  static_cast<unsigned long long>(stored), static_cast<unsigned long long>(actual));
+    bad(path, "dataset " + ds + ": " + msg + "; the file is corrupted");
+  }
+}
+
+bool parseName(const std::string& name, long long* step) {
+  // checkpoint_<8+ digits>.h5
+  const std::string pre = "checkpoint_", suf = ".h5";
+  if (name.size() <= pre.size() + suf.size() || name.rfind(pre, 0) != 0 ||
+      name.compare(name.size() - suf.size(), suf.size(), suf) != 0)
+    return false;
+  const std::string digits = name.substr(pre.size(), name.size() - pre.size() - suf.size());
+  if (digits.size() < 8 || digits.find_first_not_of("0123456789") != std::string::npos) return false;
+  *step = std::stoll(digits);
+  return true;
+}
+
+}  // namespace
+
+uint64_t fnv1a64(const void* data, std::size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  uint64_t h = 14695981039346656037ull;
+  for (std::size_t i = 0; i < bytes; ++i) {
+    h ^= p[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+void writeCheckpoint(const std::string& path, const CheckpointState& st) {
+  const ParticleStore& s = st.particles;
+  const std::size_t n = s.size();
+  for (const auto* v : {&s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.rho, &s.p, &s.mass})
+    if (v->size() != n) throw std::invalid_argument("writeCheckpoint: arrays have different sizes");
+  if (s.id.size() != n || s.kind.size() != n)
+    throw std::invalid_argument("writeCheckpoint: arrays have different sizes");
+  const std::string tmp = path + ".tmp";
+  std::remove(tmp.c_str());  // a stale temporary left by a crashed run
+  try {
+    ErrorSilencer quiet;
+    Handle fapl = h5::makeFapl(path);
+    Handle file(check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), path,
+                      "cannot create file '" + tmp + "'"),
+                H5Fclose);
+    const hid_t f = file.get();
+    const std::pair<const char*, const std::vector<float>*> floats[] = {
+        {"x", &s.x},   {"y", &s.y},     {"z", &s.z}, {"vx", &s.vx},    {"vy", &s.vy},
+        {"vz", &s.vz}, {"rho", &s.rho}, {"p", &s.p}, {"mass", &s.mass}};
+    for (const auto& [name, v] : floats) writeArray(f, path, name, *v, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT);
+    writeArray(f, path, "id", s.id, H5T_STD_U32LE, H5T_NATIVE_UINT32);
+    writeArray(f, path, "kind", s.kind, H5T_STD_U32LE, H5T_NATIVE_UINT32);
+    writeString(f, path, "format", kFormat);
+    writeAttr(f, path, "format_version", H5T_STD_I64LE, H5T_NATIVE_INT64, &kFormatVersion);
+    const int64_t count = int64_t(n), step = st.step, outputs = st.outputs;
+    writeAttr(f, path, "particles", H5T_STD_I64LE, H5T_NATIVE_INT64, &count);
+    writeAttr(f, path, "step", H5T_STD_I64LE, H5T_NATIVE_INT64, &step);
+    writeAttr(f, path, "outputs", H5T_STD_I64LE, H5T_NATIVE_INT64, &outputs);
+    writeAttr(f, path, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.time);
+    writeAttr(f, path, "dt", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.dt);
+    writeAttr(f, path, "next_output", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.next_output);
+    writeString(f, path, "scene_toml", st.scene_toml);
+    writeString(f, path, "scene_hash", st.scene_hash);
+    check(file.close(), path, "cannot close file");
+    h5::syncFile(tmp);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  h5::renameInto(tmp, path);
+  h5::syncDirectory(fs::path(path).parent_path().string());
+}
+
+CheckpointState readCheckpoint(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
+  ErrorSilencer quiet;
+  Handle fapl = h5::makeFapl(path);
+  Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
+                    "cannot open checkpoint file (truncated, or not an HDF5 file?)"),
+              H5Fclose);
+  const hid_t f = file.get();
+  htri_t has_format = H5Aexists(f, "format");
+  if (has_format <= 0 || readString(f, path, "format") != kFormat)
+    bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
+  const auto version = readScalar<int64_t>(f, path, "format_version", H5T_INTEGER, H5T_NATIVE_INT64);
+  if (version != kFormatVersion)
+    bad(path, "unsupported checkpoint format version " + std::to_string(version));
+  CheckpointState st;
+  const auto count = readScalar<int64_t>(f, path, "particles", H5T_INTEGER, H5T_NATIVE_INT64);
+  if (count < 0) bad(path, "negative particle count");
+  const hsize_t n = hsize_t(count);
+  ParticleStore& s = st.particles;
+  const std::pair<const char*, std::vector<float>*> floats[] = {
+      {"x", &s.x},   {"y", &s.y},     {"z", &s.z}, {"vx", &s.vx},    {"vy", &s.vy},
+      {"vz", &s.vz}, {"rho", &s.rho}, {"p", &s.p}, {"mass", &s.mass}};
+  for (const auto& [name, v] : floats) readArray(f, path, name, *v, n, H5T_FLOAT, H5T_NATIVE_FLOAT);
+  readArray(f, path, "id", s.id, n, H5T_INTEGER, H5T_NATIVE_UINT32);
+  readArray(f, path, "kind", s.kind, n, H5T_INTEGER, H5T_NATIVE_UINT32);
+  st.step = readScalar<int64_t>(f, path, "step", H5T_INTEGER, H5T_NATIVE_INT64);
+  st.outputs = readScalar<int64_t>(f, path, "outputs", H5T_INTEGER, H5T_NATIVE_INT64);
+  st.time = readScalar<double>(f, path, "time", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+  st.dt = readScalar<double>(f, path, "dt", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+  st.next_output = readScalar<double>(f, path, "next_output", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+  st.scene_toml = readString(f, path, "scene_toml");
+  st.scene_hash = readString(f, path, "scene_hash");
+  check(file.close(), path, "cannot close file");
+  return st;
+}
+
+std::string checkpointName(long long step) {
+  char name[64];
+  std::snprintf(name, sizeof name, "checkpoint_%08lld.h5", step);
+  return name;
+}
+
+std::vector<long long> listCheckpoints(const std::string& dir) {
+  std::vector<long long> steps;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir.empty() ? "." : dir, ec)) {
+    long long step = 0;
+    if (e.is_regular_file(ec) && parseName(e.path().filename().string(), &step))
+      steps.push_back(step);
+  }
+  std::sort(steps.begin(), steps.end());
+  return steps;
+}
+
+std::string latestCheckpoint(const std::string& dir) {
+  const std::vector<long long> steps = listCheckpoints(dir);
+  if (steps.empty()) return "";
+  return h5::joinPath(dir, checkpointName(steps.back()));
+}
+
+void pruneCheckpoints(const std::string& dir, int keep) {
+  const std::vector<long long> steps = listCheckpoints(dir);
+  const std::size_t k = std::size_t(std::max(keep, 0));
+  for (std::size_t i = 0; i + k < steps.size(); ++i)
+    std::remove(h5::joinPath(dir, checkpointName(steps[i])).c_str());
+  if (steps.size() > k) h5::syncDirectory(dir);
+}
+
+}  // namespace sph

@@ -1,0 +1,44 @@
+// Restart checkpoints: the complete particle state of a run (every array, native precision, the
+// backend's current sorted order) plus the time-stepping and output counters and the resolved
+// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, which
+// readCheckpoint verifies, so a damaged checkpoint is refused instead of silently resumed.
+// Files are written to "<path>.tmp", fsync'ed, renamed into place and the folder fsync'ed: a
+// crash leaves either the previous checkpoint or the new one, never a half-written file.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/particle_store.h"
+
+namespace sph {
+
+struct CheckpointState {
+  ParticleStore particles;   // sorted order, fluid and boundary (masses included)
+  double time = 0, dt = 0;   // simulated time (s), last time step (s)
+  long long step = 0;        // steps done
+  long long outputs = 0;     // output steps written so far
+  double next_output = 0;    // simulated time of the next output step (s)
+  std::string scene_toml;    // the resolved scene of the run
+  std::string scene_hash;    // hash identifying the scene (see cmd_run.cpp)
+};
+
+// 64-bit FNV-1a of raw bytes.
+uint64_t fnv1a64(const void* data, std::size_t bytes);
+
+void writeCheckpoint(const std::string& path, const CheckpointState& state);
+// Throws std::runtime_error naming the file (and the dataset, where one is concerned) when the
+// file is missing, truncated, not HDF5, or a dataset has the wrong shape or checksum.
+CheckpointState readCheckpoint(const std::string& path);
+
+// "checkpoint_00000042.h5" for step 42.
+std::string checkpointName(long long step);
+// Path of the checkpoint with the highest step in dir ("" when there is none).
+std::string latestCheckpoint(const std::string& dir);
+// Steps of the checkpoints in dir, ascending.
+std::vector<long long> listCheckpoints(const std::string& dir);
+// Removes all but the `keep` highest-step checkpoints in dir.
+void pruneCheckpoints(const std::string& dir, int keep);
+
+}  // namespace sph

@@ -1,0 +1,189 @@
+// Restart checkpoints: bitwise round trip, checksum and truncation errors naming the dataset or
+// the file, latest/prune.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <stdlib.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common.cuh"
+#include "core/particle_store.h"
+#include "io/checkpoint.h"
+
+namespace fs = std::filesystem;
+using namespace sph;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string t = (fs::temp_directory_path() / "sph_ckpt_XXXXXX").string();
+    path = ::mkdtemp(t.data());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+CheckpointState sampleState(std::size_t n) {
+  CheckpointState st;
+  std::mt19937 rng(42);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (std::size_t i = 0; i < n; ++i)
+    st.particles.push(u(rng), u(rng), u(rng), u(rng), u(rng), u(rng), 0.01f + u(rng) * 1e-3f,
+                      i % 3 == 0 ? kBoundary : kFluid);
+  for (std::size_t i = 0; i < n; ++i) {
+    st.particles.rho[i] = 1000.0f + u(rng);
+    st.particles.p[i] = 50.0f * u(rng);
+    st.particles.id[i] = uint32_t(n - 1 - i);  // not in creation order
+  }
+  st.particles.x[1] = -0.0f;  // bitwise, not just ==
+  st.particles.y[2] = 1e-40f;  // subnormal
+  st.time = 0.1234567890123;
+  st.dt = 5.9e-4;
+  st.step = 1234;
+  st.outputs = 7;
+  st.next_output = 0.14;
+  st.scene_toml = "[scene]\nname = \"t\"\n";
+  st.scene_hash = "0123456789abcdef";
+  return st;
+}
+
+template <typename T>
+bool sameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+std::string errorOf(const std::string& path) {
+  try {
+    readCheckpoint(path);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// File offset of a contiguous dataset's raw data.
+haddr_t datasetOffset(const std::string& path, const std::string& ds) {
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t d = H5Dopen2(f, ds.c_str(), H5P_DEFAULT);
+  haddr_t off = H5Dget_offset(d);
+  H5Dclose(d);
+  H5Fclose(f);
+  return off;
+}
+
+}  // namespace
+
+TEST(Checkpoint, RoundTripIsBitwise) {
+  TempDir dir;
+  const CheckpointState st = sampleState(1000);
+  const std::string path = dir.file(checkpointName(st.step));
+  writeCheckpoint(path, st);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  const CheckpointState r = readCheckpoint(path);
+  const ParticleStore &a = st.particles, &b = r.particles;
+  EXPECT_TRUE(sameBits(a.x, b.x));
+  EXPECT_TRUE(sameBits(a.y, b.y));
+  EXPECT_TRUE(sameBits(a.z, b.z));
+  EXPECT_TRUE(sameBits(a.vx, b.vx));
+  EXPECT_TRUE(sameBits(a.vy, b.vy));
+  EXPECT_TRUE(sameBits(a.vz, b.vz));
+  EXPECT_TRUE(sameBits(a.rho, b.rho));
+  EXPECT_TRUE(sameBits(a.p, b.p));
+  EXPECT_TRUE(sameBits(a.mass, b.mass));
+  EXPECT_TRUE(sameBits(a.id, b.id));
+  EXPECT_TRUE(sameBits(a.kind, b.kind));
+  EXPECT_EQ(std::memcmp(&st.time, &r.time, sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(&st.dt, &r.dt, sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(&st.next_output, &r.next_output, sizeof(double)), 0);
+  EXPECT_EQ(r.step, st.step);
+  EXPECT_EQ(r.outputs, st.outputs);
+  EXPECT_EQ(r.scene_toml, st.scene_toml);
+  EXPECT_EQ(r.scene_hash, st.scene_hash);
+}
+
+TEST(Checkpoint, EmptyStoreRoundTrips) {
+  TempDir dir;
+  CheckpointState st;
+  st.step = 3;
+  writeCheckpoint(dir.file("c.h5"), st);
+  EXPECT_EQ(readCheckpoint(dir.file("c.h5")).particles.size(), 0u);
+}
+
+TEST(Checkpoint, CorruptedByteNamesTheDataset) {
+  TempDir dir;
+  const std::string path = dir.file("checkpoint_00000001.h5");
+  writeCheckpoint(path, sampleState(500));
+  const haddr_t off = datasetOffset(path, "/vy");
+  ASSERT_NE(off, HADDR_UNDEF);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(std::streamoff(off + 37));
+    char c = 0;
+    f.read(&c, 1);
+    c ^= 0x10;
+    f.seekp(std::streamoff(off + 37));
+    f.write(&c, 1);
+  }
+  const std::string msg = errorOf(path);
+  EXPECT_NE(msg.find("/vy"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("checksum"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(path), std::string::npos) << msg;
+}
+
+TEST(Checkpoint, TruncatedOrMissingFileNamesTheFile) {
+  TempDir dir;
+  const std::string path = dir.file("checkpoint_00000002.h5");
+  writeCheckpoint(path, sampleState(2000));
+  for (auto size : {std::uintmax_t(1000), fs::file_size(path) - 100}) {
+    const std::string cut = dir.file("cut_" + std::to_string(size) + ".h5");
+    fs::copy_file(path, cut);
+    fs::resize_file(cut, size);
+    const std::string msg = errorOf(cut);
+    EXPECT_FALSE(msg.empty()) << "size " << size;
+    EXPECT_NE(msg.find(cut), std::string::npos) << msg;
+  }
+  const std::string msg = errorOf(dir.file("nope.h5"));
+  EXPECT_NE(msg.find("nope.h5"), std::string::npos) << msg;
+  // A step file (or any other HDF5 file) is not a checkpoint.
+  hid_t f = H5Fcreate(dir.file("other.h5").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  H5Fclose(f);
+  EXPECT_NE(errorOf(dir.file("other.h5")).find("not an sph checkpoint"), std::string::npos);
+}
+
+TEST(Checkpoint, LatestAndPrune) {
+  TempDir dir;
+  EXPECT_EQ(latestCheckpoint(dir.path.string()), "");
+  CheckpointState st = sampleState(10);
+  for (long long s : {5LL, 120LL, 30LL, 100000000LL, 7LL}) {
+    st.step = s;
+    writeCheckpoint(dir.file(checkpointName(s)), st);
+  }
+  std::ofstream(dir.file("checkpoint_00000999.h5.tmp")) << "x";  // ignored
+  std::ofstream(dir.file("checkpoint_abc.h5")) << "x";           // ignored
+  EXPECT_EQ(checkpointName(42), "checkpoint_00000042.h5");
+  EXPECT_EQ(latestCheckpoint(dir.path.string()), dir.file("checkpoint_100000000.h5"));
+  pruneCheckpoints(dir.path.string(), 2);
+  EXPECT_EQ(listCheckpoints(dir.path.string()), (std::vector<long long>{120, 100000000LL}));
+  EXPECT_TRUE(fs::exists(dir.file("checkpoint_abc.h5")));
+  pruneCheckpoints(dir.path.string(), 1);
+  EXPECT_EQ(listCheckpoints(dir.path.string()), (std::vector<long long>{100000000LL}));
+  EXPECT_EQ(readCheckpoint(latestCheckpoint(dir.path.string())).step, 100000000LL);
+}
+
+TEST(Checkpoint, Fnv1a64KnownValues) {
+  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ull);
+  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull);
+}
