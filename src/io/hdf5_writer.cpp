@@ -197,6 +197,16 @@ void checkStore(const ParticleStore& s, const OutputFields& f) {
   if (!ok) throw std::invalid_argument("OutputWriter: ParticleStore arrays have different sizes");
 }
 
+// Root attributes every particle file carries: particle count and run metadata.
+void writeRunAttributes(H5Out& out, const RunMetadata& meta, std::size_t particles) {
+  out.attrInt64("particles", static_cast<int64_t>(particles));
+  out.attrString("version", meta.version);
+  out.attrString("git_hash", meta.git_hash);
+  out.attrString("scene_hash", meta.scene_hash);
+  out.attrString("scene", meta.scene_name);
+  out.attrString("backend", meta.backend);
+}
+
 struct StepInfo {
   long long step;
   double time;
@@ -259,12 +269,7 @@ void writeParticleFile(const std::string& path, const ParticleStore& s,
       out.attrInt64("step", static_cast<int64_t>(info->step));
       out.attrString("units/time", units("time"));
     }
-    out.attrInt64("particles", static_cast<int64_t>(n));
-    out.attrString("version", meta.version);
-    out.attrString("git_hash", meta.git_hash);
-    out.attrString("scene_hash", meta.scene_hash);
-    out.attrString("scene", meta.scene_name);
-    out.attrString("backend", meta.backend);
+    writeRunAttributes(out, meta, n);
     out.close();
     syncFile(tmp);
   } catch (...) {
@@ -427,9 +432,14 @@ std::string OutputWriter::writeStep(long long step, double time, const ParticleS
   const StepInfo info{step, time};
   writeParticleFile(path, s, idx, m_fields, m_meta, &info);
 
-  Entry e{step, time, name, idx.size()};
+  addEntry(Entry{step, time, name, idx.size()});
+  writeXdmf();
+  return path;
+}
+
+void OutputWriter::addEntry(const Entry& e) {
   auto it = std::find_if(m_entries.begin(), m_entries.end(),
-                         [step](const Entry& x) { return x.step == step; });
+                         [&e](const Entry& x) { return x.step == e.step; });
   if (it != m_entries.end()) {
     *it = e;  // the same step written again (e.g. after a restart): replace it
   } else {
@@ -437,8 +447,6 @@ std::string OutputWriter::writeStep(long long step, double time, const ParticleS
     std::stable_sort(m_entries.begin(), m_entries.end(),
                      [](const Entry& a, const Entry& b) { return a.step < b.step; });
   }
-  writeXdmf();
-  return path;
 }
 
 bool OutputWriter::parallelAvailable() {
@@ -515,12 +523,7 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
     out.attrDouble("time", time);
     out.attrInt64("step", static_cast<int64_t>(step));
     out.attrString("units/time", units("time"));
-    out.attrInt64("particles", static_cast<int64_t>(total));
-    out.attrString("version", m_meta.version);
-    out.attrString("git_hash", m_meta.git_hash);
-    out.attrString("scene_hash", m_meta.scene_hash);
-    out.attrString("scene", m_meta.scene_name);
-    out.attrString("backend", m_meta.backend);
+    writeRunAttributes(out, m_meta, total);
     out.close();
   }
   MPI_Barrier(comm);
@@ -528,15 +531,7 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
     syncFile(tmp);
     renameInto(tmp, path);
   }
-  Entry e{step, time, name, std::size_t(total)};
-  auto it = std::find_if(m_entries.begin(), m_entries.end(),
-                         [step](const Entry& x) { return x.step == step; });
-  if (it != m_entries.end()) *it = e;
-  else {
-    m_entries.push_back(e);
-    std::stable_sort(m_entries.begin(), m_entries.end(),
-                     [](const Entry& a, const Entry& b) { return a.step < b.step; });
-  }
+  addEntry(Entry{step, time, name, std::size_t(total)});
   if (rank == 0) writeXdmf();
   MPI_Barrier(comm);
   return path;

@@ -65,6 +65,7 @@ class OutputWriter {
   std::string m_boundary_file;
   std::size_t m_boundary_count = 0;
   void writeXdmf() const;
+  void addEntry(const Entry& e);  // add or replace the step's entry, kept in step order
 };
 
 // Reads a step file back (for tests and `sph render`): fills x,y,z and whatever fields exist.
