@@ -80,14 +80,8 @@ class H5Out {
                    hsize_t rows, hsize_t cols, const std::vector<hsize_t>& my_rows) {
     const std::string ds = "/" + name;
     const int rank = cols ? 2 : 1;
-    hsize_t dims[2] = {rows, cols};
-    Handle space(check(H5Screate_simple(rank, dims, nullptr), m_label,
-                       "cannot create dataspace for dataset " + ds),
-                 H5Sclose);
-    Handle dset(check(H5Dcreate2(m_file.get(), ds.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT, H5P_DEFAULT),
-                      m_label, "cannot create dataset " + ds),
-                H5Dclose);
+    Handle space, dset;
+    create(ds, file_type, rows, cols, space, dset);
     const hsize_t per = cols ? cols : 1;
     const hsize_t n = hsize_t(my_rows.size()) * per;
     Handle mem(check(H5Screate_simple(1, &n, nullptr), m_label, "cannot create memory space"),
@@ -118,14 +112,8 @@ class H5Out {
   void dataset(const std::string& name, hid_t file_type, hid_t mem_type, const void* data,
                hsize_t rows, hsize_t cols) {
     const std::string ds = "/" + name;
-    hsize_t dims[2] = {rows, cols};
-    Handle space(check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), m_label,
-                       "cannot create dataspace for dataset " + ds),
-                 H5Sclose);
-    Handle dset(check(H5Dcreate2(m_file.get(), ds.c_str(), file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT, H5P_DEFAULT),
-                      m_label, "cannot create dataset " + ds),
-                H5Dclose);
+    Handle space, dset;
+    create(ds, file_type, rows, cols, space, dset);
     if (rows > 0)
       check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), m_label,
             "cannot write dataset " + ds);
@@ -170,6 +158,19 @@ class H5Out {
   }
 
  private:
+  // The rows x cols (cols == 0: one-dimensional) dataspace and dataset ds of the file.
+  void create(const std::string& ds, hid_t file_type, hsize_t rows, hsize_t cols, Handle& space,
+              Handle& dset) {
+    hsize_t dims[2] = {rows, cols};
+    space = Handle(check(H5Screate_simple(cols ? 2 : 1, dims, nullptr), m_label,
+                         "cannot create dataspace for dataset " + ds),
+                   H5Sclose);
+    dset = Handle(check(H5Dcreate2(m_file.get(), ds.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT),
+                        m_label, "cannot create dataset " + ds),
+                  H5Dclose);
+  }
+
   std::string m_label;
   Handle m_file;
   Handle m_xfer;
