@@ -127,6 +127,7 @@ if(SPH_HAVE_CUDA)
     kernels/density.cu
     kernels/forces.cu
     kernels/surface.cu
+    kernels/halo_fields.cu
     src/backend/cuda/cuda_backend.cpp
     src/backend/cuda/cuda_device.cpp)
   set_target_properties(sph_backend_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)

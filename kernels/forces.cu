@@ -60,7 +60,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
       },
       [&](int m) {
         if (!fluid) return;
-        for (int s = sub; s < m; s += tpp) {
+        forEachInRange(s_pos, m, sub, tpp, self.x.x, self.x.y, self.x.z, P.support2, [&](int s) {
           const float4 pj = s_pos[s];
           const float4 vj = s_vel[s];
           const float2 q = s_rp[s];
@@ -71,7 +71,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
           const float inv_rho_j = q.x;
           const float p_j = q.y;
           a += pairAcceleration(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w, inv_rho_j, p_j);
-        }
+        });
       });
   a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
   if (active && sub == 0) {

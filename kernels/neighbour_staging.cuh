@@ -83,6 +83,31 @@ __device__ __forceinline__ float distance2Rn(float ax, float ay, float az, float
   return __fadd_rn(__fadd_rn(__fmul_rn(dx, dx), __fmul_rn(dy, dy)), __fmul_rn(dz, dz));
 }
 
+// Calls body(s) for this thread's staged slots s = sub, sub + tpp, ... < m that lie within the
+// support radius of (x, y, z), in ascending order. A first pass over the slots only tests
+// distances and collects a 32-bit mask per chunk of 32 slots; the second pass runs the pair term
+// over the set bits. Without it a warp pays for the full pair term on nearly every candidate,
+// since some lane almost always has that candidate in range (only ~15% of the candidates in 27
+// blocks are neighbours).
+template <class Body>
+__device__ __forceinline__ void forEachInRange(const float4* s_pos, int m, int sub, int tpp,
+                                               float x, float y, float z, float support2,
+                                               Body&& body) {
+  for (int c = 0; c < m; c += 32) {
+    const int end = min(m, c + 32);
+    uint32_t mask = 0u;
+    for (int s = c + sub; s < end; s += tpp) {
+      const float4 pj = s_pos[s];
+      if (distance2Rn(x, y, z, pj.x, pj.y, pj.z) < support2) mask |= 1u << (s - c);
+    }
+    while (mask) {
+      const int s = c + __ffs(mask) - 1;
+      mask &= mask - 1u;
+      body(s);
+    }
+  }
+}
+
 // Sum over the tpp consecutive lanes that share one particle (tpp a power of two <= 32): an
 // xor butterfly, so every lane ends with the same, deterministic value. All lanes of the warp
 // must call it (converged; a partial last warp is fine since groups never straddle warps).

@@ -40,6 +40,7 @@ struct RunArgs {
   bool gpu_debug = false;
   bool overwrite = false;
   bool quiet = false;
+  bool distributed = false;  // the MPI driver even on one rank (measures its overhead)
   std::string restart;  // "latest" or a checkpoint file; "" = a new run
 };
 
@@ -140,14 +141,15 @@ int doRun(const RunArgs& a) {
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
   const bool restart = !a.restart.empty();
-  if (restart && mpiSize() > 1) {
+  if (restart && (mpiSize() > 1 || a.distributed)) {
     if (mpiRank() == 0)
       logError(fmt::format("--restart is not supported yet with more than one MPI rank ({} ranks); "
                            "restart on one rank",
                            mpiSize()));
     return 2;
   }
-  if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
+  if (mpiSize() > 1 || a.distributed)
+    return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
   const std::string resolved = resolvedSceneToml(cfg);
   const std::string ckpt_hash = restartSceneHash(cfg);
 
@@ -319,7 +321,7 @@ int doRun(const RunArgs& a) {
   if (ckpt_every > 0 && last_ckpt != sim.stepCount()) checkpoint();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
-  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
+  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.3f} s ({:.1f} steps/s, {:.3g} "
                       "particle-steps/s); {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), outputs, out));
@@ -340,6 +342,8 @@ std::function<int()> addRunCommand(CLI::App& app) {
   cmd->add_flag("--gpu-debug", a->gpu_debug, "Synchronise and check after every GPU launch");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing output folder");
   cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
+  cmd->add_flag("--distributed", a->distributed,
+                "Use the MPI driver (halo, migration) even on one rank, to measure its overhead");
   cmd->add_option("--restart", a->restart,
                   "Continue from a checkpoint in the existing --out folder: 'latest' or a "
                   "checkpoint file (one MPI rank only)");

@@ -138,6 +138,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   const std::size_t n = sim.globalCount();
   const auto t0 = std::chrono::steady_clock::now();
   const CommStats halo0 = sim.haloStats(), comm0 = sim.commStats();
+  const DistributedSimulation::PhaseTimes phase0 = sim.phaseTimes();
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
       sim.step();
@@ -160,13 +161,19 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   // Communication per step: halo (build, ghost import, refreshes) and the rest (migration,
   // balance, reductions); time as the slowest rank's, bytes summed over the ranks.
   const double steps = double(std::max<long long>(sim.stepCount(), 1));
-  double loc[2] = {sim.haloStats().seconds - halo0.seconds, sim.commStats().seconds - comm0.seconds};
-  double mx[2] = {0, 0};
+  const auto& ph = sim.phaseTimes();
+  const double halo_s = sim.haloStats().seconds - halo0.seconds;
+  const double comm_s = sim.commStats().seconds - comm0.seconds;
+  const double dev_s = ph.device - phase0.device, xfer_s = ph.transfer - phase0.transfer;
+  const double total_s = ph.total - phase0.total;
+  const double host_s = std::max(0.0, total_s - dev_s - xfer_s - halo_s - comm_s);
+  double loc[6] = {halo_s, comm_s, dev_s, xfer_s, host_s, total_s};
+  double mx[6] = {0, 0, 0, 0, 0, 0};
   unsigned long long lb[2] = {sim.haloStats().bytes_sent - halo0.bytes_sent,
                               sim.commStats().bytes_sent - comm0.bytes_sent};
   unsigned long long sb[2] = {0, 0};
   unsigned long long ghosts = sim.numGhosts(), gsum = 0;
-  MPI_CHECK(MPI_Allreduce(loc, mx, 2, MPI_DOUBLE, MPI_MAX, comm));
+  MPI_CHECK(MPI_Allreduce(loc, mx, 6, MPI_DOUBLE, MPI_MAX, comm));
   MPI_CHECK(MPI_Allreduce(lb, sb, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
   MPI_CHECK(MPI_Allreduce(&ghosts, &gsum, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
   logInfo(fmt::format("communication per step: halo {:.0f} bytes, {:.3f} ms; migration + "
@@ -174,7 +181,12 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
                       "{} rebalances",
                       double(sb[0]) / steps, 1e3 * mx[0] / steps, double(sb[1]) / steps,
                       1e3 * mx[1] / steps, gsum, sim.decomposition().rebalances()));
-  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
+  // One machine-readable line for jobs/scaling.sh (each part the slowest rank's).
+  logInfo(fmt::format("phases per step (ms, slowest rank): device {:.3f} transfer {:.3f} halo "
+                      "{:.3f} migration {:.3f} host {:.3f} total {:.3f}",
+                      1e3 * mx[2] / steps, 1e3 * mx[3] / steps, 1e3 * mx[0] / steps,
+                      1e3 * mx[1] / steps, 1e3 * mx[4] / steps, 1e3 * mx[5] / steps));
+  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.3f} s ({:.1f} steps/s, {:.3g} "
                       "particle-steps/s) on {} ranks; {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), size, outputs, o.out));

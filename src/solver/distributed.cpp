@@ -78,6 +78,7 @@ void DistributedSimulation::migrate(std::vector<uint32_t>& keys) {
 }
 
 void DistributedSimulation::prepare() {
+  const double t_begin = commClock();
   // 1-3: keys, migration (and rebalance), sort of the owned particles.
   std::vector<uint32_t> keys;
   computeKeys(m_tables, m_scene.phys.grid, m_owned, keys);
@@ -132,27 +133,38 @@ void DistributedSimulation::prepare() {
   }
   m_fluid_plan = hp.filtered(ex_fluid, im_fluid);
   m_wall_plan = hp.filtered(ex_wall, im_wall);
+  double t = commClock();
   m_backend->upload(local);
+  m_phase.transfer += commClock() - t;
+  t = commClock();
   m_backend->buildNeighbours();  // already in (key, id) order: the permutation is the identity
   // 6-7: density passes with ghost refreshes between them, forces, global maxima.
   m_backend->computeFluidDensity();
+  m_phase.device += commClock() - t;
   refresh(m_fluid_plan, m_fluid_export, m_fluid_import);
+  t = commClock();
   m_backend->computeWallPressure();
+  m_phase.device += commClock() - t;
   refresh(m_wall_plan, m_wall_export, m_wall_import);
+  t = commClock();
   m_status = m_backend->computeForces();
+  m_phase.device += commClock() - t;
   const double t0 = commClock();
   float local_max[2] = {m_status.max_speed, m_status.max_accel}, global_max[2] = {0, 0};
   MPI_CHECK(MPI_Allreduce(local_max, global_max, 2, MPI_FLOAT, MPI_MAX, m_comm));
   m_status.max_speed = global_max[0];
   m_status.max_accel = global_max[1];
   m_comm_stats.seconds += commClock() - t0;
+  m_phase.total += commClock() - t_begin;
 }
 
 void DistributedSimulation::refresh(const CommPlan& plan, const std::vector<uint32_t>& export_local,
                                     const std::vector<uint32_t>& import_local) {
   std::vector<float> rho, p;
+  double t = commClock();
   m_backend->readField(ScalarField::kDensity, export_local, rho);
   m_backend->readField(ScalarField::kPressure, export_local, p);
+  m_phase.transfer += commClock() - t;
   std::vector<uint32_t> send(2 * rho.size()), recv;
   for (std::size_t e = 0; e < rho.size(); ++e) {
     std::memcpy(&send[2 * e], &rho[e], 4);
@@ -165,13 +177,17 @@ void DistributedSimulation::refresh(const CommPlan& plan, const std::vector<uint
     std::memcpy(&rho[k], &recv[2 * k], 4);
     std::memcpy(&p[k], &recv[2 * k + 1], 4);
   }
+  t = commClock();
   m_backend->writeField(ScalarField::kDensity, import_local, rho);
   m_backend->writeField(ScalarField::kPressure, import_local, p);
+  m_phase.transfer += commClock() - t;
 }
 
 void DistributedSimulation::downloadOwned() {
   ParticleStore local;
+  const double t = commClock();
   m_backend->download(local);
+  m_phase.transfer += commClock() - t;
   std::vector<uint32_t> keep;
   keep.reserve(local.size());
   for (std::size_t i = 0; i < local.size(); ++i)
@@ -190,9 +206,12 @@ void DistributedSimulation::step() {
   if (!m_initialised) initialise();
   if (!m_forces_ready) prepare();
   m_forces_ready = false;
+  const double t_begin = commClock();
   m_dt = cflTimeStep(m_scene.phys, m_scene.cfg.cfl, m_scene.cfg.dt_max, m_status.max_speed,
                      m_status.max_accel);
+  const double t_int = commClock();
   const StepStatus g = m_backend->integrate(float(m_dt));
+  m_phase.device += commClock() - t_int;
   m_time += m_dt;
   ++m_step;
   // Guards: the lowest flagged rank holds the lowest flagged particle in the global order.
@@ -234,6 +253,7 @@ void DistributedSimulation::step() {
         m_step, st.particle_id);
   }
   downloadOwned();
+  m_phase.total += commClock() - t_begin;
 }
 
 ParticleStore DistributedSimulation::gather(int root) const {

@@ -73,6 +73,14 @@ class DistributedSimulation {
   const CommStats& haloStats() const { return m_halo_stats; }
   const CommStats& commStats() const { return m_comm_stats; }
   std::size_t migratedParticles() const { return m_migrated; }
+  // Wall seconds of this rank by part of the step (prepare + step, cumulative): `device` the
+  // backend passes (neighbours, density, forces, integrate), `transfer` uploads, downloads and
+  // halo field reads/writes (host <-> device for CUDA), `total` everything. Host work (keys,
+  // sorts, merges, plans) is total - device - transfer - halo - comm seconds.
+  struct PhaseTimes {
+    double device = 0, transfer = 0, total = 0;
+  };
+  const PhaseTimes& phaseTimes() const { return m_phase; }
   MPI_Comm comm() const { return m_comm; }
 
  private:
@@ -100,6 +108,7 @@ class DistributedSimulation {
   double m_time = 0, m_dt = 0;
   long long m_step = 0;
   std::size_t m_migrated = 0;
+  PhaseTimes m_phase;
   bool m_initialised = false;
   bool m_forces_ready = false;
 };

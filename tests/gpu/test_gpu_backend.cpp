@@ -270,6 +270,54 @@ TEST(GpuBackend, DensityMatchesCpu) {
   }
 }
 
+// The halo refresh path: readField gathers rho/p at sorted indices on the device (through pinned
+// staging) and writeField scatters; both must address exactly the CPU backend's elements.
+TEST(GpuBackend, HaloReadWriteFieldMatchesCpu) {
+  SPH_NEED_GPU();
+  RandomScene r = randomScene(20000, 7u);
+  auto c = cpu();
+  auto g = gpu();
+  buildBoth(*c, *g, r.s, r.phys, r.surf);
+  c->computeFluidDensity();
+  g->computeFluidDensity();
+  std::vector<uint32_t> idx;
+  for (uint32_t i = 0; i < c->size(); i += 7) idx.push_back(i);
+  std::reverse(idx.begin(), idx.end());  // any order, not just ascending
+  for (ScalarField f : {ScalarField::kDensity, ScalarField::kPressure}) {
+    std::vector<float> vc, vg;
+    c->readField(f, idx, vc);
+    g->readField(f, idx, vg);
+    ASSERT_EQ(vc.size(), idx.size());
+    ASSERT_EQ(vg.size(), idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      ASSERT_NEAR(vg[k], vc[k], 1e-5f * (std::fabs(vc[k]) + 1.0f)) << "index " << idx[k];
+    // Write distinct values, read back everything: only the written elements changed.
+    std::vector<float> before;
+    std::vector<uint32_t> all(g->size());
+    for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    g->readField(f, all, before);
+    std::vector<float> in(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) in[k] = 1000.0f + float(k);
+    g->writeField(f, idx, in);
+    std::vector<float> after;
+    g->readField(f, all, after);
+    std::vector<char> written(all.size(), 0);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      written[idx[k]] = 1;
+      ASSERT_EQ(after[idx[k]], in[k]);
+    }
+    for (uint32_t i = 0; i < all.size(); ++i) {
+      if (!written[i]) {
+        ASSERT_EQ(after[i], before[i]) << "untouched index " << i;
+      }
+    }
+  }
+  std::vector<float> none;
+  g->readField(ScalarField::kDensity, {}, none);
+  EXPECT_TRUE(none.empty());
+  EXPECT_THROW(g->readField(ScalarField::kDensity, {uint32_t(g->size())}, none), std::logic_error);
+}
+
 TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
   SPH_NEED_GPU();
   Scene sc = damBreak();

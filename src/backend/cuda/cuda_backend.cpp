@@ -28,6 +28,7 @@
 #include "cuda_check.cuh"
 #include "density.cuh"
 #include "forces.cuh"
+#include "halo_fields.cuh"
 #include "sort_keys.cuh"
 #include "surface.cuh"
 
@@ -70,6 +71,8 @@ class CudaBackend final : public Backend {
       cudaEventDestroy(p.events.second);
     }
     for (void* p : m_allocs) cudaFree(p);
+    for (void* p : m_stage)
+      if (p) cudaFreeHost(p);
     if (m_stream) cudaStreamDestroy(m_stream);
   }
 
@@ -79,6 +82,21 @@ class CudaBackend final : public Backend {
     m_phys = phys;
     m_surf = surf;
     m_end_bit = keyEndBit(m_tables, phys.grid, phys.domain_max);
+  }
+
+  // Pinned host staging, reused across calls (uploads, downloads, halo refreshes): transfers from
+  // pageable memory go through a driver bounce buffer and cannot overlap.
+  template <class T>
+  T* staging(int which, std::size_t n) {
+    std::size_t bytes = n * sizeof(T);
+    if (bytes > m_stage_bytes[which]) {
+      if (m_stage[which]) CUDA_CHECK(cudaFreeHost(m_stage[which]));
+      m_stage[which] = nullptr;
+      bytes = std::max(bytes, m_stage_bytes[which] * 3 / 2);
+      CUDA_CHECK(cudaMallocHost(&m_stage[which], bytes));
+      m_stage_bytes[which] = bytes;
+    }
+    return static_cast<T*>(m_stage[which]);
   }
 
   void upload(const ParticleStore& s) override {
@@ -94,19 +112,20 @@ class CudaBackend final : public Backend {
     m_num_blocks = m_num_pieces = 0;
     m_n_fluid = 0;
     if (n == 0) return;
-    std::vector<float4> pos(n), vel(n);
-    std::vector<float2> rhop(n);
+    float4* pos = staging<float4>(0, n);
+    float4* vel = staging<float4>(1, n);
+    float2* rhop = staging<float2>(2, n);
     for (std::size_t i = 0; i < n; ++i) {
       pos[i] = make_float4(s.x[i], s.y[i], s.z[i], s.mass[i]);
       vel[i] = make_float4(s.vx[i], s.vy[i], s.vz[i], bitsToFloat(s.kind[i]));
       rhop[i] = make_float2(s.rho[i], s.p[i]);
       m_n_fluid += (s.kind[i] == kFluid);
     }
-    CUDA_CHECK(cudaMemcpyAsync(m_pos[0], pos.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_pos[0], pos, n * sizeof(float4), cudaMemcpyHostToDevice,
                                m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(m_vel[0], vel.data(), n * sizeof(float4), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_vel[0], vel, n * sizeof(float4), cudaMemcpyHostToDevice,
                                m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(m_rhop[0], rhop.data(), n * sizeof(float2), cudaMemcpyHostToDevice,
+    CUDA_CHECK(cudaMemcpyAsync(m_rhop[0], rhop, n * sizeof(float2), cudaMemcpyHostToDevice,
                                m_stream));
     CUDA_CHECK(cudaMemcpyAsync(m_id[0], s.id.data(), n * sizeof(uint32_t), cudaMemcpyHostToDevice,
                                m_stream));
@@ -119,14 +138,15 @@ class CudaBackend final : public Backend {
     const std::size_t n = m_n;
     s.resize(n);
     if (n == 0) return;
-    std::vector<float4> pos(n), vel(n);
-    std::vector<float2> rhop(n);
-    CUDA_CHECK(cudaMemcpyAsync(pos.data(), m_pos[m_cur], n * sizeof(float4),
-                               cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], n * sizeof(float4),
-                               cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaMemcpyAsync(rhop.data(), m_rhop[m_cur], n * sizeof(float2),
-                               cudaMemcpyDeviceToHost, m_stream));
+    float4* pos = staging<float4>(0, n);
+    float4* vel = staging<float4>(1, n);
+    float2* rhop = staging<float2>(2, n);
+    CUDA_CHECK(cudaMemcpyAsync(pos, m_pos[m_cur], n * sizeof(float4), cudaMemcpyDeviceToHost,
+                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(vel, m_vel[m_cur], n * sizeof(float4), cudaMemcpyDeviceToHost,
+                               m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(rhop, m_rhop[m_cur], n * sizeof(float2), cudaMemcpyDeviceToHost,
+                               m_stream));
     CUDA_CHECK(cudaMemcpyAsync(s.id.data(), m_id[m_cur], n * sizeof(uint32_t),
                                cudaMemcpyDeviceToHost, m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
@@ -372,33 +392,59 @@ class CudaBackend final : public Backend {
   // small part of a rank's particles but the copy is O(n) (see the MPI issue's note).
  public:
   bool supportsGhosts() const override { return true; }
+  // Halo refresh: the indices go up and the values come back through pinned staging, and the
+  // gather/scatter runs on the device, so only the exported/imported values cross PCIe.
   void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
-    const auto h = hostRhoP(f);
-    out.resize(idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k)
-      out[k] = f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y;
+    const int c = rhoPComponent(f);
+    const std::size_t n = idx.size();
+    out.resize(n);
+    if (n == 0) return;
+    uploadHaloIndices(idx);
+    float* h = staging<float>(4, n);
+    launchGatherRhoP(m_rhop[m_cur], c, m_halo_idx, uint32_t(n), m_halo_val, m_stream);
+    debugSync();
+    CUDA_CHECK(cudaMemcpyAsync(h, m_halo_val, n * sizeof(float), cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    std::memcpy(out.data(), h, n * sizeof(float));
   }
   void writeField(ScalarField f, const std::vector<uint32_t>& idx,
                   const std::vector<float>& in) override {
-    auto h = hostRhoP(f);
-    for (std::size_t k = 0; k < idx.size(); ++k)
-      (f == ScalarField::kDensity ? h[idx[k]].x : h[idx[k]].y) = in[k];
-    CUDA_CHECK(cudaMemcpyAsync(m_rhop[m_cur], h.data(), h.size() * sizeof(float2),
-                               cudaMemcpyHostToDevice, m_stream));
+    const int c = rhoPComponent(f);
+    const std::size_t n = idx.size();
+    if (in.size() != n) throw std::logic_error("cuda backend: writeField sizes differ");
+    if (n == 0) return;
+    uploadHaloIndices(idx);
+    float* h = staging<float>(4, n);
+    std::memcpy(h, in.data(), n * sizeof(float));
+    CUDA_CHECK(cudaMemcpyAsync(m_halo_val, h, n * sizeof(float), cudaMemcpyHostToDevice, m_stream));
+    launchScatterRhoP(m_rhop[m_cur], c, m_halo_idx, uint32_t(n), m_halo_val, m_stream);
+    debugSync();
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
   }
 
  private:
-  std::vector<float2> hostRhoP(ScalarField f) {
-    if (f != ScalarField::kDensity && f != ScalarField::kPressure)
-      throw std::logic_error("cuda backend: readField/writeField support density and pressure");
-    std::vector<float2> h(m_n);
-    if (m_n > 0) {
-      CUDA_CHECK(cudaMemcpyAsync(h.data(), m_rhop[m_cur], m_n * sizeof(float2),
-                                 cudaMemcpyDeviceToHost, m_stream));
+  static int rhoPComponent(ScalarField f) {
+    if (f == ScalarField::kDensity) return 0;
+    if (f == ScalarField::kPressure) return 1;
+    throw std::logic_error("cuda backend: readField/writeField support density and pressure");
+  }
+  // Copies idx (bounds-checked) to the device index buffer; both halo buffers grow only.
+  void uploadHaloIndices(const std::vector<uint32_t>& idx) {
+    const std::size_t n = idx.size();
+    for (uint32_t i : idx)
+      if (i >= m_n) throw std::logic_error("cuda backend: halo index out of range");
+    if (n > m_halo_cap) {
       CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      release(m_halo_idx, m_halo_cap * sizeof(uint32_t));
+      release(m_halo_val, m_halo_cap * sizeof(float));
+      m_halo_cap = std::max(n, m_halo_cap * 3 / 2);
+      m_halo_idx = alloc<uint32_t>(m_halo_cap);
+      m_halo_val = alloc<float>(m_halo_cap);
     }
-    return h;
+    uint32_t* h = staging<uint32_t>(3, n);
+    std::memcpy(h, idx.data(), n * sizeof(uint32_t));
+    CUDA_CHECK(cudaMemcpyAsync(m_halo_idx, h, n * sizeof(uint32_t), cudaMemcpyHostToDevice,
+                               m_stream));
   }
 
   int threads() const { return m_opt.max_block_particles; }
@@ -519,6 +565,12 @@ class CudaBackend final : public Backend {
   float4* m_pos[2] = {nullptr, nullptr};
   float4* m_vel[2] = {nullptr, nullptr};
   float2* m_rhop[2] = {nullptr, nullptr};
+  // Pinned host staging: pos, vel, rho/p (upload/download), halo indices, halo values.
+  void* m_stage[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
+  std::size_t m_stage_bytes[5] = {0, 0, 0, 0, 0};
+  uint32_t* m_halo_idx = nullptr;  // device: sorted indices of a halo refresh
+  float* m_halo_val = nullptr;     // device: their values
+  std::size_t m_halo_cap = 0;
   uint32_t* m_id[2] = {nullptr, nullptr};
   uint32_t* m_keys[2] = {nullptr, nullptr};
   uint32_t* m_vals[2] = {nullptr, nullptr};
