@@ -33,10 +33,11 @@ __global__ void fluidDensityKernel(const float4* __restrict__ pos,
       r, [&](int slot, uint32_t j) { s_pos[slot] = pos[j]; },
       [&](int m) {
         if (!fluid) return;
-        forEachInRange(s_pos, m, sub, tpp, xi.x, xi.y, xi.z, support2, [&](int s) {
+        for (int s = sub; s < m; s += tpp) {
           const float4 pj = s_pos[s];
-          rho += densityTerm(k, pj.w, distance2Rn(xi.x, xi.y, xi.z, pj.x, pj.y, pj.z));
-        });
+          const float r2 = distance2Rn(xi.x, xi.y, xi.z, pj.x, pj.y, pj.z);
+          if (r2 < support2) rho += densityTerm(k, pj.w, r2);
+        }
       });
   rho = groupSum(rho, tpp);
   if (fluid && sub == 0) rhop[i] = make_float2(rho, P.eos.pressure(rho));
@@ -74,13 +75,13 @@ __global__ void wallPressureKernel(const float4* __restrict__ pos,
       },
       [&](int m) {
         if (!wall) return;
-        forEachInRange(s_pos, m, sub, tpp, xb.x, xb.y, xb.z, P.support2, [&](int s) {
-          if (!s_fluid[s]) return;
+        for (int s = sub; s < m; s += tpp) {
+          if (!s_fluid[s]) continue;
           const float4 pj = s_pos[s];
           const Vec3 rv{__fsub_rn(xb.x, pj.x), __fsub_rn(xb.y, pj.y), __fsub_rn(xb.z, pj.z)};
           const float r2 = distance2Rn(xb.x, xb.y, xb.z, pj.x, pj.y, pj.z);
-          wallPressureTerm(k, P, acc, rv, r2, s_q[s].y, s_q[s].x);
-        });
+          if (r2 < P.support2) wallPressureTerm(k, P, acc, rv, r2, s_q[s].y, s_q[s].x);
+        }
       });
   acc.pw = groupSum(acc.pw, tpp);
   acc.rg = groupSum(acc.rg, tpp);

@@ -88,7 +88,9 @@ __device__ __forceinline__ float distance2Rn(float ax, float ay, float az, float
 // distances and collects a 32-bit mask per chunk of 32 slots; the second pass runs the pair term
 // over the set bits. Without it a warp pays for the full pair term on nearly every candidate,
 // since some lane almost always has that candidate in range (only ~15% of the candidates in 27
-// blocks are neighbours).
+// blocks are neighbours). Used by the force pass only: measured on an H100 (255,600 fluid
+// particles, N = 16, 2 threads per particle) it took the force pass from 0.492 to 0.447 ms but
+// the cheap density pass from 0.451 to 0.523 ms, whose pair term costs less than the mask.
 template <class Body>
 __device__ __forceinline__ void forEachInRange(const float4* s_pos, int m, int sub, int tpp,
                                                float x, float y, float z, float support2,

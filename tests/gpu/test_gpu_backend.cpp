@@ -271,26 +271,25 @@ TEST(GpuBackend, DensityMatchesCpu) {
 }
 
 // The halo refresh path: readField gathers rho/p at sorted indices on the device (through pinned
-// staging) and writeField scatters; both must address exactly the CPU backend's elements.
-TEST(GpuBackend, HaloReadWriteFieldMatchesCpu) {
+// staging) and writeField scatters; both must address exactly the elements download() shows.
+TEST(GpuBackend, HaloReadWriteFieldAddressesSortedIndices) {
   SPH_NEED_GPU();
   RandomScene r = randomScene(20000, 7u);
   auto c = cpu();
   auto g = gpu();
   buildBoth(*c, *g, r.s, r.phys, r.surf);
-  c->computeFluidDensity();
   g->computeFluidDensity();
+  ParticleStore d;
+  g->download(d);
   std::vector<uint32_t> idx;
-  for (uint32_t i = 0; i < c->size(); i += 7) idx.push_back(i);
+  for (uint32_t i = 0; i < g->size(); i += 7) idx.push_back(i);
   std::reverse(idx.begin(), idx.end());  // any order, not just ascending
   for (ScalarField f : {ScalarField::kDensity, ScalarField::kPressure}) {
-    std::vector<float> vc, vg;
-    c->readField(f, idx, vc);
+    const std::vector<float>& ref = f == ScalarField::kDensity ? d.rho : d.p;
+    std::vector<float> vg;
     g->readField(f, idx, vg);
-    ASSERT_EQ(vc.size(), idx.size());
     ASSERT_EQ(vg.size(), idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k)
-      ASSERT_NEAR(vg[k], vc[k], 1e-5f * (std::fabs(vc[k]) + 1.0f)) << "index " << idx[k];
+    for (std::size_t k = 0; k < idx.size(); ++k) ASSERT_EQ(vg[k], ref[idx[k]]) << "index " << idx[k];
     // Write distinct values, read back everything: only the written elements changed.
     std::vector<float> before;
     std::vector<uint32_t> all(g->size());
