@@ -126,6 +126,7 @@ if(SPH_HAVE_CUDA)
     kernels/blocks.cu
     kernels/density.cu
     kernels/forces.cu
+    kernels/pcisph.cu
     kernels/surface.cu
     src/backend/cuda/cuda_backend.cpp
     src/backend/cuda/cuda_device.cpp)

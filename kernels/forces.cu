@@ -8,7 +8,8 @@ namespace sph {
 
 namespace {
 
-template <class Kernel>
+// kVisc: the viscosity term is compiled in (physics.viscosity_alpha > 0), chosen per launch.
+template <class Kernel, bool kVisc>
 __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __restrict__ vel,
                              const float2* __restrict__ rhop, float4* __restrict__ acc,
                              DeviceNeighbours nb, PhysicsParams P, Kernel k,
@@ -70,7 +71,8 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
           const Vec3 v_j = bnd ? Vec3{0.0f, 0.0f, 0.0f} : Vec3{vj.x, vj.y, vj.z};
           const float inv_rho_j = q.x;
           const float p_j = q.y;
-          a += pairAcceleration(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w, inv_rho_j, p_j);
+          a += pairAccelerationT<Kernel, true, kVisc>(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j,
+                                                      pj.w, inv_rho_j, p_j);
         }
       });
   a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
@@ -130,8 +132,12 @@ void launchForcesT(const DeviceParticles& d, float4* acc, const DeviceNeighbours
                    uint32_t num_pieces, int threads, const PhysicsParams& phys, Kernel k,
                    DeviceScalars* scalars, cudaStream_t stream, int tpp) {
   const std::size_t smem = std::size_t(threads) * (2 * sizeof(float4) + sizeof(float2));
-  forcesKernel<Kernel><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc, nb, phys,
-                                                               k, scalars, tpp);
+  if (viscosityOn(phys))
+    forcesKernel<Kernel, true><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc,
+                                                                      nb, phys, k, scalars, tpp);
+  else
+    forcesKernel<Kernel, false><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc,
+                                                                       nb, phys, k, scalars, tpp);
   CUDA_CHECK_LAUNCH();
 }
 

@@ -24,6 +24,8 @@ struct DeviceScalars {
   int pad;
   unsigned long long neighbours;  // neighbour statistics (integer sums: order-independent)
   unsigned long long candidates;
+  uint32_t rho_err;    // PCISPH: bits of the max relative compression over fluid
+  uint32_t pad2;
 };
 
 // acc[i] = acceleration of fluid particle i (0 for boundary); atomically raises

@@ -52,22 +52,38 @@ struct ForceSelf {
 //   viscosity (Monaghan 1992 artificial viscosity): -m_j Pi_ij grad W_ij
 // A boundary neighbour enters with its wall pressure and density (wallPressure above), its mass
 // psi_b (Akinci et al. 2012) and zero velocity, so the same expression serves both.
-template <class Kernel>
-SPH_HD Vec3 pairAcceleration(const Kernel& k, const PhysicsParams& P, const ForceSelf& i,
-                             Vec3 x_j, Vec3 v_j, float m_j, float inv_rho_j, float p_j) {
+// The terms a scene leaves out are absent from the compiled loop: kPressure = false gives the
+// non-pressure pass of PCISPH, kViscosity = false a scene with physics.viscosity_alpha = 0 (the
+// launchers dispatch once per launch, see viscosityOn). With both on this is exactly the
+// WCSPH expression.
+template <class Kernel, bool kPressure, bool kViscosity>
+SPH_HD Vec3 pairAccelerationT(const Kernel& k, const PhysicsParams& P, const ForceSelf& i,
+                              Vec3 x_j, Vec3 v_j, float m_j, float inv_rho_j, float p_j) {
   const Vec3 r = i.x - x_j;
   const float r2 = norm2(r);
   if (r2 >= P.support2) return Vec3{0.0f, 0.0f, 0.0f};
   const float g = k.gradFactor(r2);  // grad W = g * r
-  float s = m_j * (i.p + p_j) * i.inv_rho * inv_rho_j;
-  const Vec3 v = i.v - v_j;
-  const float vr = dot(v, r);
-  if (P.alpha > 0.0f && vr < 0.0f) {
-    const float mu = P.h * vr / (r2 + P.visc_eps);
-    const float rho_bar = 2.0f / (i.inv_rho + inv_rho_j);  // harmonic mean of the two densities
-    s += m_j * (-P.alpha * P.c0 * mu) / rho_bar;
+  float s = kPressure ? m_j * (i.p + p_j) * i.inv_rho * inv_rho_j : 0.0f;
+  if (kViscosity) {
+    const Vec3 v = i.v - v_j;
+    const float vr = dot(v, r);
+    if (vr < 0.0f) {
+      const float mu = P.h * vr / (r2 + P.visc_eps);
+      const float rho_bar = 2.0f / (i.inv_rho + inv_rho_j);  // harmonic mean of the two densities
+      s += m_j * (-P.alpha * P.c0 * mu) / rho_bar;
+    }
   }
   return (-s * g) * r;
+}
+
+// Whether the viscosity term is compiled into the force loops (alpha = 0 disables it).
+SPH_HD bool viscosityOn(const PhysicsParams& P) { return P.alpha > 0.0f; }
+
+template <class Kernel>
+SPH_HD Vec3 pairAcceleration(const Kernel& k, const PhysicsParams& P, const ForceSelf& i,
+                             Vec3 x_j, Vec3 v_j, float m_j, float inv_rho_j, float p_j) {
+  return viscosityOn(P) ? pairAccelerationT<Kernel, true, true>(k, P, i, x_j, v_j, m_j, inv_rho_j, p_j)
+                        : pairAccelerationT<Kernel, true, false>(k, P, i, x_j, v_j, m_j, inv_rho_j, p_j);
 }
 
 // Surface criterion (paper 4.1): the mass-weighted centre of mass of the fluid neighbourhood

@@ -19,13 +19,14 @@ gtest_discover_tests(sph_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # Validation: physics against analytic results (hydrostatic tank, dam break stability).
 add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/test_dam_break.cpp
   validation/test_free_fall.cpp
-  validation/test_restart.cpp)
+  validation/test_restart.cpp
+  validation/test_pcisph.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
-add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp)
+add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp)
 target_link_libraries(sph_gpu_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_gpu_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
@@ -76,3 +77,10 @@ foreach(np 2 4)
   set_tests_properties(mpi.output_np${np} PROPERTIES PROCESSORS ${np} LABELS mpi TIMEOUT 300
     ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 endforeach()
+
+# PCISPH has no multi-rank driver yet: two ranks must refuse it with exit 2, naming the key,
+# before any output is written.
+add_test(NAME mpi.pcisph_refused
+  COMMAND bash -c "d=${CMAKE_CURRENT_BINARY_DIR}/pcisph_refused_out; rm -rf $d; out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph> ${MPIEXEC_POSTFLAGS} run ${CMAKE_SOURCE_DIR}/configs/dam_break.toml --set solver.method=pcisph --out $d 2>&1); rc=$?; echo \"$out\"; test $rc -eq 2 -a ! -e $d && echo \"$out\" | grep -q 'solver.method'")
+set_tests_properties(mpi.pcisph_refused PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")

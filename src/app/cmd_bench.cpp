@@ -27,7 +27,8 @@ namespace sph::app {
 
 namespace {
 
-const char* const kStages[] = {"keys+sort", "blocks", "density", "forces+integrate", "surface"};
+const char* const kStages[] = {"keys+sort",      "blocks",         "density",      "forces+integrate",
+                               "surface",        "pcisph predict", "pcisph density", "pcisph forces"};
 
 struct BenchArgs {
   std::string backend = "auto";
@@ -42,6 +43,8 @@ struct BenchArgs {
   int block = 16;
   int tpp = 2;
   std::string json;
+  std::string solver;      // solver.method override
+  double viscosity = -1;   // physics.viscosity_alpha override (< 0: the scene's)
 };
 
 long long parseSize(std::string s) {
@@ -131,6 +134,7 @@ struct Record {
   double step_ms = 0, surface_wall_ms = 0;
   double mean_neighbours = 0, mean_candidates = 0;
   std::size_t memory = 0, pieces = 0;
+  PcisphStats pcisph;  // iterations over the timed steps (PCISPH only)
 
   std::size_t particles() const { return fluid + boundary; }
   double stepsPerS() const { return step_ms > 0 ? 1e3 / step_ms : 0; }
@@ -141,7 +145,8 @@ struct Record {
 };
 
 std::string toJson(const Record& r, const BenchArgs& a, const std::string& backend,
-                   const std::string& card, const std::string& kernel, double h_factor) {
+                   const std::string& card, const std::string& kernel, double h_factor,
+                   const SceneConfig& base) {
   std::string ms;
   for (const char* s : kStages) {
     if (!ms.empty()) ms += ", ";
@@ -158,7 +163,9 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"fluid_particle_steps_per_s\": {}, "
       "\"mean_neighbours\": {}, \"mean_candidates\": {}, \"interactions_per_s\": {}, "
       "\"pieces\": {}, \"mean_particles_per_piece\": {}, \"memory_bytes\": {}, "
-      "\"bytes_per_particle\": {}}}",
+      "\"bytes_per_particle\": {}, \"solver\": \"{}\", \"viscosity_alpha\": {}, "
+      "\"pcisph_mean_iterations\": {}, \"pcisph_max_iterations\": {}, "
+      "\"pcisph_max_density_error\": {}, \"pcisph_cap_hits\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
       a.block, a.tpp, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
       a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
@@ -166,7 +173,9 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
       jsonNumber(r.interactionsPerS()), r.pieces,
       jsonNumber(r.pieces ? double(r.particles()) / double(r.pieces) : 0.0), r.memory,
-      jsonNumber(double(r.memory) / n));
+      jsonNumber(double(r.memory) / n), base.solver, jsonNumber(base.viscosity_alpha),
+      jsonNumber(r.pcisph.meanIterations()), r.pcisph.max_iterations_used,
+      jsonNumber(r.pcisph.max_density_error), r.pcisph.cap_hits);
 }
 
 void writeJson(const std::string& path, const std::vector<std::string>& records) {
@@ -194,6 +203,7 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   Backend& b = sim.backend();
   for (int s = 0; s < a.warmup; ++s) sim.step();
   b.surfaceParticles();
+  const PcisphStats warm_stats = sim.pcisphStats();
   std::map<std::string, std::vector<double>> stage;
   std::vector<double> step_ms, surf_ms;
   using Clock = std::chrono::steady_clock;
@@ -216,6 +226,14 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
     }
     step_ms.push_back(wall_step / a.steps);
     surf_ms.push_back(wall_surf / a.steps);
+  }
+  {
+    // PCISPH iterations of the timed steps only (the warm-up ones subtracted).
+    const PcisphStats& all = sim.pcisphStats();
+    r.pcisph = all;
+    r.pcisph.steps = all.steps - warm_stats.steps;
+    r.pcisph.iterations = all.iterations - warm_stats.iterations;
+    r.pcisph.cap_hits = all.cap_hits - warm_stats.cap_hits;
   }
   for (const auto& kv : stage) r.stage_ms[kv.first] = median(kv.second);
   r.step_ms = median(step_ms);
@@ -264,6 +282,13 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write one JSON record per size to this file");
+  cmd->add_option("--solver", a->solver,
+                  "pressure solver: wcsph | pcisph (default: the scene's solver.method)")
+      ->check(CLI::IsMember({"wcsph", "pcisph"}));
+  cmd->add_option("--viscosity", a->viscosity,
+                  "artificial viscosity alpha (physics.viscosity_alpha; 0 compiles the viscosity "
+                  "term out of the force loops)")
+      ->check(CLI::Range(0.0, 1.0));
 
   return [a]() -> int {
     std::string which = a->backend;
@@ -280,18 +305,27 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     std::vector<std::string> sets = a->sets;
     if (!a->kernel.empty()) sets.push_back("sph.kernel=\"" + a->kernel + "\"");
     if (a->h_factor > 0) sets.push_back(fmt::format("sph.h_factor={}", a->h_factor));
+    if (!a->solver.empty()) sets.push_back("solver.method=\"" + a->solver + "\"");
+    if (a->viscosity >= 0) sets.push_back(fmt::format("physics.viscosity_alpha={}", a->viscosity));
     const SceneConfig base = loadScene(path, sets);
     const std::string card = which == "cuda" ? cudaDeviceName(0) : cpuName();
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
-    fmt::print("scene {} ({}), kernel {}, h = {} x spacing, N = {}, tpp = {}, {} warm-up + {} "
-               "timed steps x {} repeats (median)\n",
-               path, base.name, base.kernel, base.h_factor, a->block, a->tpp, a->warmup, a->steps,
-               a->repeats);
+    fmt::print("scene {} ({}), solver {}, kernel {}, h = {} x spacing, viscosity alpha {}, N = {}, "
+               "tpp = {}, {} warm-up + {} timed steps x {} repeats (median)\n",
+               path, base.name, base.solver, base.kernel, base.h_factor, base.viscosity_alpha,
+               a->block, a->tpp, a->warmup, a->steps, a->repeats);
+    const bool pcisph = base.solver == "pcisph";
+    if (pcisph)
+      fmt::print("PCISPH: density error target {}%, iterations {}..{}; the pcisph column is the "
+                 "iteration loop (predict + predicted density + pressure forces; its wall "
+                 "pressure passes are in density)\n",
+                 100.0 * base.density_error, base.min_iterations, base.max_iterations);
     fmt::print("{:>10} {:>10} {:>9} | {:>9} {:>7} {:>8} {:>9} {:>8} | {:>8} {:>8} {:>9} | "
-               "{:>5} {:>6} {:>8} | {:>5}\n",
+               "{:>5} {:>6} {:>8} | {:>5}{}\n",
                "particles", "fluid", "boundary", "keys+sort", "blocks", "density", "forces+int",
-               "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "Ginter/s", "B/p");
+               "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "Ginter/s", "B/p",
+               pcisph ? fmt::format(" | {:>8} {:>6} {:>7}", "pcisph", "iters", "err %") : "");
     std::vector<std::string> json;
     int failures = 0;
     for (long long target : targets) {
@@ -316,17 +350,23 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       if (r.status == "ok") {
         auto ms = [&](const char* s) { return r.stage_ms.count(s) ? r.stage_ms.at(s) : 0.0; };
         fmt::print("{:>10} {:>10} {:>9} | {:>9.3f} {:>7.3f} {:>8.3f} {:>9.3f} {:>8.3f} | "
-                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f}\n",
+                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f}{}\n",
                    r.particles(), r.fluid, r.boundary, ms("keys+sort"), ms("blocks"),
                    ms("density"), ms("forces+integrate"), ms("surface"), r.step_ms,
                    r.stepsPerS(), r.particleStepsPerS() * 1e-6, r.mean_neighbours,
                    r.mean_candidates, r.interactionsPerS() * 1e-9,
-                   double(r.memory) / double(std::max<std::size_t>(r.particles(), 1)));
+                   double(r.memory) / double(std::max<std::size_t>(r.particles(), 1)),
+                   pcisph ? fmt::format(" | {:>8.3f} {:>6.2f} {:>7.3f}",
+                                        ms("pcisph predict") + ms("pcisph density") +
+                                            ms("pcisph forces"),
+                                        r.pcisph.meanIterations(),
+                                        100.0 * r.pcisph.max_density_error)
+                          : std::string());
       } else {
         fmt::print("{:>10} (target {} fluid): {}\n", r.particles(), target, r.status);
       }
       std::fflush(stdout);
-      json.push_back(toJson(r, *a, which, card, base.kernel, base.h_factor));
+      json.push_back(toJson(r, *a, which, card, base.kernel, base.h_factor, base));
       writeJson(a->json, json);  // after every size, so a cut-off run keeps what it measured
     }
     fmt::print("stage columns: GPU ms per step from CUDA events (CPU: wall clock); step ms: wall "

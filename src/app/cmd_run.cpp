@@ -147,6 +147,14 @@ int doRun(const RunArgs& a) {
                            mpiSize()));
     return 2;
   }
+  if (mpiSize() > 1 && cfg.solver == "pcisph") {
+    // The pressure iterations would need a halo exchange of x*, rho* and p per iteration.
+    if (mpiRank() == 0)
+      logError(fmt::format("{}: solver.method = \"pcisph\" is not supported with more than one MPI "
+                           "rank ({} ranks); run it on one rank, or use solver.method = \"wcsph\"",
+                           a.scene, mpiSize()));
+    return 2;
+  }
   if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
   const std::string resolved = resolvedSceneToml(cfg);
   const std::string ckpt_hash = restartSceneHash(cfg);
@@ -323,6 +331,13 @@ int doRun(const RunArgs& a) {
                       "particle-steps/s); {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), outputs, out));
+  if (sim.pcisph()) {
+    const PcisphStats& ps = sim.pcisphStats();
+    logInfo(fmt::format("PCISPH: {:.2f} iterations per step (most {}), largest density error {:.3g}% "
+                        "(target {:.3g}%), {} step(s) at the iteration cap",
+                        ps.meanIterations(), ps.max_iterations_used, 100.0 * ps.max_density_error,
+                        100.0 * cfg.density_error, ps.cap_hits));
+  }
   return 0;
 }
 

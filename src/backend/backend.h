@@ -10,6 +10,11 @@
 // kGhostFlag): neighbours only, never updated. computeDensity() is then run as its two passes,
 // computeFluidDensity() and computeWallPressure(), with a halo refresh of the ghosts' density
 // and pressure (readField/writeField) after each.
+// PCISPH (Solenthaler & Pajarola 2009; solver.method = "pcisph") replaces computeForces by:
+//   predict(0) + predictedDensity (rho(t), pressure kept), computeNonPressureForces (gravity + viscosity at x(t)), then per
+//   iteration predict(dt) -> predictedDensity (rho* at x*, pressure correction) ->
+//   computeWallPressure -> pressureForces (accelerations = non-pressure + pressure); then
+//   integrate(dt) as for WCSPH. The neighbour blocks of the step are not rebuilt in the loop.
 #pragma once
 
 #include <cstddef>
@@ -22,6 +27,7 @@
 
 #include "core/particle_store.h"
 #include "params.cuh"
+#include "pcisph.cuh"
 
 namespace sph {
 
@@ -90,6 +96,26 @@ class Backend {
   }
   virtual StepStatus integrate(float dt) = 0;
 
+  // ---- PCISPH stages (kernels/pcisph.cuh); a backend without them throws ------------------
+  // Allocates (true) or frees (false) the predicted positions and non-pressure accelerations;
+  // call before upload(). The other stages require it.
+  virtual void setPredictorEnabled(bool on) {
+    if (on) throw std::logic_error(name() + " backend: PCISPH is not supported");
+  }
+  // Fluid accelerations without pressure (gravity + viscosity) at the current positions and
+  // densities; they are kept and also become the current accelerations. Max |v|, max |a|.
+  virtual StepStatus computeNonPressureForces() { return unsupported("computeNonPressureForces"); }
+  // x* = x + dt (v + dt a) with the wall collisions for fluid, x* = x for walls.
+  virtual void predict(float) { unsupported("predict"); }
+  // rho = rho* at x* (fluid), p = max(0, p + delta (rho* - rho0));
+  // returns max over fluid of max(rho* - rho0, 0) / rho0.
+  virtual float predictedDensity(const PcisphParams&) {
+    unsupported("predictedDensity");
+    return 0.0f;
+  }
+  // Accelerations = non-pressure + pressure (rest density, current p, start-of-step positions).
+  virtual StepStatus pressureForces() { return unsupported("pressureForces"); }
+
   // Sorted indices of fluid particles on the free surface (paper 4.1).
   virtual std::vector<uint32_t> surfaceParticles() = 0;
 
@@ -101,6 +127,11 @@ class Backend {
   // Accumulated milliseconds per stage since the last reset (when stage_timing is on).
   virtual std::map<std::string, double> stageTimesMs() const = 0;
   virtual void resetStageTimes() = 0;
+
+ private:
+  StepStatus unsupported(const char* what) const {
+    throw std::logic_error(name() + " backend: " + what + " (PCISPH) is not supported");
+  }
 };
 
 std::unique_ptr<Backend> makeCpuBackend(const BackendOptions& opt);

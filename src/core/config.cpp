@@ -436,6 +436,10 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
                                         axes[a], p, b.max[a], c.domain.max[a]));
     }
   }
+  if (c.min_iterations > c.max_iterations)
+    cx.fail("solver.min_iterations",
+            fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",
+                        c.min_iterations, c.max_iterations));
   if (c.has_container) checkBox(cx, "container", c.container);
   for (std::size_t i = 0; i < c.obstacles.size(); ++i)
     checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);

@@ -48,7 +48,11 @@ struct SceneConfig {
   double h_factor = 1.2;             // sph.h_factor (1): h = h_factor * spacing, [0.5, 3]
   int max_block_particles = 16;      // sph.max_block_particles (1): N, [8, 1024]
 
-  std::string solver = "wcsph";      // solver.method: wcsph
+  std::string solver = "wcsph";      // solver.method: wcsph | pcisph
+  double density_error = 0.01;       // solver.density_error (1): PCISPH target max compression
+                                     // (rho* - rho0) / rho0, (0, 0.1]
+  int max_iterations = 50;           // solver.max_iterations (1): PCISPH iteration cap, [1, 1000]
+  int min_iterations = 3;            // solver.min_iterations (1): PCISPH iterations at least, [1, 1000]
   double max_speed = 0.0;            // eos.max_speed (m/s): 0 = sqrt(2 g H_fluid), [0, 1e3]
   double sound_speed_factor = 10.0;  // eos.sound_speed_factor (1): c0 = f * max_speed, [1, 100]
   int gamma = 7;                     // eos.gamma (1), [1, 7]

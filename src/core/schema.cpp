@@ -152,7 +152,7 @@ const std::vector<Section>& sections() {
       {"container", SectionKind::OptionalTable, 0, "optional box of boundary particles"},
       {"physics", SectionKind::Table, 0, "physical constants"},
       {"sph", SectionKind::Table, 0, "SPH discretisation"},
-      {"solver", SectionKind::Table, 0, "time integration scheme"},
+      {"solver", SectionKind::Table, 0, "pressure solver (WCSPH or PCISPH)"},
       {"eos", SectionKind::Table, 0, "equation of state (Tait)"},
       {"time", SectionKind::Table, 0, "time stepping"},
       {"output", SectionKind::Table, 0, "HDF5/XDMF output"},
@@ -230,10 +230,23 @@ const std::vector<Key>& keys() {
        false,
        nullptr,
        none,
-       {"wcsph"},
-       "solver scheme (weakly compressible SPH)",
+       {"wcsph", "pcisph"},
+       "pressure solver: wcsph (weakly compressible, Tait; dt from the speed of sound) or pcisph "
+       "(Solenthaler & Pajarola 2009: predictive-corrective pressure iterations; dt from the flow "
+       "speed, time.cfl * h / max |v|, and the force criterion, not from the speed of sound)",
        setS<&C::solver>,
        getS<&C::solver>},
+      {"solver", "density_error", T::Number, "1", false, nullptr, openClosed(0, 0.1), kNone,
+       "PCISPH: target of the largest relative compression (rho* - rho0) / rho0 of a fluid "
+       "particle; iterations stop below it",
+       setD<&C::density_error>, getD<&C::density_error>},
+      {"solver", "max_iterations", T::Integer, "1", false, nullptr, closed(1, 1000), kNone,
+       "PCISPH: iteration cap per step (a step that reaches it without meeting "
+       "solver.density_error logs a warning)",
+       setI<&C::max_iterations>, getI<&C::max_iterations>},
+      {"solver", "min_iterations", T::Integer, "1", false, nullptr, closed(1, 1000), kNone,
+       "PCISPH: iterations per step at least", setI<&C::min_iterations>,
+       getI<&C::min_iterations>},
       // eos
       {"eos", "max_speed", T::Number, "m/s", false, nullptr, closed(0, 1e3), kNone,
        "expected maximum flow speed (0 = sqrt(2 g H) of the fluid)", setD<&C::max_speed>,
@@ -249,7 +262,8 @@ const std::vector<Key>& keys() {
       // time
       {"time", "end", T::Number, "s", false, nullptr, openClosed(0, 1e6), kNone,
        "simulated end time", setD<&C::end_time>, getD<&C::end_time>},
-      {"time", "cfl", T::Number, "1", false, nullptr, openClosed(0, 2), kNone, "CFL number",
+      {"time", "cfl", T::Number, "1", false, nullptr, openClosed(0, 2), kNone,
+       "CFL number: dt <= cfl h / (c0 + max |v|) for wcsph, dt <= cfl h / max |v| for pcisph",
        setD<&C::cfl>, getD<&C::cfl>},
       {"time", "dt_max", T::Number, "s", false, nullptr, openClosed(0, 1), kNone,
        "largest time step", setD<&C::dt_max>, getD<&C::dt_max>},

@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include "core/log.h"
+#include "pcisph.cuh"
+
 #include <algorithm>
 #include <cmath>
 
@@ -42,8 +45,18 @@ double cflTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_
   return std::min(dt, dt_max);
 }
 
+double pcisphTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_speed,
+                      float max_accel) {
+  double dt = dt_max;
+  if (max_speed > 0) dt = std::min(dt, cfl * double(P.h) / double(max_speed));
+  if (max_accel > 0) dt = std::min(dt, 0.25 * std::sqrt(double(P.h) / double(max_accel)));
+  return dt;
+}
+
 Simulation::Simulation(Scene scene, std::unique_ptr<Backend> backend, int)
-    : m_scene(std::move(scene)), m_backend(std::move(backend)) {}
+    : m_scene(std::move(scene)), m_backend(std::move(backend)) {
+  m_pcisph = m_scene.cfg.solver == "pcisph";
+}
 
 void Simulation::restore(ParticleStore particles, double time, long long step, double last_dt) {
   if (m_initialised) throw std::logic_error("Simulation::restore: call it before initialise()");
@@ -58,25 +71,94 @@ void Simulation::initialise() {
   if (!m_restored)
     computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
   m_backend->setParams(m_scene.phys, m_scene.surf);
+  if (m_pcisph) {
+    m_backend->setPredictorEnabled(true);
+    const PhysicsParams& P = m_scene.phys;
+    const double dx = m_scene.cfg.spacing;
+    m_grad_square_sum = P.kernel == KernelType::kWendlandC2
+                            ? latticeGradSquareSum(WendlandC2::make(P.h), P.h, dx)
+                            : latticeGradSquareSum(CubicSpline::make(P.h), P.h, dx);
+  }
   m_backend->upload(m_scene.particles);
-  m_backend->buildNeighbours();
-  m_backend->computeDensity();
-  m_status = m_backend->computeForces();
+  prepareForces();
   m_initialised = true;
   m_forces_ready = true;
 }
 
-void Simulation::step() {
-  if (!m_initialised) initialise();
-  if (!m_forces_ready) {
-    m_backend->buildNeighbours();
+void Simulation::prepareForces() {
+  m_backend->buildNeighbours();
+  if (m_pcisph) {
+    // rho(t) for the viscosity term, keeping the pressure (warm start): the predicted-density
+    // pass at x* = x with no correction.
+    m_backend->predict(0.0f);
+    PcisphParams none{0.0f, m_scene.phys.eos.rho0, m_scene.phys.eos.inv_rho0};
+    m_backend->predictedDensity(none);
+    m_status = m_backend->computeNonPressureForces();
+  } else {
     m_backend->computeDensity();
     m_status = m_backend->computeForces();
   }
+}
+
+void Simulation::step() {
+  if (!m_initialised) initialise();
+  if (!m_forces_ready) prepareForces();
   m_forces_ready = false;
+  if (m_pcisph) stepPcisph();
+  else stepWcsph();
+}
+
+void Simulation::stepWcsph() {
   m_dt = cflTimeStep(m_scene.phys, m_scene.cfg.cfl, m_scene.cfg.dt_max, m_status.max_speed,
                      m_status.max_accel);
   const StepStatus g = m_backend->integrate(float(m_dt));
+  finishStep(g);
+}
+
+void Simulation::stepPcisph() {
+  const SceneConfig& c = m_scene.cfg;
+  // dt from the state at the start of the step only (the velocities and the non-pressure
+  // accelerations), so that a restart continues bitwise.
+  m_dt = pcisphTimeStep(m_scene.phys, c.cfl, c.dt_max, m_status.max_speed, m_status.max_accel);
+  PcisphParams q;
+  q.rho0 = m_scene.phys.eos.rho0;
+  q.inv_rho0 = m_scene.phys.eos.inv_rho0;
+  q.delta = pcisphDelta(m_grad_square_sum, m_scene.fluid_mass, m_dt, c.rest_density);
+  float err = 0.0f;
+  int it = 0;
+  StepStatus st = m_status;
+  while (true) {
+    m_backend->predict(float(m_dt));
+    err = m_backend->predictedDensity(q);
+    m_backend->computeWallPressure();
+    st = m_backend->pressureForces();
+    ++it;
+    if (it >= c.max_iterations) break;
+    if (it >= c.min_iterations && err <= float(c.density_error)) break;
+  }
+  PcisphStats& S = m_pcisph_stats;
+  S.last_iterations = it;
+  S.last_density_error = err;
+  S.max_density_error = std::max(S.max_density_error, err);
+  S.max_iterations_used = std::max(S.max_iterations_used, it);
+  ++S.steps;
+  S.iterations += it;
+  if (!(err <= float(c.density_error))) {
+    ++S.cap_hits;
+    if (S.cap_hits <= 10 || S.cap_hits % 100 == 0)
+      logWarn(fmt::format(
+          "PCISPH step {} (t = {:.6g} s, dt = {:.3g} s): solver.max_iterations = {} reached with "
+          "a density error of {:.3g}% above solver.density_error = {:.3g}% ({} such step{} so "
+          "far); consider a smaller time.cfl or time.dt_max",
+          m_step + 1, m_time, m_dt, c.max_iterations, 100.0 * err, 100.0 * c.density_error,
+          S.cap_hits, S.cap_hits == 1 ? "" : "s"));
+  }
+  const StepStatus g = m_backend->integrate(float(m_dt));
+  m_status.max_accel = st.max_accel;  // of the final accelerations (for reports)
+  finishStep(g);
+}
+
+void Simulation::finishStep(const StepStatus& g) {
   m_time += m_dt;
   ++m_step;
   if (g.flags != 0) {

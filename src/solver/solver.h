@@ -1,5 +1,11 @@
 // Time stepping of one simulation on one backend. The step order (paper Figure 4):
 //   buildNeighbours -> computeDensity -> computeForces -> dt (CFL) -> integrate -> guards
+// With solver.method = "pcisph" (Solenthaler & Pajarola 2009) the pressure comes from the
+// predictive-corrective loop instead of the equation of state:
+//   buildNeighbours -> computeFluidDensity -> computeNonPressureForces -> dt (flow CFL) ->
+//   repeat { predict -> predictedDensity -> computeWallPressure -> pressureForces } until the
+//   largest compression is below solver.density_error (and at least solver.min_iterations, at
+//   most solver.max_iterations) -> integrate -> guards
 // Boundary particle masses psi_b = rho0 / sum_k W_bk (Akinci et al. 2012) are computed once at
 // initialisation on the CPU backend.
 #pragma once
@@ -32,6 +38,22 @@ void computeBoundaryMasses(ParticleStore& s, const PhysicsParams& phys, double r
 // Adaptive time step: CFL on the speed of sound plus flow speed, and the force criterion.
 double cflTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_speed,
                    float max_accel);
+// PCISPH: not bound by the speed of sound; CFL on the flow speed, dt <= cfl h / max |v|, and
+// the force criterion dt <= 0.25 sqrt(h / max |a|) on the non-pressure accelerations.
+double pcisphTimeStep(const PhysicsParams& P, double cfl, double dt_max, float max_speed,
+                      float max_accel);
+
+// PCISPH iteration counts and density errors (all zero for WCSPH).
+struct PcisphStats {
+  int last_iterations = 0;          // iterations of the last step
+  float last_density_error = 0;     // max relative compression reached in the last step
+  float max_density_error = 0;      // the largest last_density_error so far
+  int max_iterations_used = 0;      // the most iterations any step took
+  long long steps = 0;              // PCISPH steps taken
+  long long iterations = 0;         // iterations over all steps
+  long long cap_hits = 0;           // steps that hit solver.max_iterations above the target
+  double meanIterations() const { return steps ? double(iterations) / double(steps) : 0.0; }
+};
 
 class Simulation {
  public:
@@ -52,12 +74,19 @@ class Simulation {
   long long stepCount() const { return m_step; }
   double lastDt() const { return m_dt; }
   const StepStatus& lastStatus() const { return m_status; }
+  bool pcisph() const { return m_pcisph; }
+  const PcisphStats& pcisphStats() const { return m_pcisph_stats; }
   Backend& backend() { return *m_backend; }
   const Scene& scene() const { return m_scene; }
   // Current particle state (sorted order) copied to the host.
   ParticleStore snapshot();
 
  private:
+  void stepWcsph();
+  void stepPcisph();
+  void prepareForces();  // the passes before dt: neighbours, density, forces of the state
+  void finishStep(const StepStatus& guards);  // advance time and step; throw on a guard
+
   Scene m_scene;
   std::unique_ptr<Backend> m_backend;
   StepStatus m_status;
@@ -66,6 +95,9 @@ class Simulation {
   bool m_initialised = false;
   bool m_restored = false;  // particles come from restore(): masses are already set
   bool m_forces_ready = false;  // forces of the current state computed (after initialise)
+  bool m_pcisph = false;        // solver.method == "pcisph"
+  double m_grad_square_sum = 0; // PCISPH: sum |grad W|^2 over the prototype lattice
+  PcisphStats m_pcisph_stats;
 };
 
 std::string describeStatus(const StepStatus& st, long long step, double time);

@@ -13,6 +13,7 @@
 #include "backend/backend.h"
 #include "backend/cpu/cpu_neighbours.h"
 #include "pair_terms.cuh"
+#include "pcisph.cuh"
 
 namespace sph {
 
@@ -34,6 +35,7 @@ class CpuBackend final : public Backend {
     m_ax.assign(n, 0.0f);
     m_ay.assign(n, 0.0f);
     m_az.assign(n, 0.0f);
+    allocatePredictor();
   }
   void download(ParticleStore& s) override { s = m_s; }
   std::size_t size() const override { return m_s.size(); }
@@ -79,8 +81,42 @@ class CpuBackend final : public Backend {
 
   StepStatus computeForces() override {
     Timer t(this, "forces+integrate");
-    if (m_phys.kernel == KernelType::kWendlandC2) return forcesImpl(WendlandC2::make(m_phys.h));
-    return forcesImpl(CubicSpline::make(m_phys.h));
+    return forces<ForcePass::kWcsph>();
+  }
+
+  // ---- PCISPH stages (pcisph.cuh) ----------------------------------------------------------
+  void setPredictorEnabled(bool on) override {
+    m_predictor = on;
+    allocatePredictor();
+  }
+  StepStatus computeNonPressureForces() override {
+    Timer t(this, "forces+integrate");
+    requirePredictor("computeNonPressureForces");
+    return forces<ForcePass::kNonPressure>();
+  }
+  void predict(float dt) override {
+    Timer t(this, "pcisph predict");
+    requirePredictor("predict");
+    const std::size_t n = m_s.size();
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      Vec3 x{m_s.x[i], m_s.y[i], m_s.z[i]};
+      if (m_s.kind[i] == kFluid)
+        x = pcisphPredictPosition(m_phys.walls, dt, Vec3{m_ax[i], m_ay[i], m_az[i]}, x,
+                                  Vec3{m_s.vx[i], m_s.vy[i], m_s.vz[i]});
+      m_xp[i] = x.x, m_yp[i] = x.y, m_zp[i] = x.z;
+    }
+  }
+  float predictedDensity(const PcisphParams& q) override {
+    Timer t(this, "pcisph density");
+    requirePredictor("predictedDensity");
+    if (m_phys.kernel == KernelType::kWendlandC2) return predictedDensityImpl(WendlandC2::make(m_phys.h), q);
+    return predictedDensityImpl(CubicSpline::make(m_phys.h), q);
+  }
+  StepStatus pressureForces() override {
+    Timer t(this, "pcisph forces");
+    requirePredictor("pressureForces");
+    return forces<ForcePass::kPcisphPressure>();
   }
 
   StepStatus integrate(float dt) override {
@@ -168,8 +204,9 @@ class CpuBackend final : public Backend {
 
   std::size_t memoryBytes() const override {
     const std::size_t n = m_s.size();
-    return n * (10 * 4 + 3 * 4 + 4) + m_blocks.block_keys.size() * 8 +
-           m_blocks.piece_start.size() * 12;
+    // PCISPH adds the predicted positions and the non-pressure accelerations: 24 B.
+    return n * (10 * 4 + 3 * 4 + 4 + (m_predictor ? 6 * 4 : 0)) +
+           m_blocks.block_keys.size() * 8 + m_blocks.piece_start.size() * 12;
   }
   std::map<std::string, double> stageTimesMs() const override { return m_times; }
   void resetStageTimes() override { m_times.clear(); }
@@ -274,8 +311,27 @@ class CpuBackend final : public Backend {
     }
   }
 
-  template <class K>
+  // The three force passes: WCSPH (pressure + viscosity + gravity), the PCISPH non-pressure
+  // pass (viscosity + gravity, kept in m_anp), and the PCISPH pressure pass (rest density,
+  // added to m_anp). Kernel and viscosity are template parameters, chosen once per pass.
+  enum class ForcePass { kWcsph, kNonPressure, kPcisphPressure };
+
+  template <ForcePass kPass>
+  StepStatus forces() {
+    const bool visc = kPass != ForcePass::kPcisphPressure && viscosityOn(m_phys);
+    if (m_phys.kernel == KernelType::kWendlandC2) {
+      const auto k = WendlandC2::make(m_phys.h);
+      return visc ? forcesImpl<kPass, true>(k) : forcesImpl<kPass, false>(k);
+    }
+    const auto k = CubicSpline::make(m_phys.h);
+    return visc ? forcesImpl<kPass, true>(k) : forcesImpl<kPass, false>(k);
+  }
+
+  template <ForcePass kPass, bool kVisc, class K>
   StepStatus forcesImpl(const K& k) {
+    constexpr bool kPressure = kPass != ForcePass::kNonPressure;
+    constexpr bool kPcisph = kPass != ForcePass::kWcsph;
+    const float inv_rho0 = m_phys.eos.inv_rho0;
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
     float vmax2 = 0.0f, amax2 = 0.0f;
@@ -286,27 +342,36 @@ class CpuBackend final : public Backend {
       for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
         if (m_s.kind[i] != kFluid) {
           m_ax[i] = m_ay[i] = m_az[i] = 0.0f;
+          if (kPass == ForcePass::kNonPressure) m_axn[i] = m_ayn[i] = m_azn[i] = 0.0f;
           continue;
         }
         ForceSelf self;
         self.x = Vec3{m_s.x[i], m_s.y[i], m_s.z[i]};
         self.v = Vec3{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
-        self.rho = m_s.rho[i];
-        self.inv_rho = 1.0f / self.rho;
+        self.rho = kPass == ForcePass::kPcisphPressure ? m_phys.eos.rho0 : m_s.rho[i];
+        self.inv_rho = kPass == ForcePass::kPcisphPressure ? inv_rho0 : 1.0f / self.rho;
         self.p = m_s.p[i];
-        Vec3 a = m_phys.gravity;
-        for (int t = 0; t < 27; ++t)
-          for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            const bool bnd = baseKind(m_s.kind[j]) != kFluid;
-            const Vec3 xj{m_s.x[j], m_s.y[j], m_s.z[j]};
-            const Vec3 vj = bnd ? Vec3{0, 0, 0} : Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]};
-            const float inv_rho_j = 1.0f / m_s.rho[j];
-            const float pj = m_s.p[j];
-            a += pairAcceleration(k, m_phys, self, xj, vj, m_s.mass[j], inv_rho_j, pj);
-          }
+        Vec3 a = kPass == ForcePass::kPcisphPressure ? Vec3{m_axn[i], m_ayn[i], m_azn[i]}
+                                                     : m_phys.gravity;
+        if (kPressure || kVisc) {
+          for (int t = 0; t < 27; ++t)
+            for (uint32_t j = rb[t]; j < re[t]; ++j) {
+              const bool bnd = baseKind(m_s.kind[j]) != kFluid;
+              const Vec3 xj{m_s.x[j], m_s.y[j], m_s.z[j]};
+              const Vec3 vj = bnd ? Vec3{0, 0, 0} : Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]};
+              // PCISPH: walls carry the rest density; its pressure pass uses rho0 throughout.
+              const float inv_rho_j = kPass == ForcePass::kPcisphPressure ? inv_rho0
+                                      : (kPcisph && bnd)                 ? inv_rho0
+                                                                          : 1.0f / m_s.rho[j];
+              const float pj = m_s.p[j];
+              a += pairAccelerationT<K, kPressure, kVisc>(k, m_phys, self, xj, vj, m_s.mass[j],
+                                                          inv_rho_j, pj);
+            }
+        }
         m_ax[i] = a.x;
         m_ay[i] = a.y;
         m_az[i] = a.z;
+        if (kPass == ForcePass::kNonPressure) m_axn[i] = a.x, m_ayn[i] = a.y, m_azn[i] = a.z;
         vmax2 = std::max(vmax2, norm2(self.v));
         amax2 = std::max(amax2, norm2(a));
       }
@@ -315,6 +380,48 @@ class CpuBackend final : public Backend {
     st.max_speed = std::sqrt(vmax2);
     st.max_accel = std::sqrt(amax2);
     return st;
+  }
+
+  // PCISPH: rho*_i over the step's neighbour blocks at the predicted positions, the pressure
+  // correction, and the largest relative compression of a fluid particle.
+  template <class K>
+  float predictedDensityImpl(const K& k, const PcisphParams& q) {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+    float err = 0.0f;
+#pragma omp parallel for schedule(dynamic, 16) reduction(max : err)
+    for (int pc = 0; pc < np; ++pc) {
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) continue;
+        const float xi = m_xp[i], yi = m_yp[i], zi = m_zp[i];
+        float rho = 0.0f;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            const float dx = xi - m_xp[j], dy = yi - m_yp[j], dz = zi - m_zp[j];
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 < m_phys.support2) rho += densityTerm(k, m_s.mass[j], r2);
+          }
+        m_s.rho[i] = rho;
+        m_s.p[i] = pcisphPressure(q, m_s.p[i], rho);
+        err = std::max(err, pcisphDensityError(q, rho));
+      }
+    }
+    return err;
+  }
+
+  void allocatePredictor() {
+    const std::size_t n = m_predictor ? m_s.size() : 0;
+    for (auto* v : {&m_xp, &m_yp, &m_zp, &m_axn, &m_ayn, &m_azn}) {
+      v->assign(n, 0.0f);
+      if (!m_predictor) v->shrink_to_fit();
+    }
+  }
+  void requirePredictor(const char* what) const {
+    if (!m_predictor)
+      throw std::logic_error(std::string("cpu backend: ") + what +
+                             " needs setPredictorEnabled(true) (PCISPH)");
   }
 
   uint32_t guardFlags(std::size_t i) const {
@@ -346,6 +453,9 @@ class CpuBackend final : public Backend {
   SurfaceParams m_surf{};
   ParticleStore m_s;
   std::vector<float> m_ax, m_ay, m_az;
+  bool m_predictor = false;                 // PCISPH arrays allocated
+  std::vector<float> m_xp, m_yp, m_zp;      // predicted positions x* (walls: their own)
+  std::vector<float> m_axn, m_ayn, m_azn;   // non-pressure accelerations of the step
   std::vector<uint32_t> m_keys;
   BlockList m_blocks;
   std::map<std::string, double> m_times;

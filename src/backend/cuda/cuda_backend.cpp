@@ -13,6 +13,8 @@
 // so after buildNeighbours nothing else is allocated per step. Density runs as the CPU's two
 // passes: fluid density + Tait pressure, then the wall pressure of boundary particles.
 // Ghost particles (MPI halo) are neighbours only; readField/writeField move rho and p.
+// PCISPH (setPredictorEnabled) adds two float4 arrays, 32 B per particle: the predicted
+// positions (x*, mass) and the non-pressure accelerations of the step.
 #include <cuda_runtime.h>
 
 #include <algorithm>
@@ -28,6 +30,7 @@
 #include "cuda_check.cuh"
 #include "density.cuh"
 #include "forces.cuh"
+#include "pcisph_launch.cuh"
 #include "sort_keys.cuh"
 #include "surface.cuh"
 
@@ -87,6 +90,7 @@ class CudaBackend final : public Backend {
       throw std::runtime_error("CUDA backend: " + std::to_string(n) +
                                " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
     ensureCapacity(n);
+    ensurePredictor();
     m_n = n;
     m_cur = 0;
     m_key_sel = m_val_sel = 0;
@@ -219,6 +223,54 @@ class CudaBackend final : public Backend {
     return st;
   }
 
+  // ---- PCISPH stages (pcisph_launch.cuh) ---------------------------------------------------
+  void setPredictorEnabled(bool on) override {
+    m_predictor = on;
+    ensurePredictor();
+  }
+  StepStatus computeNonPressureForces() override {
+    requirePredictor("computeNonPressureForces");
+    beginStage("forces+integrate");
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->vmax2, 0, 2 * sizeof(uint32_t), m_stream));
+    launchNonPressureForces(particles(m_cur), acceleration(), m_anp, neighbours(),
+                            uint32_t(m_num_pieces), pairThreads(), m_phys, m_scalars, m_stream,
+                            tpp());
+    debugSync();
+    const DeviceScalars sc = readScalars();
+    endStage();
+    return motionStatus(sc);
+  }
+  void predict(float dt) override {
+    requirePredictor("predict");
+    beginStage("pcisph predict");
+    launchPredict(particles(m_cur), acceleration(), m_xstar, uint32_t(m_n), dt, m_phys, m_stream);
+    debugSync();
+    endStage();
+  }
+  float predictedDensity(const PcisphParams& q) override {
+    requirePredictor("predictedDensity");
+    beginStage("pcisph density");
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->rho_err, 0, sizeof(uint32_t), m_stream));
+    launchPredictedDensity(particles(m_cur), m_xstar, neighbours(), uint32_t(m_num_pieces),
+                           pairThreads(), m_phys, q, m_scalars, m_stream, tpp());
+    debugSync();
+    const DeviceScalars sc = readScalars();  // the loop's one synchronisation per iteration
+    endStage();
+    return bitsToFloat(sc.rho_err);
+  }
+  StepStatus pressureForces() override {
+    requirePredictor("pressureForces");
+    beginStage("pcisph forces");
+    CUDA_CHECK(cudaMemsetAsync(&m_scalars->vmax2, 0, 2 * sizeof(uint32_t), m_stream));
+    launchPressureForces(particles(m_cur), acceleration(), m_anp, neighbours(),
+                         uint32_t(m_num_pieces), pairThreads(), m_phys, m_scalars, m_stream,
+                         tpp());
+    debugSync();
+    const DeviceScalars sc = readScalars();
+    endStage();
+    return motionStatus(sc);
+  }
+
   StepStatus integrate(float dt) override {
     beginStage("forces+integrate");
     CUDA_CHECK(cudaMemsetAsync(&m_scalars->status, 0, sizeof(uint32_t), m_stream));
@@ -341,6 +393,32 @@ class CudaBackend final : public Backend {
     // One CUB temporary buffer, sized for the largest pass at this capacity.
     const uint32_t c = uint32_t(m_cap);
     ensureTemp(std::max({sortTempBytes(c, kKeyBits), blocksTempBytes(c), compactTempBytes(c)}));
+  }
+
+  // PCISPH arrays at the particle capacity, allocated only while the predictor is enabled.
+  void ensurePredictor() {
+    const std::size_t want = m_predictor ? std::max<std::size_t>(m_cap, 1) : 0;
+    if (want == m_pred_cap) return;
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    release(m_xstar, m_pred_cap * sizeof(float4));
+    release(m_anp, m_pred_cap * sizeof(float4));
+    m_xstar = m_anp = nullptr;
+    m_pred_cap = want;
+    if (want == 0) return;
+    m_xstar = alloc<float4>(want);
+    m_anp = alloc<float4>(want);
+    CUDA_CHECK(cudaMemsetAsync(m_anp, 0, want * sizeof(float4), m_stream));
+  }
+  void requirePredictor(const char* what) const {
+    if (!m_predictor)
+      throw std::logic_error(std::string("cuda backend: ") + what +
+                             " needs setPredictorEnabled(true) (PCISPH)");
+  }
+  static StepStatus motionStatus(const DeviceScalars& sc) {
+    StepStatus st;
+    st.max_speed = std::sqrt(bitsToFloat(sc.vmax2));
+    st.max_accel = std::sqrt(bitsToFloat(sc.amax2));
+    return st;
   }
 
   void ensureTemp(std::size_t bytes) {
@@ -523,6 +601,10 @@ class CudaBackend final : public Backend {
   uint32_t* m_keys[2] = {nullptr, nullptr};
   uint32_t* m_vals[2] = {nullptr, nullptr};
   DeviceScalars* m_scalars = nullptr;
+  bool m_predictor = false;      // PCISPH
+  std::size_t m_pred_cap = 0;
+  float4* m_xstar = nullptr;     // (x*, mass)
+  float4* m_anp = nullptr;       // non-pressure accelerations
   void* m_temp = nullptr;
   std::size_t m_temp_bytes = 0;
 

@@ -1,0 +1,155 @@
+// PCISPH (Solenthaler & Pajarola 2009) on the CPU backend: the hydrostatic tank meets the
+// density-error target in every step within the iteration cap and stays at rest with the
+// hydrostatic pressure; a short dam break stays finite and inside; the cap is reported.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "core/config.h"
+#include "core/scene.h"
+#include "solver/solver.h"
+
+using namespace sph;
+
+namespace {
+
+std::string sourcePath(const char* rel) { return std::string(SPH_SOURCE_DIR) + "/" + rel; }
+
+}  // namespace
+
+TEST(Pcisph, HydrostaticTankMeetsDensityTargetAndStaysAtRest) {
+  SceneConfig cfg = loadScene(sourcePath("configs/validation/hydrostatic_tank.toml"),
+                              {"output.interval=0", "solver.method=\"pcisph\"", "time.end=0.4"});
+  const double eta = cfg.density_error;
+  const int cap = cfg.max_iterations;
+  Scene scene = buildScene(cfg);
+  const double H = cfg.fluids[0].box.max[2] - cfg.fluids[0].box.min[2];
+  const double z0 = cfg.fluids[0].box.min[2];
+  const double dx = cfg.spacing, rho0 = cfg.rest_density, g = -cfg.gravity[2];
+  const auto box = cfg.container;
+  Simulation sim(std::move(scene), makeCpuBackend(BackendOptions{}));
+  ASSERT_TRUE(sim.pcisph());
+  sim.initialise();
+
+  std::map<long, std::pair<double, long>> layers, heights;  // layer -> (sum p or z, samples)
+  int samples = 0;
+  while (sim.time() < cfg.end_time) {
+    sim.step();
+    const PcisphStats& st = sim.pcisphStats();
+    ASSERT_LE(st.last_density_error, eta) << "step " << sim.stepCount();
+    ASSERT_LE(st.last_iterations, cap) << "step " << sim.stepCount();
+    ASSERT_GE(st.last_iterations, cfg.min_iterations) << "step " << sim.stepCount();
+    if (sim.time() < 0.5 * cfg.end_time || sim.stepCount() % 10 != 0) continue;
+    ++samples;
+    const ParticleStore s = sim.snapshot();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.kind[i] != kFluid) continue;
+      const long layer = std::lround((s.z[i] - z0) / dx - 0.5);
+      layers[layer].first += s.p[i];
+      layers[layer].second += 1;
+      heights[layer].first += s.z[i];
+      heights[layer].second += 1;
+    }
+  }
+  ASSERT_GT(samples, 3);
+  EXPECT_EQ(sim.pcisphStats().cap_hits, 0);
+  EXPECT_GT(sim.pcisphStats().steps, 100);
+
+  // At rest: speeds small against the free-fall speed over H, sqrt(2 g H) = 2 m/s. PCISPH at
+  // dt = 1e-3 s keeps a residual jitter (measured: mean speed ~1-2%, the fastest particle, on
+  // the floor, up to ~10% of it); a wrong pressure correction makes the column collapse or
+  // jump (tens of %).
+  const ParticleStore s = sim.snapshot();
+  float vmax = 0;
+  double vsum = 0;
+  long nf = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != kFluid) continue;
+    const float v = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+    vmax = std::max(vmax, v);
+    vsum += v;
+    ++nf;
+    ASSERT_GT(s.x[i], box.min[0]);
+    ASSERT_LT(s.x[i], box.max[0]);
+    ASSERT_GT(s.y[i], box.min[1]);
+    ASSERT_LT(s.y[i], box.max[1]);
+    ASSERT_GT(s.z[i], box.min[2]);
+    ASSERT_LT(s.z[i], z0 + H + 2 * dx) << "water at rest must not rise";
+  }
+  const double v_ref = std::sqrt(2 * g * H);
+  std::printf("hydrostatic PCISPH: %lld steps, %.2f iterations per step, largest density error "
+              "%.3g%%, mean speed %.3g m/s, max speed %.3g m/s\n",
+              (long long)sim.pcisphStats().steps, sim.pcisphStats().meanIterations(),
+              100.0 * sim.pcisphStats().max_density_error, vsum / double(nf), vmax);
+  EXPECT_LT(vsum / double(nf), 0.03 * v_ref) << "the tank must stay at rest";
+  EXPECT_LT(vmax, 0.2 * v_ref) << "the tank must stay at rest";
+
+  // The pressure the iterations converge to is the hydrostatic one below the surface layer
+  // (as for WCSPH, test_hydrostatic.cpp), within 10% (measured: within 7%).
+  const long n_layers = std::lround(H / dx);
+  const double surface_layer = 4.0 * cfg.h_factor * dx;
+  int checked = 0;
+  for (const auto& [layer, acc] : layers) {
+    if (layer < 0 || layer >= n_layers) continue;
+    const double z = heights[layer].first / double(heights[layer].second);
+    if (H - (z - z0) < surface_layer) continue;
+    const double p_ref = rho0 * g * (H - (z - z0));
+    EXPECT_NEAR(acc.first / double(acc.second), p_ref, 0.1 * p_ref) << "layer " << layer;
+    ++checked;
+  }
+  EXPECT_GE(checked, int(n_layers) - int(std::ceil(surface_layer / dx)) - 1);
+}
+
+TEST(Pcisph, IterationCapIsCountedWhenTheTargetIsOutOfReach) {
+  SceneConfig cfg = loadScene(sourcePath("configs/validation/hydrostatic_tank.toml"),
+                              {"output.interval=0", "solver.method=\"pcisph\"",
+                               "solver.density_error=1e-7", "solver.min_iterations=1",
+                               "solver.max_iterations=2"});
+  Simulation sim(buildScene(cfg), makeCpuBackend(BackendOptions{}));
+  sim.initialise();
+  for (int i = 0; i < 20; ++i) sim.step();
+  const PcisphStats& st = sim.pcisphStats();
+  EXPECT_EQ(st.steps, 20);
+  EXPECT_EQ(st.iterations, 40);
+  EXPECT_EQ(st.max_iterations_used, 2);
+  EXPECT_EQ(st.cap_hits, 20) << "every step ends above a target of 1e-7";
+  EXPECT_GT(st.max_density_error, 1e-7f);
+}
+
+TEST(Pcisph, DamBreakStaysFiniteAndInside) {
+  SceneConfig cfg = loadScene(sourcePath("configs/dam_break.toml"),
+                              {"particles.spacing=0.04", "output.interval=0",
+                               "solver.method=\"pcisph\""});
+  Scene scene = buildScene(cfg);
+  const auto box = cfg.container;
+  const double front0 = cfg.fluids[0].box.max[0];
+  Simulation sim(std::move(scene), makeCpuBackend(BackendOptions{}));
+  sim.initialise();
+  for (int i = 0; i < 150; ++i) ASSERT_NO_THROW(sim.step()) << "step " << i;
+  const ParticleStore s = sim.snapshot();
+  double front = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != kFluid) continue;
+    for (float v : {s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i], s.rho[i], s.p[i]})
+      ASSERT_TRUE(std::isfinite(v)) << "particle id " << s.id[i];
+    ASSERT_GT(s.x[i], box.min[0]) << "id " << s.id[i];
+    ASSERT_LT(s.x[i], box.max[0]) << "id " << s.id[i];
+    ASSERT_GT(s.y[i], box.min[1]) << "id " << s.id[i];
+    ASSERT_LT(s.y[i], box.max[1]) << "id " << s.id[i];
+    ASSERT_GT(s.z[i], box.min[2]) << "id " << s.id[i];
+    front = std::max(front, double(s.x[i]));
+  }
+  const PcisphStats& st = sim.pcisphStats();
+  EXPECT_GT(sim.time(), 0.1);
+  EXPECT_GT(front, front0 + 0.05) << "the column must collapse and the front advance";
+  EXPECT_LE(st.max_iterations_used, cfg.max_iterations);
+  EXPECT_EQ(st.cap_hits, 0) << "largest density error " << st.max_density_error;
+  ::testing::Test::RecordProperty("pcisph_mean_iterations", std::to_string(st.meanIterations()));
+  std::printf("dam break PCISPH: %lld steps to t = %.3f s, %.2f iterations per step (most %d), "
+              "largest density error %.3g%%\n",
+              (long long)st.steps, sim.time(), st.meanIterations(), st.max_iterations_used,
+              100.0 * st.max_density_error);
+}
