@@ -9,8 +9,9 @@
 //  - Walls: boundary particles enter the predicted density with their masses (psi_b) at their
 //    fixed positions; their pressure is the Adami et al. (2012) extrapolation of the fluid's
 //    current PCISPH pressure (computeWallPressure, recomputed every iteration).
-//  - Pressure: warm-started from the previous step (pcisphPressure); a density pass at the
-//    start of the step is predictedDensity with delta = 0 at x* = x (predict(0)).
+//  - Pressure: from 0 in every step (the paper) or warm-started from the previous step
+//    (solver.warm_start); the density pass at the start of the step is predictedDensity with
+//    delta = 0 at x* = x (predict(0)), which keeps the pressure.
 //  - Free surface: the accumulated pressure is clamped at 0 (as eos.clamp_negative does for
 //    WCSPH), and the convergence error counts compression only: summation density is
 //    deficient within one support radius of the surface, where no pressure can fix it.
@@ -25,6 +26,8 @@ struct PcisphParams {
   float delta;     // Solenthaler eq. 8 for this step's dt: p += delta (rho* - rho0)
   float rho0;
   float inv_rho0;
+  float carry;     // 1: continue from the current pressure; 0: start from 0 (first iteration
+                   // of a step without solver.warm_start)
 };
 
 // Sum over a full prototype neighbourhood (the fluid's cubic lattice of spacing dx) of
@@ -58,11 +61,10 @@ SPH_HD Vec3 pcisphPredictPosition(const CollisionParams& C, float dt, Vec3 a, Ve
   return x;
 }
 
-// The pressure correction from the predicted density; returns the new pressure. The pressure
-// is warm-started: a step begins from the previous step's pressure (the paper starts every step
-// from 0; from 0, a few iterations leave a resting column's pressure noisy from layer to layer).
+// The pressure correction from the predicted density; returns the new pressure. With
+// solver.warm_start a step begins from the previous step's pressure, else from 0 (the paper).
 SPH_HD float pcisphPressure(const PcisphParams& Q, float p_old, float rho_pred) {
-  const float p = p_old + Q.delta * (rho_pred - Q.rho0);
+  const float p = Q.carry * p_old + Q.delta * (rho_pred - Q.rho0);
   return p > 0.0f ? p : 0.0f;
 }
 

@@ -107,7 +107,7 @@ class Backend {
   virtual StepStatus computeNonPressureForces() { return unsupported("computeNonPressureForces"); }
   // x* = x + dt (v + dt a) with the wall collisions for fluid, x* = x for walls.
   virtual void predict(float) { unsupported("predict"); }
-  // rho = rho* at x* (fluid), p = max(0, p + delta (rho* - rho0));
+  // rho = rho* at x* (fluid), p = max(0, q.carry p + q.delta (rho* - rho0));
   // returns max over fluid of max(rho* - rho0, 0) / rho0.
   virtual float predictedDensity(const PcisphParams&) {
     unsupported("predictedDensity");

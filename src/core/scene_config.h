@@ -53,6 +53,8 @@ struct SceneConfig {
                                      // (rho* - rho0) / rho0, (0, 0.1]
   int max_iterations = 50;           // solver.max_iterations (1): PCISPH iteration cap, [1, 1000]
   int min_iterations = 3;            // solver.min_iterations (1): PCISPH iterations at least, [1, 1000]
+  bool warm_start = false;           // solver.warm_start: PCISPH pressure starts each step from
+                                     // the previous step's (true) or from 0 (false, the paper)
   double max_speed = 0.0;            // eos.max_speed (m/s): 0 = sqrt(2 g H_fluid), [0, 1e3]
   double sound_speed_factor = 10.0;  // eos.sound_speed_factor (1): c0 = f * max_speed, [1, 100]
   int gamma = 7;                     // eos.gamma (1), [1, 7]

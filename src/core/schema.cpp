@@ -247,6 +247,9 @@ const std::vector<Key>& keys() {
       {"solver", "min_iterations", T::Integer, "1", false, nullptr, closed(1, 1000), kNone,
        "PCISPH: iterations per step at least", setI<&C::min_iterations>,
        getI<&C::min_iterations>},
+      {"solver", "warm_start", T::Bool, "", false, nullptr, none, kNone,
+       "PCISPH: start each step's pressure from the previous step's instead of 0 (the paper)",
+       setB<&C::warm_start>, getB<&C::warm_start>},
       // eos
       {"eos", "max_speed", T::Number, "m/s", false, nullptr, closed(0, 1e3), kNone,
        "expected maximum flow speed (0 = sqrt(2 g H) of the fluid)", setD<&C::max_speed>,

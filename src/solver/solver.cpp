@@ -91,7 +91,7 @@ void Simulation::prepareForces() {
     // rho(t) for the viscosity term, keeping the pressure (warm start): the predicted-density
     // pass at x* = x with no correction.
     m_backend->predict(0.0f);
-    PcisphParams none{0.0f, m_scene.phys.eos.rho0, m_scene.phys.eos.inv_rho0};
+    PcisphParams none{0.0f, m_scene.phys.eos.rho0, m_scene.phys.eos.inv_rho0, 1.0f};
     m_backend->predictedDensity(none);
     m_status = m_backend->computeNonPressureForces();
   } else {
@@ -128,6 +128,7 @@ void Simulation::stepPcisph() {
   int it = 0;
   StepStatus st = m_status;
   while (true) {
+    q.carry = (it == 0 && !c.warm_start) ? 0.0f : 1.0f;
     m_backend->predict(float(m_dt));
     err = m_backend->predictedDensity(q);
     m_backend->computeWallPressure();

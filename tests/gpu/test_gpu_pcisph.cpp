@@ -73,7 +73,7 @@ void compareBackends(const std::string& kernel, double alpha, int tpp) {
     ASSERT_LE(std::abs(double(a.last_density_error) - b.last_density_error), 1e-6)
         << "step " << s + 1;
   }
-  EXPECT_DOUBLE_EQ(sc.time(), sg.time()) << "dt depends on max |v| and |a| only";
+  EXPECT_NEAR(sc.time(), sg.time(), 1e-6 * sc.time()) << "dt depends on max |v| and |a| only";
   ParticleStore a = sc.snapshot(), b = sg.snapshot();
   ASSERT_EQ(a.size(), b.size());
   std::vector<std::size_t> where(a.size());

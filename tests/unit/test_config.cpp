@@ -112,6 +112,9 @@ TEST(Config, MinimalSceneHasDocumentedDefaults) {
   EXPECT_EQ(c.h_factor, 1.2);
   EXPECT_EQ(c.max_block_particles, 16);
   EXPECT_EQ(c.solver, "wcsph");
+  EXPECT_EQ(c.density_error, 0.01);
+  EXPECT_EQ(c.max_iterations, 50);
+  EXPECT_EQ(c.min_iterations, 3);
   EXPECT_EQ(c.max_speed, 0.0);
   EXPECT_EQ(c.sound_speed_factor, 10.0);
   EXPECT_EQ(c.gamma, 7);
@@ -154,6 +157,20 @@ max = [0.7, 0.7, 0.2]
   EXPECT_EQ(c.fields, (std::vector<std::string>{"position", "density"}));
   ASSERT_EQ(c.obstacles.size(), 1u);
   EXPECT_EQ(c.obstacles[0].box.max, (sph::Vec3d{0.7, 0.7, 0.2}));
+}
+
+TEST(Config, PcisphKeys) {
+  const SceneConfig c = parseScene(kMinimal, "x.toml",
+                                   {"solver.method=\"pcisph\"", "solver.density_error=0.001",
+                                    "solver.max_iterations=20", "solver.min_iterations=2"});
+  EXPECT_EQ(c.solver, "pcisph");
+  EXPECT_EQ(c.density_error, 0.001);
+  EXPECT_EQ(c.max_iterations, 20);
+  EXPECT_EQ(c.min_iterations, 2);
+  EXPECT_CONTAINS(errorOf(kMinimal, {"solver.method=\"sph\""}), "wcsph, pcisph");
+  EXPECT_CONTAINS(errorOf(kMinimal, {"solver.density_error=0"}), "solver.density_error");
+  const std::string e = errorOf(kMinimal, {"solver.min_iterations=8", "solver.max_iterations=4"});
+  EXPECT_CONTAINS(e, "solver.min_iterations = 8 exceeds solver.max_iterations = 4");
 }
 
 TEST(Config, UnknownKeySuggestsNearest) {
