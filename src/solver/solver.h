@@ -2,7 +2,8 @@
 //   buildNeighbours -> computeDensity -> computeForces -> dt (CFL) -> integrate -> guards
 // With solver.method = "pcisph" (Solenthaler & Pajarola 2009) the pressure comes from the
 // predictive-corrective loop instead of the equation of state:
-//   buildNeighbours -> computeFluidDensity -> computeNonPressureForces -> dt (flow CFL) ->
+//   buildNeighbours -> density at x (predict(0), predictedDensity with delta = 0) ->
+//   computeNonPressureForces -> dt (flow CFL) ->
 //   repeat { predict -> predictedDensity -> computeWallPressure -> pressureForces } until the
 //   largest compression is below solver.density_error (and at least solver.min_iterations, at
 //   most solver.max_iterations) -> integrate -> guards
