@@ -53,10 +53,12 @@ set(SPH_HAVE_EGL OFF)
 if(NOT SPH_ENABLE_EGL STREQUAL "OFF")
   set(OpenGL_GL_PREFERENCE GLVND)
   find_package(OpenGL COMPONENTS OpenGL EGL)
-  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND)
+  find_package(PNG)
+  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND AND PNG_FOUND)
     set(SPH_HAVE_EGL ON)
   elseif(SPH_ENABLE_EGL STREQUAL "ON")
-    message(FATAL_ERROR "SPH_ENABLE_EGL=ON but EGL/OpenGL were not found")
+    message(FATAL_ERROR "SPH_ENABLE_EGL=ON but EGL/OpenGL/libpng were not all found "
+                        "(OpenGL ${OpenGL_OpenGL_FOUND}, EGL ${OpenGL_EGL_FOUND}, PNG ${PNG_FOUND})")
   endif()
 endif()
 
@@ -149,10 +151,40 @@ add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp
   src/solver/distributed.cpp)
 target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_warnings)
 
+# render: headless EGL + OpenGL 4.5 raycaster of the partial distance field (paper section 4).
+# The GLSL sources under shaders/ are embedded into a generated header at build time.
+if(SPH_HAVE_EGL)
+  file(GLOB SPH_SHADERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/shaders/*.glsl)
+  set(SPH_SHADER_HEADER ${CMAKE_BINARY_DIR}/generated/render/shaders_embedded.h)
+  string(REPLACE ";" "|" SPH_SHADER_LIST "${SPH_SHADERS}")
+  add_custom_command(OUTPUT ${SPH_SHADER_HEADER}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${SPH_SHADER_HEADER} -DSHADERS=${SPH_SHADER_LIST}
+            -P ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+    DEPENDS ${SPH_SHADERS} ${CMAKE_SOURCE_DIR}/cmake/embed_shaders.cmake
+    COMMENT "Embedding shaders/*.glsl" VERBATIM)
+  add_library(sph_render STATIC src/render/egl_context.cpp src/render/gl_util.cpp
+    src/render/png_io.cpp src/render/distance_field.cpp src/render/raycaster.cpp
+    src/render/frame_renderer.cpp src/render/render_settings.cpp ${SPH_SHADER_HEADER})
+  target_link_libraries(sph_render PUBLIC sph_backend OpenGL::OpenGL OpenGL::EGL PNG::PNG
+    PRIVATE sph_warnings)
+  target_compile_definitions(sph_render PUBLIC SPH_HAVE_EGL=1)
+  if(SPH_HAVE_CUDA)
+    # The field on the GPU, written into the OpenGL 3D texture through CUDA-OpenGL interop.
+    add_library(sph_render_cuda STATIC kernels/distance_field.cu src/render/gpu_field.cpp)
+    set_source_files_properties(kernels/distance_field.cu PROPERTIES COMPILE_OPTIONS "-fmad=false")
+    target_link_libraries(sph_render_cuda PUBLIC sph_backend_cuda OpenGL::OpenGL PRIVATE sph_warnings)
+    target_link_libraries(sph_render PUBLIC sph_render_cuda)
+    target_compile_definitions(sph_render PUBLIC SPH_RENDER_CUDA=1)
+  endif()
+endif()
+
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
-  src/app/run_setup.cpp src/app/cmd_run_dist.cpp)
+  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/cmd_render.cpp src/app/frames.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
+if(SPH_HAVE_EGL)
+  target_link_libraries(sph PRIVATE sph_render)
+endif()
 target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # ---- tests -------------------------------------------------------------------------------------

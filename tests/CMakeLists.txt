@@ -9,7 +9,8 @@ add_executable(sph_unit_tests
   unit/test_neighbours.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp
-  unit/test_checkpoint.cpp)
+  unit/test_checkpoint.cpp
+  render/test_surface.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -76,3 +77,18 @@ foreach(np 2 4)
   set_tests_properties(mpi.output_np${np} PROPERTIES PROCESSORS ${np} LABELS mpi TIMEOUT 300
     ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 endforeach()
+
+# Rendering (EGL on Mesa in CI): distance field against brute force, images against stored
+# references (tests/render/reference; SPH_UPDATE_REFERENCES=1 rewrites them).
+if(SPH_HAVE_EGL)
+  add_executable(sph_render_tests render/test_distance_field.cpp render/test_images.cpp)
+  target_link_libraries(sph_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
+  target_compile_definitions(sph_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(sph_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
+  if(SPH_HAVE_CUDA)
+    add_executable(sph_gpu_render_tests gpu/test_gpu_render.cpp)
+    target_link_libraries(sph_gpu_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
+    target_compile_definitions(sph_gpu_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    gtest_discover_tests(sph_gpu_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;render")
+  endif()
+endif()

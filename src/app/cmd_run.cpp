@@ -16,6 +16,7 @@
 #include <fstream>
 
 #include "app/commands.h"
+#include "app/frames.h"
 #include "app/run_setup.h"
 #include "core/build_info.h"
 #include "core/config.h"
@@ -107,6 +108,10 @@ void prepareOutputDir(const std::string& dir, bool overwrite) {
     if (nonempty)
       for (const auto& e : fs::directory_iterator(dir))
         if (isOurOutput(e.path())) fs::remove(e.path(), ec);
+    if (nonempty && fs::is_directory(fs::path(dir) / "frames", ec))
+      for (const auto& e : fs::directory_iterator(fs::path(dir) / "frames"))
+        if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png")
+          fs::remove(e.path(), ec);
   } else {
     fs::create_directories(dir, ec);
     if (ec)
@@ -145,6 +150,20 @@ int doRun(const RunArgs& a) {
       logError(fmt::format("--restart is not supported yet with more than one MPI rank ({} ranks); "
                            "restart on one rank",
                            mpiSize()));
+    return 2;
+  }
+  if (cfg.render_interval > 0 && mpiSize() > 1) {
+    if (mpiRank() == 0)
+      logError(fmt::format("{}: render.interval = {}: frames are not rendered in runs with more "
+                           "than one MPI rank yet ({} ranks); render the output afterwards with "
+                           "sph render OUTDIR",
+                           a.scene, cfg.render_interval, mpiSize()));
+    return 2;
+  }
+  if (cfg.render_interval > 0 && !renderAvailable()) {
+    logError(fmt::format("{}: render.interval = {} asks for frames, but {}; set render.interval "
+                         "= 0 or rebuild with SPH_ENABLE_EGL=ON",
+                         a.scene, cfg.render_interval, renderUnavailableReason()));
     return 2;
   }
   if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
@@ -243,6 +262,22 @@ int doRun(const RunArgs& a) {
     writer.writeStep(0, 0.0, s);
   }
 
+  // Frames (render.interval): the state after every k-th step, and the initial state.
+  std::unique_ptr<FrameWriter> frames;
+  const long long frame_every = cfg.render_interval;
+  if (frame_every > 0) {
+    try {
+      frames = std::make_unique<FrameWriter>(cfg, out + "/frames", sim.backend());
+      if (sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
+    } catch (const ConfigError& e) {
+      logError(e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      logError(fmt::format("render.interval = {}: cannot render frames: {}", frame_every, e.what()));
+      return 1;
+    }
+  }
+
   long long last_ckpt = restart ? sim.stepCount() : -1;
   auto checkpoint = [&]() {
     CheckpointState st;
@@ -276,6 +311,7 @@ int doRun(const RunArgs& a) {
         ++outputs;
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
+      if (frames && sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
       if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
       const double wall =

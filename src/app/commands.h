@@ -11,5 +11,6 @@ namespace sph::app {
 std::function<int()> addRunCommand(CLI::App& app);
 std::function<int()> addInfoCommand(CLI::App& app);
 std::function<int()> addBenchCommand(CLI::App& app);
+std::function<int()> addRenderCommand(CLI::App& app);
 
 }  // namespace sph::app

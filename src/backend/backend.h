@@ -93,6 +93,20 @@ class Backend {
   // Sorted indices of fluid particles on the free surface (paper 4.1).
   virtual std::vector<uint32_t> surfaceParticles() = 0;
 
+  // The renderer's device view of the surface (CUDA only): runs the same extraction as
+  // surfaceParticles() but leaves the sorted indices on the device. The pointers are valid until
+  // the next step or upload. Returns false for backends without device memory.
+  struct DeviceSurface {
+    const void* pos = nullptr;         // float4 (x, y, z, mass) by sorted index
+    const void* vel = nullptr;         // float4 (vx, vy, vz, kind bits) by sorted index
+    const uint32_t* indices = nullptr; // sorted indices of the surface particles
+    std::size_t count = 0;             // number of surface particles
+    std::size_t n = 0;                 // number of particles
+    int device = -1;                   // CUDA device
+    void* stream = nullptr;            // cudaStream_t the data was produced on
+  };
+  virtual bool deviceSurface(DeviceSurface& out) { return false; }
+
   virtual BlockList blockList() = 0;
   virtual NeighbourStats neighbourStats() = 0;
 

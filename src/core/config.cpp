@@ -437,6 +437,34 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
     }
   }
   if (c.has_container) checkBox(cx, "container", c.container);
+  if (!(c.render_iso < c.render_radius))
+    cx.fail("render.iso", fmt::format("iso {} must be smaller than render.radius {} (in units "
+                                      "of spacing): the surface must lie inside the band",
+                                      c.render_iso, c.render_radius));
+  {
+    const Vec3d d{c.camera_target[0] - c.camera_position[0],
+                  c.camera_target[1] - c.camera_position[1],
+                  c.camera_target[2] - c.camera_position[2]};
+    const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    const Vec3d& u = c.camera_up;
+    const Vec3d x{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+    if (!(dd > 0))
+      cx.fail("render.camera_target", "camera_target equals camera_position");
+    if (!(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > 1e-12 * dd))
+      cx.fail("render.camera_up", fmt::format("camera_up {} is parallel to the view direction",
+                                              vecText(u)));
+    const Vec3d& l = c.light_direction;
+    if (!(l[0] * l[0] + l[1] * l[1] + l[2] * l[2] > 0))
+      cx.fail("render.light_direction", "light_direction must not be zero");
+  }
+  if (c.environment != "sky") {
+    std::FILE* f = std::fopen(c.environment.c_str(), "rb");
+    if (!f)
+      cx.fail("render.environment",
+              fmt::format("cannot open environment image '{}': {} (use \"sky\" for the "
+                          "procedural sky)", c.environment, std::strerror(errno)));
+    std::fclose(f);
+  }
   for (std::size_t i = 0; i < c.obstacles.size(); ++i)
     checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);
 

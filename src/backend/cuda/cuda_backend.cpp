@@ -238,16 +238,8 @@ class CudaBackend final : public Backend {
     beginStage("surface");
     std::vector<uint32_t> out;
     if (m_num_pieces > 0) {
-      uint32_t* idx = reinterpret_cast<uint32_t*>(m_rhop[1 - m_cur]);
-      uint8_t* flags = reinterpret_cast<uint8_t*>(idx + m_cap);
-      launchSurfaceFlags(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
-                         m_surf, flags, m_stream);
-      debugSync();
-      ensureTemp(compactTempBytes(uint32_t(m_n)));
-      launchCompactFlagged(m_temp, m_temp_bytes, flags, uint32_t(m_n), idx,
-                           &m_scalars->num_selected, m_stream);
-      debugSync();
-      const int count = readScalar(&m_scalars->num_selected);
+      const uint32_t* idx = nullptr;
+      const int count = extractSurface(idx);
       out.resize(std::size_t(count));
       if (count > 0) {
         CUDA_CHECK(cudaMemcpyAsync(out.data(), idx, out.size() * sizeof(uint32_t),
@@ -258,6 +250,23 @@ class CudaBackend final : public Backend {
     endStage();
     resolveTimes();
     return out;
+  }
+
+  bool deviceSurface(DeviceSurface& v) override {
+    beginStage("surface");
+    v = DeviceSurface{};
+    const uint32_t* idx = nullptr;
+    const int count = m_num_pieces > 0 ? extractSurface(idx) : 0;
+    endStage();
+    resolveTimes();
+    v.pos = m_pos[m_cur];
+    v.vel = m_vel[m_cur];
+    v.indices = idx;
+    v.count = std::size_t(count);
+    v.n = m_n;
+    v.device = m_opt.device;
+    v.stream = m_stream;
+    return true;
   }
 
   BlockList blockList() override {
@@ -353,6 +362,22 @@ class CudaBackend final : public Backend {
   }
 
   // ---- views -------------------------------------------------------------------------------
+  // Surface flags and compaction into the alternate rhop buffer (valid until the next step);
+  // returns the count (one 4-byte read back).
+  int extractSurface(const uint32_t*& out_idx) {
+    uint32_t* idx = reinterpret_cast<uint32_t*>(m_rhop[1 - m_cur]);
+    uint8_t* flags = reinterpret_cast<uint8_t*>(idx + m_cap);
+    launchSurfaceFlags(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
+                       m_surf, flags, m_stream);
+    debugSync();
+    ensureTemp(compactTempBytes(uint32_t(m_n)));
+    launchCompactFlagged(m_temp, m_temp_bytes, flags, uint32_t(m_n), idx,
+                         &m_scalars->num_selected, m_stream);
+    debugSync();
+    out_idx = idx;
+    return readScalar(&m_scalars->num_selected);
+  }
+
   DeviceParticles particles(int b) const {
     return DeviceParticles{m_pos[b], m_vel[b], m_rhop[b], m_id[b]};
   }

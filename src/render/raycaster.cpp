@@ -1,0 +1,272 @@
+#include "render/raycaster.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "render/shaders_embedded.h"
+
+namespace sph {
+
+namespace {
+
+struct V3 {
+  float x, y, z;
+};
+V3 sub(const float* a, const float* b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+float dot3(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+V3 normalise(V3 a) {
+  const float l = std::sqrt(dot3(a, a));
+  return {a.x / l, a.y / l, a.z / l};
+}
+
+GLuint makeTexture2D(GLenum internal, int w, int h, GLenum filter) {
+  GLuint t = 0;
+  glCreateTextures(GL_TEXTURE_2D, 1, &t);
+  glTextureStorage2D(t, 1, internal, w, h);
+  glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, filter);
+  glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, filter);
+  glTextureParameteri(t, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(t, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return t;
+}
+
+GLuint makeTexture3D(GLenum internal, const int d[3], GLenum filter) {
+  GLuint t = 0;
+  glCreateTextures(GL_TEXTURE_3D, 1, &t);
+  glTextureStorage3D(t, 1, internal, d[0], d[1], d[2]);
+  glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, filter);
+  glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, filter);
+  for (GLenum w : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTextureParameteri(t, w, GL_CLAMP_TO_EDGE);
+  return t;
+}
+
+}  // namespace
+
+Raycaster::Raycaster(const RenderSettings& s) : m_s(s) {
+  m_bounds_prog = gl::buildProgram({{GL_VERTEX_SHADER, "bounds.vert.glsl", shaders::k_bounds_vert_glsl},
+                                    {GL_GEOMETRY_SHADER, "bounds.geom.glsl", shaders::k_bounds_geom_glsl},
+                                    {GL_FRAGMENT_SHADER, "bounds.frag.glsl", shaders::k_bounds_frag_glsl}});
+  m_ray_prog = gl::buildProgram({{GL_VERTEX_SHADER, "fullscreen.vert.glsl", shaders::k_fullscreen_vert_glsl},
+                                 {GL_FRAGMENT_SHADER, "raycast.frag.glsl", shaders::k_raycast_frag_glsl}});
+  const int w = s.width, h = s.height;
+  m_enter_tex = makeTexture2D(GL_R32F, w, h, GL_NEAREST);
+  m_exit_tex = makeTexture2D(GL_R32F, w, h, GL_NEAREST);
+  m_color_tex = makeTexture2D(GL_RGBA8, w, h, GL_NEAREST);
+  glCreateRenderbuffers(1, &m_depth_rb);
+  glNamedRenderbufferStorage(m_depth_rb, GL_DEPTH_COMPONENT32F, w, h);
+  auto fbo = [&](GLuint color, bool depth) {
+    GLuint f = 0;
+    glCreateFramebuffers(1, &f);
+    glNamedFramebufferTexture(f, GL_COLOR_ATTACHMENT0, color, 0);
+    if (depth) glNamedFramebufferRenderbuffer(f, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, m_depth_rb);
+    if (glCheckNamedFramebufferStatus(f, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL: offscreen framebuffer incomplete");
+    return f;
+  };
+  m_fbo_enter = fbo(m_enter_tex, true);
+  m_fbo_exit = fbo(m_exit_tex, true);
+  m_fbo_color = fbo(m_color_tex, false);
+  glCreateVertexArrays(1, &m_vao_points);
+  glCreateVertexArrays(1, &m_vao_empty);
+  if (s.environment != "sky") {
+    const Image env = readPng(s.environment);
+    m_env_tex = makeTexture2D(GL_RGBA8, env.width, env.height, GL_LINEAR);
+    glTextureParameteri(m_env_tex, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTextureSubImage2D(m_env_tex, 0, 0, 0, env.width, env.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                        env.rgba.data());
+  } else {
+    m_env_tex = makeTexture2D(GL_RGBA8, 1, 1, GL_NEAREST);
+  }
+  gl::check("Raycaster setup");
+}
+
+Raycaster::~Raycaster() {
+  GLuint tex[] = {m_field_tex, m_occ_tex, m_env_tex, m_enter_tex, m_exit_tex, m_color_tex};
+  glDeleteTextures(6, tex);
+  glDeleteRenderbuffers(1, &m_depth_rb);
+  GLuint fbos[] = {m_fbo_enter, m_fbo_exit, m_fbo_color};
+  glDeleteFramebuffers(3, fbos);
+  GLuint vaos[] = {m_vao_points, m_vao_empty};
+  glDeleteVertexArrays(2, vaos);
+  if (m_vbo) glDeleteBuffers(1, &m_vbo);
+  glDeleteProgram(m_bounds_prog);
+  glDeleteProgram(m_ray_prog);
+}
+
+bool Raycaster::setVolume(const FieldGrid& g, const int occ_dims[3]) {
+  m_grid = g;
+  bool changed = false;
+  if (!m_field_tex || !std::equal(g.dims, g.dims + 3, m_field_dims)) {
+    if (m_field_tex) glDeleteTextures(1, &m_field_tex);
+    m_field_tex = makeTexture3D(GL_R32F, g.dims, GL_LINEAR);
+    std::copy(g.dims, g.dims + 3, m_field_dims);
+    changed = true;
+  }
+  if (!m_occ_tex || !std::equal(occ_dims, occ_dims + 3, m_occ_dims)) {
+    if (m_occ_tex) glDeleteTextures(1, &m_occ_tex);
+    m_occ_tex = makeTexture3D(GL_R8, occ_dims, GL_NEAREST);
+    std::copy(occ_dims, occ_dims + 3, m_occ_dims);
+    changed = true;
+  }
+  gl::check("Raycaster::setVolume");
+  return changed;
+}
+
+void Raycaster::uploadField(const float* values) {
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(m_field_tex, 0, 0, 0, 0, m_field_dims[0], m_field_dims[1], m_field_dims[2],
+                      GL_RED, GL_FLOAT, values);
+  gl::check("upload of the distance field");
+}
+
+void Raycaster::uploadOccupancy(const uint8_t* values) {
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glTextureSubImage3D(m_occ_tex, 0, 0, 0, 0, m_occ_dims[0], m_occ_dims[1], m_occ_dims[2], GL_RED,
+                      GL_UNSIGNED_BYTE, values);
+  gl::check("upload of the occupancy grid");
+}
+
+bool Raycaster::reservePoints(std::size_t n) {
+  if (m_vbo && n <= m_vbo_capacity) return false;
+  if (m_vbo) glDeleteBuffers(1, &m_vbo);
+  m_vbo_capacity = std::max<std::size_t>(n + n / 4, 1024);
+  glCreateBuffers(1, &m_vbo);
+  glNamedBufferStorage(m_vbo, GLsizeiptr(m_vbo_capacity * 3 * sizeof(float)), nullptr,
+                       GL_DYNAMIC_STORAGE_BIT);
+  glVertexArrayVertexBuffer(m_vao_points, 0, m_vbo, 0, 3 * sizeof(float));
+  glEnableVertexArrayAttrib(m_vao_points, 0);
+  glVertexArrayAttribFormat(m_vao_points, 0, 3, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(m_vao_points, 0, 0);
+  gl::check("Raycaster::reservePoints");
+  return true;
+}
+
+void Raycaster::uploadPoints(const float* xyz, std::size_t n) {
+  reservePoints(n);
+  if (n) glNamedBufferSubData(m_vbo, 0, GLsizeiptr(n * 3 * sizeof(float)), xyz);
+  m_points = n;
+}
+
+Image Raycaster::render() {
+  const int w = m_s.width, h = m_s.height;
+  // Camera basis and the view-projection matrix (column-major) for the bounds pass.
+  const V3 f = normalise(sub(m_s.cam_target, m_s.cam_pos));
+  const V3 up0{m_s.cam_up[0], m_s.cam_up[1], m_s.cam_up[2]};
+  const V3 r = normalise(cross(f, up0));
+  const V3 u = cross(r, f);
+  const float tan_half = std::tan(0.5f * m_s.fov_deg * 3.14159265f / 180.0f);
+  const float aspect = float(w) / float(h);
+  const V3 e{m_s.cam_pos[0], m_s.cam_pos[1], m_s.cam_pos[2]};
+  const float zn = 0.01f, zf = 100.0f;
+  const float sx = 1.0f / (tan_half * aspect), sy = 1.0f / tan_half;
+  const float A = -(zf + zn) / (zf - zn), B = -2.0f * zf * zn / (zf - zn);
+  // rows of view: r, u, -f with translation
+  const float view[3][4] = {{r.x, r.y, r.z, -dot3(r, e)},
+                            {u.x, u.y, u.z, -dot3(u, e)},
+                            {-f.x, -f.y, -f.z, dot3(f, e)}};
+  float vp[16];  // column-major
+  for (int c = 0; c < 4; ++c) {
+    vp[c * 4 + 0] = sx * view[0][c];
+    vp[c * 4 + 1] = sy * view[1][c];
+    vp[c * 4 + 2] = A * view[2][c] + (c == 3 ? B : 0.0f);
+    vp[c * 4 + 3] = -view[2][c];
+  }
+  glViewport(0, 0, w, h);
+  const bool bounds = m_s.particle_bounds && m_points > 0;
+  if (bounds) {
+    glUseProgram(m_bounds_prog);
+    glUniformMatrix4fv(gl::uniform(m_bounds_prog, "view_proj"), 1, GL_FALSE, vp);
+    glUniform1f(gl::uniform(m_bounds_prog, "box_r"), m_grid.r);
+    glUniform3f(gl::uniform(m_bounds_prog, "cam_pos"), e.x, e.y, e.z);
+    glBindVertexArray(m_vao_points);
+    glEnable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    const float far_t = 1e30f, zero = 0.0f;
+    // Entry: nearest box surface.
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo_enter);
+    glClearNamedFramebufferfv(m_fbo_enter, GL_COLOR, 0, &far_t);
+    glClearDepth(1.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glDepthFunc(GL_LESS);
+    glDrawArrays(GL_POINTS, 0, GLsizei(m_points));
+    // Exit: farthest box surface.
+    glBindFramebuffer(GL_FRAMEBUFFER, m_fbo_exit);
+    glClearNamedFramebufferfv(m_fbo_exit, GL_COLOR, 0, &zero);
+    glClearDepth(0.0);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glDepthFunc(GL_GREATER);
+    glDrawArrays(GL_POINTS, 0, GLsizei(m_points));
+    glDisable(GL_DEPTH_TEST);
+    glClearDepth(1.0);
+    glDepthFunc(GL_LESS);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, m_fbo_color);
+  glUseProgram(m_ray_prog);
+  const GLuint P = m_ray_prog;
+  glBindTextureUnit(0, m_field_tex);
+  glBindTextureUnit(1, m_occ_tex);
+  glBindTextureUnit(2, m_enter_tex);
+  glBindTextureUnit(3, m_exit_tex);
+  glBindTextureUnit(4, m_env_tex);
+  glUniform1i(gl::uniform(P, "field"), 0);
+  glUniform1i(gl::uniform(P, "occupancy"), 1);
+  glUniform1i(gl::uniform(P, "ray_enter"), 2);
+  glUniform1i(gl::uniform(P, "ray_exit"), 3);
+  glUniform1i(gl::uniform(P, "env_map"), 4);
+  glUniform1i(gl::uniform(P, "use_bounds"), bounds ? 1 : 0);
+  glUniform1i(gl::uniform(P, "env_mode"), m_s.environment == "sky" ? 0 : 1);
+  glUniform3f(gl::uniform(P, "cam_pos"), e.x, e.y, e.z);
+  glUniform3f(gl::uniform(P, "cam_forward"), f.x, f.y, f.z);
+  glUniform3f(gl::uniform(P, "cam_right"), r.x, r.y, r.z);
+  glUniform3f(gl::uniform(P, "cam_up"), u.x, u.y, u.z);
+  glUniform1f(gl::uniform(P, "tan_half_fov"), tan_half);
+  glUniform1f(gl::uniform(P, "aspect"), aspect);
+  float size[3], longest = 0;
+  for (int a = 0; a < 3; ++a) {
+    size[a] = m_grid.voxel[a] * float(m_grid.dims[a]);
+    longest = std::max(longest, size[a]);
+  }
+  glUniform3f(gl::uniform(P, "vol_min"), m_grid.origin[0], m_grid.origin[1], m_grid.origin[2]);
+  glUniform3f(gl::uniform(P, "vol_size"), size[0], size[1], size[2]);
+  glUniform3f(gl::uniform(P, "texel"), 1.0f / float(m_grid.dims[0]), 1.0f / float(m_grid.dims[1]),
+              1.0f / float(m_grid.dims[2]));
+  const float step = longest / m_s.samples_per_unit;
+  glUniform1f(gl::uniform(P, "step_len"), step);
+  // Enough steps to cross the box diagonal twice (refracted rays turn back).
+  const float diag = std::sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2]);
+  glUniform1i(gl::uniform(P, "max_steps"), int(2.0f * diag / step) + 8);
+  glUniform1f(gl::uniform(P, "iso"), m_s.iso);
+  glUniform1f(gl::uniform(P, "tf_edge"), m_s.edge);
+  glUniform3f(gl::uniform(P, "water_color"), m_s.water_color[0], m_s.water_color[1], m_s.water_color[2]);
+  glUniform1f(gl::uniform(P, "absorption"), m_s.absorption);
+  const V3 l = normalise({m_s.light_dir[0], m_s.light_dir[1], m_s.light_dir[2]});
+  glUniform3f(gl::uniform(P, "light_dir"), l.x, l.y, l.z);
+  glUniform1f(gl::uniform(P, "ior"), m_s.ior);
+  glUniform1i(gl::uniform(P, "max_refractions"), m_s.refractions);
+  glUniform1f(gl::uniform(P, "floor_z"), m_s.floor_z);
+  glUniform2f(gl::uniform(P, "floor_min"), m_s.floor_min[0], m_s.floor_min[1]);
+  glUniform2f(gl::uniform(P, "floor_max"), m_s.floor_max[0], m_s.floor_max[1]);
+  glBindVertexArray(m_vao_empty);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  Image img;
+  img.width = w;
+  img.height = h;
+  std::vector<uint8_t> rows(std::size_t(w) * std::size_t(h) * 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  gl::check("Raycaster::render");
+  img.rgba.resize(rows.size());
+  const std::size_t stride = std::size_t(w) * 4;
+  for (int y = 0; y < h; ++y)
+    std::copy_n(rows.data() + std::size_t(h - 1 - y) * stride, stride,
+                img.rgba.data() + std::size_t(y) * stride);
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return img;
+}
+
+}  // namespace sph

@@ -1,0 +1,52 @@
+// The OpenGL side of a frame (paper 4.3): the field and occupancy 3D textures, the surface
+// particles' point buffer, the tight-bounds pass (geometry-shader boxes into entry/exit
+// textures), the raycasting pass into an offscreen FBO, and the read-back into an Image.
+// Needs a current OpenGL 4.5 core context (EglContext).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "render/gl_util.h"
+#include "render/png_io.h"
+#include "render/render_settings.h"
+
+namespace sph {
+
+class Raycaster {
+ public:
+  explicit Raycaster(const RenderSettings& s);
+  ~Raycaster();
+  Raycaster(const Raycaster&) = delete;
+  Raycaster& operator=(const Raycaster&) = delete;
+
+  // (Re)creates the field texture (R32F, field dims) and the occupancy texture (R8) when their
+  // sizes change; returns true when a texture was recreated (interop must register again).
+  bool setVolume(const FieldGrid& g, const int occ_dims[3]);
+  void uploadField(const float* values);        // host copy, x fastest
+  void uploadOccupancy(const uint8_t* values);  // host copy
+  // The point buffer holds at least n points (3 floats each); returns true when reallocated.
+  bool reservePoints(std::size_t n);
+  void uploadPoints(const float* xyz, std::size_t n);
+  void setPointCount(std::size_t n) { m_points = n; }
+
+  GLuint fieldTexture() const { return m_field_tex; }
+  GLuint occupancyTexture() const { return m_occ_tex; }
+  GLuint pointBuffer() const { return m_vbo; }
+
+  // Draws the frame and reads it back (row 0 = top). Waits for the GPU.
+  Image render();
+
+ private:
+  RenderSettings m_s;
+  FieldGrid m_grid{};
+  int m_field_dims[3] = {0, 0, 0}, m_occ_dims[3] = {0, 0, 0};
+  GLuint m_bounds_prog = 0, m_ray_prog = 0;
+  GLuint m_field_tex = 0, m_occ_tex = 0, m_env_tex = 0;
+  GLuint m_enter_tex = 0, m_exit_tex = 0, m_color_tex = 0, m_depth_rb = 0;
+  GLuint m_fbo_enter = 0, m_fbo_exit = 0, m_fbo_color = 0;
+  GLuint m_vao_points = 0, m_vao_empty = 0, m_vbo = 0;
+  std::size_t m_vbo_capacity = 0, m_points = 0;
+};
+
+}  // namespace sph
