@@ -41,18 +41,20 @@ float dist(vec3 p) { return texture(field, (p - vol_min) / vol_size).r; }
 bool occupied(vec3 p) { return texture(occupancy, (p - vol_min) / vol_size).r > 0.5; }
 
 vec3 gradientAt(vec3 p) {
+  // Central differences 1.5 voxels each side: smooths the particle-scale bumps of the surface.
   const vec3 tc = (p - vol_min) / vol_size;
-  const vec3 g = vec3(texture(field, tc + vec3(texel.x, 0, 0)).r - texture(field, tc - vec3(texel.x, 0, 0)).r,
-                      texture(field, tc + vec3(0, texel.y, 0)).r - texture(field, tc - vec3(0, texel.y, 0)).r,
-                      texture(field, tc + vec3(0, 0, texel.z)).r - texture(field, tc - vec3(0, 0, texel.z)).r);
-  return g / (2.0 * texel * vol_size);
+  const vec3 e = 1.5 * texel;
+  const vec3 g = vec3(texture(field, tc + vec3(e.x, 0, 0)).r - texture(field, tc - vec3(e.x, 0, 0)).r,
+                      texture(field, tc + vec3(0, e.y, 0)).r - texture(field, tc - vec3(0, e.y, 0)).r,
+                      texture(field, tc + vec3(0, 0, e.z)).r - texture(field, tc - vec3(0, 0, e.z)).r);
+  return g / (2.0 * e * vol_size);
 }
 
 vec3 sky(vec3 d) {
   const float h = clamp(d.z, -1.0, 1.0);
-  vec3 c = mix(vec3(0.80, 0.87, 0.95), vec3(0.25, 0.48, 0.85), pow(max(h, 0.0), 0.6));
+  vec3 c = mix(vec3(0.70, 0.80, 0.92), vec3(0.10, 0.30, 0.68), pow(max(h, 0.0), 0.5));
   c += vec3(1.0, 0.9, 0.7) * pow(max(dot(d, light_dir), 0.0), 400.0) * 4.0;  // sun
-  if (h < 0.0) c = mix(vec3(0.80, 0.87, 0.95), vec3(0.35, 0.33, 0.30), min(-h * 4.0, 1.0));
+  if (h < 0.0) c = mix(vec3(0.55, 0.55, 0.52), vec3(0.20, 0.19, 0.18), min(-h * 3.0, 1.0));
   return c;
 }
 

@@ -18,10 +18,14 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/frames.h"
 #include "app/run_setup.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "solver/solver.h"
+#ifdef SPH_HAVE_EGL
+#include "render/frame_renderer.h"
+#endif
 
 namespace sph::app {
 
@@ -42,6 +46,10 @@ struct BenchArgs {
   int block = 16;
   int tpp = 2;
   std::string json;
+  bool render = false;            // --render: the rendering stages instead of the physics
+  std::string field_sizes = "64,128,256";
+  int frames = 10;
+  int width = 1920, height = 1080;
 };
 
 long long parseSize(std::string s) {
@@ -229,6 +237,74 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   r.memory = b.memoryBytes();
 }
 
+#ifdef SPH_HAVE_EGL
+// sph bench --render: per size, the dam break after the warm-up steps, then per field
+// resolution `frames` timed frames (after 2 untimed): ms per stage (wall clock, each stage waited
+// for: extraction = surface particles; field = bounds + distance field + occupancy + hand-over to
+// OpenGL; raycast = bounds pass + raycasting + read-back of the RGBA frame), medians, and fps
+// = 1000 / (sum of the three).
+int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vector<long long>& targets,
+                   const std::string& which, const std::string& card) {
+  const std::vector<long long> fields = parseSizes(a.field_sizes);
+  fmt::print("sph bench --render: {} backend on {}, {}x{}, {} timed frames (median) after {} "
+             "physics steps\n", which, card, a.width, a.height, a.frames, a.warmup);
+  fmt::print("{:>10} {:>8} {:>9} | {:>9} {:>8} {:>8} {:>8} | {:>7} | {}\n", "fluid", "surface",
+             "field", "extract", "field", "raycast", "total", "fps", "context");
+  std::vector<std::string> json;
+  int failures = 0;
+  for (long long target : targets) {
+    long long nx = 0, nz = 0;
+    SceneConfig cfg = sizedScene(base, target, nx, nz);
+    cfg.render_width = a.width;
+    cfg.render_height = a.height;
+    try {
+      Scene scene = buildScene(cfg);
+      const std::size_t n_fluid = scene.n_fluid;
+      auto backend = selectBackend(which, a.block, false, false, a.tpp);
+      Simulation sim(std::move(scene), std::move(backend), a.block);
+      sim.initialise();
+      for (int s = 0; s < a.warmup; ++s) sim.step();
+      for (long long res : fields) {
+        cfg.field_resolution = int(res);
+        FrameRenderer r(renderSettings(cfg), which == "cuda" ? 0 : -1);
+        std::vector<double> ex, fi, rc;
+        std::size_t surf = 0;
+        for (int f = 0; f < a.frames + 2; ++f) {
+          r.render(sim.backend());
+          if (f < 2) continue;
+          ex.push_back(r.times().extract_ms);
+          fi.push_back(r.times().field_ms);
+          rc.push_back(r.times().raycast_ms);
+          surf = r.times().surface_particles;
+        }
+        const double e = median(ex), fm = median(fi), rm = median(rc), tot = e + fm + rm;
+        const std::string dims = fmt::format("{}x{}x{}", r.times().field_dims[0],
+                                             r.times().field_dims[1], r.times().field_dims[2]);
+        fmt::print("{:>10} {:>8} {:>9} | {:>9.3f} {:>8.3f} {:>8.3f} {:>8.3f} | {:>7.1f} | {} ({})\n",
+                   n_fluid, surf, dims, e, fm, rm, tot, 1e3 / tot, r.description(),
+                   r.gpuPath() ? "CUDA-GL interop" : "CPU field");
+        std::fflush(stdout);
+        json.push_back(fmt::format(
+            "  {{\"target\": {}, \"fluid\": {}, \"surface\": {}, \"field\": \"{}\", "
+            "\"width\": {}, \"height\": {}, \"extract_ms\": {}, \"field_ms\": {}, "
+            "\"raycast_ms\": {}, \"fps\": {}, \"backend\": \"{}\", \"card\": \"{}\", "
+            "\"context\": \"{}\", \"interop\": {}}}",
+            target, n_fluid, surf, dims, a.width, a.height, jsonNumber(e), jsonNumber(fm),
+            jsonNumber(rm), jsonNumber(1e3 / tot), which, jsonEscape(card),
+            jsonEscape(r.description()), r.gpuPath() ? "true" : "false"));
+        writeJson(a.json, json);
+      }
+    } catch (const std::exception& e) {
+      fmt::print("{:>10} (target {} fluid): failed: {}\n", "-", target, e.what());
+      ++failures;
+    }
+  }
+  fmt::print("stage columns: wall-clock ms per frame, each stage waited for; raycast includes "
+             "the read-back of the {}x{} RGBA frame\n", a.width, a.height);
+  return failures ? 1 : 0;
+}
+#endif
+
 }  // namespace
 
 std::function<int()> addBenchCommand(CLI::App& app) {
@@ -264,6 +340,16 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   cmd->add_option("--json", a->json, "write one JSON record per size to this file");
+  cmd->add_flag("--render", a->render,
+                "benchmark rendering (surface extraction, distance field, raycast) instead of the "
+                "physics; default sizes 255600,1M on the GPU");
+  cmd->add_option("--fields", a->field_sizes, "--render: field resolutions (per axis)")
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "--render: timed frames per field resolution")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  cmd->add_option("--width", a->width, "--render: frame width")->check(CLI::Range(16, 8192));
+  cmd->add_option("--height", a->height, "--render: frame height")->check(CLI::Range(16, 8192));
 
   return [a]() -> int {
     std::string which = a->backend;
@@ -271,9 +357,13 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     if (which == "auto") which = cudaDeviceCount(&why) > 0 ? "cuda" : "cpu";
     if (which == "cuda" && cudaDeviceCount(&why) == 0)
       throw ConfigError(fmt::format("--backend cuda: no usable CUDA device ({})", why));
+    if (a->render && !renderAvailable())
+      throw ConfigError("sph bench --render: " + renderUnavailableReason());
     const std::string sizes =
-        !a->sizes.empty() ? a->sizes
-                          : (which == "cuda" ? "16128,75200,129024,255600,1M,4M,16M" : "16128");
+        !a->sizes.empty()
+            ? a->sizes
+            : a->render ? (which == "cuda" ? "255600,1M" : "16128")
+                        : (which == "cuda" ? "16128,75200,129024,255600,1M,4M,16M" : "16128");
     const std::vector<long long> targets = parseSizes(sizes);
     const std::string path =
         a->scene.empty() ? std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml" : a->scene;
@@ -282,6 +372,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     if (a->h_factor > 0) sets.push_back(fmt::format("sph.h_factor={}", a->h_factor));
     const SceneConfig base = loadScene(path, sets);
     const std::string card = which == "cuda" ? cudaDeviceName(0) : cpuName();
+#ifdef SPH_HAVE_EGL
+    if (a->render) return runRenderBench(*a, base, targets, which, card);
+#endif
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
     fmt::print("scene {} ({}), kernel {}, h = {} x spacing, N = {}, tpp = {}, {} warm-up + {} "

@@ -77,18 +77,18 @@ struct SceneConfig {
   long long render_interval = 0;     // render.interval (1): a PNG frame every k steps, 0 = off
   int render_width = 960;            // render.width (1), [16, 8192]
   int render_height = 540;           // render.height (1), [16, 8192]
-  Vec3d camera_position{2.35, -1.55, 1.35};  // render.camera_position (m)
-  Vec3d camera_target{0.8, 0.3, 0.2};        // render.camera_target (m)
+  Vec3d camera_position{2.05, -1.3, 1.1};  // render.camera_position (m)
+  Vec3d camera_target{0.75, 0.3, 0.22};        // render.camera_target (m)
   Vec3d camera_up{0, 0, 1};          // render.camera_up (1)
-  double camera_fov = 40.0;          // render.camera_fov (deg), vertical, [5, 150]
+  double camera_fov = 45.0;          // render.camera_fov (deg), vertical, [5, 150]
   Vec3d light_direction{-0.35, -0.55, 1.0};  // render.light_direction (1): towards the light
   int field_resolution = 128;        // render.field_resolution (1), [16, 512]
   std::string field_bounds = "fluid";  // render.field_bounds: fluid | domain
-  double render_radius = 2.0;        // render.radius (1, in units of spacing): box half-width r
-  double render_iso = 0.9;           // render.iso (1, in units of spacing): surface distance
-  double render_edge = 0.3;          // render.edge (1, in units of spacing): soft edge of the TF
-  Vec3d water_color{0.10, 0.38, 0.55};  // render.water_color (1): linear RGB
-  double absorption = 2.5;           // render.absorption (1/m)
+  double render_radius = 2.5;        // render.radius (1, in units of spacing): box half-width r
+  double render_iso = 1.5;           // render.iso (1, in units of spacing): surface distance
+  double render_edge = 0.4;          // render.edge (1, in units of spacing): soft edge of the TF
+  Vec3d water_color{0.01, 0.07, 0.12};  // render.water_color (1): linear RGB
+  double absorption = 8.0;           // render.absorption (1/m)
   double samples_per_unit = 250.0;   // render.samples_per_unit (1): per longest volume side
   std::string ray_bounds = "particles";  // render.ray_bounds: particles | volume
   int refractions = 2;               // render.refractions (1), [0, 8]

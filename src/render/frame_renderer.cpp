@@ -63,9 +63,9 @@ FieldGrid FrameRenderer::gridFor(const float lo[3], const float hi[3]) const {
     }
     g = makeFieldGrid(l, h, fs);
   }
-  // r_min: one voxel (the central differences' reach) below the fully opaque distance.
+  // r_min: the central differences' reach (1.5 voxels) below the fully opaque distance.
   const float voxel = std::max({g.voxel[0], g.voxel[1], g.voxel[2]});
-  g.r_min = std::max(0.0f, m_s.field.r_min - voxel);
+  g.r_min = std::max(0.0f, m_s.field.r_min - 1.5f * voxel);
   return g;
 }
 
