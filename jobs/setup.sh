@@ -12,6 +12,9 @@ packages=(
   libtomlplusplus-dev                       # scene files
   libcli11-dev libfmt-dev                   # command line, formatting
   libgtest-dev                              # tests
+  libegl-dev libopengl-dev libgl-dev        # renderer: EGL + OpenGL (glvnd) headers and libs
+  libegl-mesa0 libgl1-mesa-dri              # Mesa's EGL and llvmpipe: headless GL 4.5 without a GPU
+  libpng-dev                                # PNG frames
 )
 
 missing=()
