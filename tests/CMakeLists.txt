@@ -44,6 +44,12 @@ add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
+if(SPH_HAVE_EGL)
+  add_test(NAME cli.render
+    COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+            bash ${CLI_DIR}/render.sh)
+  set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
+endif()
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores

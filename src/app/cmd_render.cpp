@@ -28,9 +28,11 @@ struct RenderArgs {
   std::string backend = "auto";
   int every = 1;
   bool overwrite = false;
+  bool quiet = false;
 };
 
 int doRender(const RenderArgs& a) {
+  if (a.quiet) setLogLevel(LogLevel::kQuiet);
   if (!renderAvailable()) {
     logError("sph render: " + renderUnavailableReason());
     return 2;
@@ -125,6 +127,7 @@ std::function<int()> addRenderCommand(CLI::App& app) {
   cmd->add_option("--backend", a->backend, "Surface extraction: auto, cpu or cuda")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
   cmd->add_flag("--overwrite", a->overwrite, "Replace existing frames");
+  cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
   return [a]() { return doRender(*a); };
 }
 
