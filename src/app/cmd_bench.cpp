@@ -266,7 +266,7 @@ int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vecto
       for (int s = 0; s < a.warmup; ++s) sim.step();
       for (long long res : fields) {
         cfg.field_resolution = int(res);
-        FrameRenderer r(renderSettings(cfg), which == "cuda" ? 0 : -1);
+        FrameRenderer r(renderSettings(cfg), which == "cuda" ? 0 : -1);  // throws: no interop
         std::vector<double> ex, fi, rc;
         std::size_t surf = 0;
         for (int f = 0; f < a.frames + 2; ++f) {

@@ -28,7 +28,16 @@ FrameWriter::FrameWriter(const SceneConfig& cfg, const std::string& dir, Backend
   std::filesystem::create_directories(dir, ec);
   if (ec) throw ConfigError(fmt::format("cannot create frame folder '{}': {}", dir, ec.message()));
   const int device = backend.name() == "cuda" ? 0 : -1;
-  m->r = std::make_unique<FrameRenderer>(renderSettings(cfg), device);
+  if (device >= 0) {
+    try {
+      m->r = std::make_unique<FrameRenderer>(renderSettings(cfg), device);
+    } catch (const std::exception& e) {
+      logInfo(fmt::format("frames: no EGL context on CUDA device {} ({}); using the CPU field "
+                          "path",
+                          device, e.what()));
+    }
+  }
+  if (!m->r) m->r = std::make_unique<FrameRenderer>(renderSettings(cfg), -1);
   logInfo(fmt::format("frames: {}x{} every {} steps into {} ({}; {} path)", cfg.render_width,
                       cfg.render_height, cfg.render_interval, dir, m->r->description(),
                       m->r->gpuPath() ? "CUDA-OpenGL interop" : "CPU field"));

@@ -80,10 +80,11 @@ void FrameRenderer::occupancyGrid(const FieldGrid& g, float cell[3], int dims[3]
 Image FrameRenderer::render(Backend& b) {
 #ifdef SPH_RENDER_CUDA
   Backend::DeviceSurface ds;
+  auto t_extract = Clock::now();
   if (m_gpu && b.deviceSurface(ds)) {
-    auto t0 = Clock::now();
     m_t = FrameTimes{};
-    m_t.extract_ms = msSince(t0);  // deviceSurface() waited for the count
+    m_t.extract_ms = msSince(t_extract);  // deviceSurface() waited for the count
+    auto t0 = Clock::now();
     m_t.surface_particles = ds.count;
     t0 = Clock::now();
     float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};

@@ -186,17 +186,17 @@ Image Raycaster::render() {
     glBindVertexArray(m_vao_points);
     glEnable(GL_DEPTH_TEST);
     glDisable(GL_CULL_FACE);
-    const float far_t = 1e30f, zero = 0.0f;
+    const float far_t[4] = {1e30f, 0, 0, 0}, zero[4] = {0, 0, 0, 0};
     // Entry: nearest box surface.
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo_enter);
-    glClearNamedFramebufferfv(m_fbo_enter, GL_COLOR, 0, &far_t);
+    glClearNamedFramebufferfv(m_fbo_enter, GL_COLOR, 0, far_t);
     glClearDepth(1.0);
     glClear(GL_DEPTH_BUFFER_BIT);
     glDepthFunc(GL_LESS);
     glDrawArrays(GL_POINTS, 0, GLsizei(m_points));
     // Exit: farthest box surface.
     glBindFramebuffer(GL_FRAMEBUFFER, m_fbo_exit);
-    glClearNamedFramebufferfv(m_fbo_exit, GL_COLOR, 0, &zero);
+    glClearNamedFramebufferfv(m_fbo_exit, GL_COLOR, 0, zero);
     glClearDepth(0.0);
     glClear(GL_DEPTH_BUFFER_BIT);
     glDepthFunc(GL_GREATER);
