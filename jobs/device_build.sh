@@ -23,6 +23,9 @@ if [ ! -f /usr/include/png.h ]; then
   [ -e "$png_lib" ] || png_lib="$prefix$lib/libpng16.so.16"  # Debian's runtime from .deps
   egl+=(-DPNG_PNG_INCLUDE_DIR="$prefix/usr/include" -DPNG_LIBRARY="$png_lib")
 fi
+if [ ! -f /usr/include/zlib.h ]; then  # FindPNG needs ZLIB; zlib1g-dev is carried in .deps
+  egl+=(-DZLIB_INCLUDE_DIR="$prefix/usr/include" -DZLIB_LIBRARY="$lib/libz.so.1")
+fi
 if [ ! -e "$lib/libEGL.so.1" ]; then
   echo "device_build: no libEGL.so.1 (is .gl/ carried?); building without the renderer" >&2
   egl=(-DSPH_ENABLE_EGL=OFF)
