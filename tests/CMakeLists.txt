@@ -9,7 +9,8 @@ add_executable(sph_unit_tests
   unit/test_neighbours.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp
-  unit/test_checkpoint.cpp)
+  unit/test_checkpoint.cpp
+  render/test_surface.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -44,6 +45,12 @@ add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
+if(SPH_HAVE_EGL)
+  add_test(NAME cli.render
+    COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+            bash ${CLI_DIR}/render.sh)
+  set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
+endif()
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores
@@ -84,3 +91,17 @@ add_test(NAME mpi.pcisph_refused
   COMMAND bash -c "d=${CMAKE_CURRENT_BINARY_DIR}/pcisph_refused_out; rm -rf $d; out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph> ${MPIEXEC_POSTFLAGS} run ${CMAKE_SOURCE_DIR}/configs/dam_break.toml --set solver.method=pcisph --out $d 2>&1); rc=$?; echo \"$out\"; test $rc -eq 2 -a ! -e $d && echo \"$out\" | grep -q 'solver.method'")
 set_tests_properties(mpi.pcisph_refused PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+# Rendering (EGL on Mesa in CI): distance field against brute force, images against stored
+# references (tests/render/reference; SPH_UPDATE_REFERENCES=1 rewrites them).
+if(SPH_HAVE_EGL)
+  add_executable(sph_render_tests render/test_distance_field.cpp render/test_images.cpp)
+  target_link_libraries(sph_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
+  target_compile_definitions(sph_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  gtest_discover_tests(sph_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
+  if(SPH_HAVE_CUDA)
+    add_executable(sph_gpu_render_tests gpu/test_gpu_render.cpp)
+    target_link_libraries(sph_gpu_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
+    target_compile_definitions(sph_gpu_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    gtest_discover_tests(sph_gpu_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;render")
+  endif()
+endif()
