@@ -23,6 +23,7 @@
 #include "core/mpi_check.h"
 #include "io/checkpoint.h"
 #include "io/hdf5_writer.h"
+#include "solver/probes.h"
 #include "solver/solver.h"
 
 namespace sph::app {
@@ -89,7 +90,7 @@ bool isOurOutput(const fs::path& p) {
   const std::string n = p.filename().string();
   return (n.rfind("step_", 0) == 0 && p.extension() == ".h5") ||
          (n.rfind("checkpoint_", 0) == 0 && p.extension() == ".h5") || n == "series.xdmf" ||
-         n == "boundary.h5" || n == "scene.toml" || n == "run.log";
+         n == "boundary.h5" || n == "scene.toml" || n == "run.log" || n == "probes.csv";
 }
 
 // Prepares the output folder: refuses to touch a non-empty folder without --overwrite, and
@@ -218,6 +219,7 @@ int doRun(const RunArgs& a) {
                       2.0 * scene.phys.h, out));
 
   OutputWriter writer(out, meta, fields);
+  ProbeRecorder probes(cfg, scene.phys, out, true, restart ? ckpt.step : -1);
   Simulation sim(std::move(scene), std::move(backend), cfg.max_block_particles);
   const double interval = cfg.output_interval;
   double next_out = interval;
@@ -241,7 +243,11 @@ int doRun(const RunArgs& a) {
     ParticleStore s = sim.snapshot();
     if (s.countKind(kBoundary) > 0) writer.writeBoundary(s);
     writer.writeStep(0, 0.0, s);
+    probes.sample(0, 0.0, [&] { return s; });
   }
+  auto sampleProbes = [&](bool last) {
+    probes.sample(sim.stepCount(), sim.time(), [&] { return sim.snapshot(); }, last);
+  };
 
   long long last_ckpt = restart ? sim.stepCount() : -1;
   auto checkpoint = [&]() {
@@ -270,6 +276,7 @@ int doRun(const RunArgs& a) {
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
       sim.step();
+      sampleProbes(false);
       if (interval > 0 && sim.time() >= next_out - 1e-12) {
         writer.writeStep(sim.stepCount(), sim.time(), sim.snapshot());
         last_out_step = sim.stepCount();
@@ -283,6 +290,7 @@ int doRun(const RunArgs& a) {
       const int sig = g_stop_signal;
       const bool wall_out = cfg.checkpoint_wall_limit > 0 && wall >= cfg.checkpoint_wall_limit;
       if (sig != 0 || wall_out) {
+        sampleProbes(true);
         std::string step_file;
         if (interval > 0 && last_out_step != sim.stepCount()) {
           step_file = writer.writeStep(sim.stepCount(), sim.time(), sim.snapshot());
@@ -309,6 +317,7 @@ int doRun(const RunArgs& a) {
     logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
     return 3;
   }
+  sampleProbes(true);
   if (interval > 0 && outputs > 0) {
     // Always finish with the final state.
     ParticleStore last = sim.snapshot();
@@ -323,6 +332,8 @@ int doRun(const RunArgs& a) {
                       "particle-steps/s); {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), outputs, out));
+  if (probes.active())
+    logInfo(fmt::format("probes: {} ({:.2f} s of sampling)", probes.path(), probes.samplingSeconds()));
   return 0;
 }
 

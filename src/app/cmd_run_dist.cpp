@@ -20,6 +20,7 @@
 #include "core/mpi_check.h"
 #include "io/hdf5_writer.h"
 #include "solver/distributed.h"
+#include "solver/probes.h"
 
 namespace sph::app {
 
@@ -114,6 +115,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   const bool collective = OutputWriter::parallelAvailable();
   std::unique_ptr<OutputWriter> writer;
   if (rank == 0 || collective) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
+  ProbeRecorder probes(cfg, scene.phys, o.out, rank == 0);
   DistributedSimulation sim(comm, std::move(scene), std::move(backend));
   sim.initialise();
   const std::string map =
@@ -131,6 +133,11 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     return f;
   };
   writeStep(true);
+  // Probes: each rank evaluates its owned particles, rank 0 combines (probes.h).
+  auto sampleProbes = [&](bool last) {
+    probes.sampleDistributed(comm, sim.stepCount(), sim.time(), sim.owned(), last);
+  };
+  sampleProbes(false);
   const double interval = cfg.output_interval;
   double next_out = interval;
   int outputs = 1;
@@ -141,6 +148,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
       sim.step();
+      sampleProbes(false);
       if (interval > 0 && sim.time() >= next_out - 1e-12) {
         writeStep(false);
         ++outputs;
@@ -154,6 +162,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     if (rank == 0) logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
     return 3;
   }
+  sampleProbes(true);
   if (interval > 0 && next_out - interval < sim.time() - 1e-12) writeStep(false), ++outputs;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);

@@ -1,4 +1,4 @@
-// The sph command line: run, bench, info.
+// The sph command line: run, bench, info, validate.
 #include <mpi.h>
 
 #include <CLI/CLI.hpp>
@@ -20,11 +20,13 @@ int main(int argc, char** argv) {
     auto run = sph::app::addRunCommand(app);
     auto info = sph::app::addInfoCommand(app);
     auto bench = sph::app::addBenchCommand(app);
+    auto validate = sph::app::addValidateCommand(app);
     try {
       app.parse(argc, argv);
       if (app.got_subcommand("run")) code = run();
       else if (app.got_subcommand("info")) code = info();
       else if (app.got_subcommand("bench")) code = bench();
+      else if (app.got_subcommand("validate")) code = validate();
     } catch (const CLI::ParseError& e) {
       code = app.exit(e);
     } catch (const std::exception& e) {

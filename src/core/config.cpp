@@ -8,6 +8,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -418,6 +419,34 @@ void checkBox(const Context& cx, const std::string& prefix, const BoxRegion& b) 
   }
 }
 
+// Probe and gauge names become CSV column names: plain identifiers, unique; the front direction
+// must be a direction.
+void checkProbes(const Context& cx, const SceneConfig& c) {
+  std::vector<std::pair<std::string, std::string>> names;  // (name, key)
+  for (std::size_t i = 0; i < c.probes.size(); ++i)
+    names.emplace_back(c.probes[i].name, fmt::format("probe[{}].name", i));
+  for (std::size_t i = 0; i < c.gauges.size(); ++i)
+    names.emplace_back(c.gauges[i].name, fmt::format("gauge[{}].name", i));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string& n = names[i].first;
+    const bool ok = !n.empty() && std::all_of(n.begin(), n.end(), [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
+    });
+    if (!ok)
+      cx.fail(names[i].second, fmt::format("name {} must be non-empty and use only letters, "
+                                           "digits and '_' (it becomes a CSV column name)",
+                                           schema::quoteString(n)));
+    for (std::size_t j = 0; j < i; ++j)
+      if (names[j].first == n)
+        cx.fail(names[i].second, fmt::format("name {} is already used by {}",
+                                             schema::quoteString(n), names[j].second));
+  }
+  const Vec3d& d = c.front_direction;
+  if (c.surge_front && !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-24))
+    cx.fail("probes.front_direction",
+            fmt::format("the front direction {} has zero length", vecText(d)));
+}
+
 void crossChecks(const Context& cx, const SceneConfig& c) {
   static const char* axes[] = {"x", "y", "z"};
   checkBox(cx, "domain", c.domain);
@@ -437,6 +466,7 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
     }
   }
   if (c.has_container) checkBox(cx, "container", c.container);
+  checkProbes(cx, c);
   for (std::size_t i = 0; i < c.obstacles.size(); ++i)
     checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);
 
@@ -495,6 +525,8 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
                                     s.name, count));
       if (std::string_view(s.name) == "fluid") cfg.fluids.resize(count);
       if (std::string_view(s.name) == "obstacle") cfg.obstacles.resize(count);
+      if (std::string_view(s.name) == "probe") cfg.probes.resize(count);
+      if (std::string_view(s.name) == "gauge") cfg.gauges.resize(count);
       for (std::size_t i = 0; i < count; ++i)
         readTable(cx, cfg, *arr->get(i)->as_table(), s, fmt::format("{}[{}]", s.name, i), i);
       continue;
@@ -552,7 +584,10 @@ std::string resolvedSceneToml(const SceneConfig& scene) {
   for (const auto& s : schema::sections()) {
     const std::string_view name = s.name;
     if (s.kind == SectionKind::ArrayOfTables) {
-      const std::size_t count = name == "fluid" ? scene.fluids.size() : scene.obstacles.size();
+      const std::size_t count = name == "fluid"      ? scene.fluids.size()
+                                : name == "obstacle" ? scene.obstacles.size()
+                                : name == "probe"    ? scene.probes.size()
+                                                     : scene.gauges.size();
       for (std::size_t i = 0; i < count; ++i) emitTable(s, i, true);
     } else if (s.kind == SectionKind::Table || (name == "container" && scene.has_container)) {
       emitTable(s, 0, false);

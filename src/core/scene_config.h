@@ -25,6 +25,18 @@ struct ObstacleBox {       // [[obstacle]]
   BoxRegion box;           // obstacle.min, obstacle.max (m), required
 };
 
+struct PointProbe {             // [[probe]]
+  std::string name;              // probe.name, required: [A-Za-z0-9_], unique among probes/gauges
+  Vec3d position{0, 0, 0};       // probe.position (m), required
+  std::string quantity = "pressure";  // probe.quantity: pressure | velocity | density
+};
+
+struct HeightGauge {            // [[gauge]]
+  std::string name;              // gauge.name, required
+  double x = 0, y = 0;           // gauge.x, gauge.y (m), required
+  double z0 = 0;                 // gauge.z0 (m): height is measured above this level
+};
+
 struct SceneConfig {
   std::string name;                  // scene.name, default: file stem
   std::string description;           // scene.description, default ""
@@ -72,6 +84,17 @@ struct SceneConfig {
 
   double rebalance_threshold = 0.1;  // distribution.rebalance_threshold (1): MPI ranks re-split the
                                      // key range when max/mean particles - 1 exceeds it, (0, 10]
+
+  // Probes (src/solver/probes.h): sampled into OUTDIR/probes.csv.
+  std::vector<PointProbe> probes;    // [[probe]]
+  std::vector<HeightGauge> gauges;   // [[gauge]]
+  int probe_interval_steps = 1;      // probes.interval_steps (1): sample every this many steps
+  bool surge_front = false;          // probes.surge_front: write the fluid front position
+  Vec3d front_direction{1, 0, 0};    // probes.front_direction (1): the front is max d.(x - o)
+  Vec3d front_origin{0, 0, 0};       // probes.front_origin (m): o
+  double front_max_height = 0.0;     // probes.front_max_height (m): only fluid with z - o_z below
+                                     // this counts (0 = all fluid)
+  bool density_stats = false;        // probes.density: max/mean density deviation columns
 
   long long checkpoint_interval_steps = 0;  // checkpoint.interval_steps (1): 0 = off, [0, 1e9]
   int checkpoint_keep = 3;           // checkpoint.keep (1): checkpoints kept, [1, 100]

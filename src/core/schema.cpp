@@ -138,6 +138,17 @@ Value getFields(const SceneConfig& c, std::size_t) {
   return v;
 }
 
+Value textValue(const std::string& t) {
+  Value v;
+  v.text = t;
+  return v;
+}
+Value numberValue(double d) {
+  Value v;
+  v.number = d;
+  return v;
+}
+
 const std::vector<std::string> kNone;
 
 }  // namespace
@@ -162,6 +173,9 @@ const std::vector<Section>& sections() {
       {"checkpoint", SectionKind::Table, 0, "restart checkpoints (sph run --restart)"},
       {"fluid", SectionKind::ArrayOfTables, 1, "boxes filled with fluid particles (one or more)"},
       {"obstacle", SectionKind::ArrayOfTables, 0, "solid boxes of boundary particles"},
+      {"probes", SectionKind::Table, 0, "probe sampling into OUTDIR/probes.csv"},
+      {"probe", SectionKind::ArrayOfTables, 0, "point probes (pressure, velocity or density)"},
+      {"gauge", SectionKind::ArrayOfTables, 0, "water-height gauges at (x, y)"},
   };
   return s;
 }
@@ -315,6 +329,60 @@ const std::vector<Key>& keys() {
        "upper corner of the obstacle box",
        [](C& c, std::size_t i, const Value& v) { c.obstacles.at(i).box.max = v.vec; },
        [](const C& c, std::size_t i) { return vecValue(c.obstacles.at(i).box.max); }},
+      // [probes]
+      {"probes", "interval_steps", T::Integer, "1", false, nullptr, closed(1, 1e9), kNone,
+       "sample the probes every this many steps (each sample copies the particles to the host)",
+       setI<&C::probe_interval_steps>, getI<&C::probe_interval_steps>},
+      {"probes", "surge_front", T::Bool, "", false, nullptr, none, kNone,
+       "write the fluid front position max d.(x - o) + dx/2", setB<&C::surge_front>,
+       getB<&C::surge_front>},
+      {"probes", "front_direction", T::Vec3, "1", false, nullptr, none, kNone,
+       "direction d of the front (normalised)", setV<&C::front_direction>,
+       getV<&C::front_direction>},
+      {"probes", "front_origin", T::Vec3, "m", false, nullptr, none, kNone,
+       "origin o the front is measured from", setV<&C::front_origin>, getV<&C::front_origin>},
+      {"probes", "front_max_height", T::Number, "m", false, nullptr, closed(0, 1e6), kNone,
+       "only fluid below this height above o counts for the front, so airborne splashes do not "
+       "(0 = all fluid)",
+       setD<&C::front_max_height>, getD<&C::front_max_height>},
+      {"probes", "density", T::Bool, "", false, nullptr, none, kNone,
+       "write the max compression and mean |rho - rho0| / rho0 of the fluid",
+       setB<&C::density_stats>, getB<&C::density_stats>},
+      // [[probe]]
+      {"probe", "name", T::String, "", true, nullptr, none, kNone,
+       "column name (letters, digits, _; unique)",
+       [](C& c, std::size_t i, const Value& v) { c.probes.at(i).name = v.text; },
+       [](const C& c, std::size_t i) { return textValue(c.probes.at(i).name); }},
+      {"probe", "position", T::Vec3, "m", true, nullptr, none, kNone,
+       "probe point (a wall sensor: on the wall's inner face)",
+       [](C& c, std::size_t i, const Value& v) { c.probes.at(i).position = v.vec; },
+       [](const C& c, std::size_t i) { return vecValue(c.probes.at(i).position); }},
+      {"probe",
+       "quantity",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"pressure", "velocity", "density"},
+       "Shepard-normalised SPH interpolation of the fluid within the support radius",
+       [](C& c, std::size_t i, const Value& v) { c.probes.at(i).quantity = v.text; },
+       [](const C& c, std::size_t i) { return textValue(c.probes.at(i).quantity); }},
+      // [[gauge]]
+      {"gauge", "name", T::String, "", true, nullptr, none, kNone,
+       "column name (letters, digits, _; unique)",
+       [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).name = v.text; },
+       [](const C& c, std::size_t i) { return textValue(c.gauges.at(i).name); }},
+      {"gauge", "x", T::Number, "m", true, nullptr, none, kNone, "gauge position x",
+       [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).x = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.gauges.at(i).x); }},
+      {"gauge", "y", T::Number, "m", true, nullptr, none, kNone, "gauge position y",
+       [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).y = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.gauges.at(i).y); }},
+      {"gauge", "z0", T::Number, "m", false, nullptr, none, kNone,
+       "level the water height is measured from",
+       [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).z0 = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.gauges.at(i).z0); }},
   };
   return k;
 }
@@ -344,6 +412,8 @@ SceneConfig defaultsForHelp() {
   SceneConfig c;
   c.fluids.resize(1);
   c.obstacles.resize(1);
+  c.probes.resize(1);
+  c.gauges.resize(1);
   return c;
 }
 

@@ -1,0 +1,794 @@
+// sph validate SUITE --out REPORT: runs validation scenes at several resolutions and with several
+// solvers, compares each run's probes with reference data (validate_checks.h) and writes a report
+// folder: report.md, summary.csv, metrics.csv, curves/ and errors/ CSVs, reference/ copies of the
+// data, and gnuplot scripts plots/*.gp with their PNGs when gnuplot is found. Without gnuplot
+// (the GPU machine) everything but the PNGs is written and `sph validate --plot-only REPORT`
+// finishes the plots later.
+//
+// Each run is a child `sph run` process (this executable, /proc/self/exe) writing into
+// REPORT/runs/<id>/ with its log beside it: a run that fails (guard, crash, timeout) is recorded
+// and the suite goes on, the path measured is exactly a user's `sph run`, and each run starts
+// with a fresh device context.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#define TOML_HEADER_ONLY 1
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "app/commands.h"
+#include "app/run_setup.h"
+#include "app/validate_checks.h"
+#include "backend/backend.h"
+#include "core/build_info.h"
+#include "core/config.h"
+#include "core/log.h"
+#include "core/scene.h"
+
+extern char** environ;
+
+namespace sph::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CaseSpec {
+  std::string name, scene;  // scene: absolute path
+  CheckSpec check;
+  std::vector<double> spacings;
+  double end = 0;  // time.end override (0 = the scene's)
+  std::vector<std::string> sets;
+};
+
+struct Suite {
+  std::string name, description, path, backend = "auto";
+  std::vector<std::string> solvers{"wcsph"};
+  double timeout = 0;  // per run (s), 0 = none
+  std::vector<CaseSpec> cases;
+};
+
+struct ValidateArgs {
+  std::string suite, out, plot_only, backend, gnuplot = "gnuplot";
+  std::vector<std::string> solvers;
+  bool overwrite = false;
+};
+
+struct RunResult {
+  std::string id, case_name, solver;
+  double spacing = 0;
+  std::size_t n_fluid = 0, n_all = 0;
+  std::string status = "ok";  // ok | failed (...) | scene error | timeout | check error
+  long long steps = 0;
+  double sim_time = 0, solver_wall = kNaN, process_wall = 0;
+  CheckResult check;
+  double wallPerSimSecond() const { return sim_time > 0 ? solver_wall / sim_time : kNaN; }
+  // A finished run's primary error (failed runs are tabulated but not plotted or judged).
+  bool hasError() const {
+    return status == "ok" && !check.metrics.empty() && std::isfinite(check.metrics[0].value) &&
+           std::isfinite(wallPerSimSecond());
+  }
+};
+
+// ---- suite file --------------------------------------------------------------------------------
+
+[[noreturn]] void suiteError(const std::string& path, const std::string& msg) {
+  throw ConfigError(fmt::format("{}: {}", path, msg));
+}
+
+void checkKnown(const std::string& path, const toml::table& t, const std::string& where,
+                const std::vector<std::string>& known) {
+  for (auto&& [k, v] : t)
+    if (std::find(known.begin(), known.end(), std::string(k.str())) == known.end())
+      suiteError(path, fmt::format("unknown key '{}.{}'; valid keys: {}", where, k.str(),
+                                   fmt::format("{}", fmt::join(known, ", "))));
+}
+
+std::string str(const std::string& path, const toml::table& t, const std::string& where,
+                const char* key, const std::string& def, bool required = false) {
+  const toml::node* n = t.get(key);
+  if (!n) {
+    if (required) suiteError(path, fmt::format("{}.{}: missing required key", where, key));
+    return def;
+  }
+  if (!n->is_string()) suiteError(path, fmt::format("{}.{}: expected a string", where, key));
+  return n->as_string()->get();
+}
+
+double num(const std::string& path, const toml::table& t, const std::string& where,
+           const char* key, double def) {
+  const toml::node* n = t.get(key);
+  if (!n) return def;
+  if (auto i = n->as_integer()) return double(i->get());
+  if (auto f = n->as_floating_point()) return f->get();
+  suiteError(path, fmt::format("{}.{}: expected a number", where, key));
+}
+
+std::vector<std::string> strList(const std::string& path, const toml::table& t,
+                                 const std::string& where, const char* key,
+                                 const std::vector<std::string>& def) {
+  const toml::node* n = t.get(key);
+  if (!n) return def;
+  const toml::array* a = n->as_array();
+  if (!a) suiteError(path, fmt::format("{}.{}: expected a list of strings", where, key));
+  std::vector<std::string> out;
+  for (const auto& e : *a) {
+    if (!e.is_string()) suiteError(path, fmt::format("{}.{}: expected a list of strings", where, key));
+    out.push_back(e.as_string()->get());
+  }
+  return out;
+}
+
+Suite loadSuite(const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    suiteError(path, fmt::format("TOML error at line {}: {}", e.source().begin.line, e.description()));
+  }
+  checkKnown(path, root, "(top level)", {"suite", "case"});
+  Suite s;
+  s.path = path;
+  const fs::path dir = fs::absolute(path).parent_path();
+  const toml::table empty;
+  const toml::table* st = root["suite"].as_table();
+  const toml::table& su = st ? *st : empty;
+  checkKnown(path, su, "suite", {"name", "description", "solvers", "backend", "timeout"});
+  s.name = str(path, su, "suite", "name", fs::path(path).stem().string());
+  s.description = str(path, su, "suite", "description", "");
+  s.solvers = strList(path, su, "suite", "solvers", s.solvers);
+  s.backend = str(path, su, "suite", "backend", "auto");
+  if (s.backend != "auto" && s.backend != "cpu" && s.backend != "cuda")
+    suiteError(path, fmt::format("suite.backend: '{}' is not auto, cpu or cuda", s.backend));
+  s.timeout = num(path, su, "suite", "timeout", 0);
+  const toml::array* cases = root["case"].as_array();
+  if (!cases || cases->empty()) suiteError(path, "at least one [[case]] is required");
+  for (std::size_t i = 0; i < cases->size(); ++i) {
+    const std::string w = fmt::format("case[{}]", i);
+    const toml::table* ct = cases->get(i)->as_table();
+    if (!ct) suiteError(path, w + ": expected a table");
+    checkKnown(path, *ct, w,
+               {"name", "scene", "check", "data", "spacings", "end", "set", "series", "sensor",
+                "t_max", "average_from", "target", "density_target"});
+    CaseSpec c;
+    c.name = str(path, *ct, w, "name", "", true);
+    if (c.name.empty() || !std::all_of(c.name.begin(), c.name.end(), [](char ch) {
+          return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
+        }))
+      suiteError(path, fmt::format("{}.name: '{}' must use only letters, digits and '_'", w, c.name));
+    c.scene = (dir / str(path, *ct, w, "scene", "", true)).lexically_normal().string();
+    c.check.check = str(path, *ct, w, "check", "", true);
+    if (c.check.check != "surge_front" && c.check.check != "hydrostatic" &&
+        c.check.check != "wall_pressure")
+      suiteError(path, fmt::format("{}.check: '{}' is not surge_front, hydrostatic or wall_pressure",
+                                   w, c.check.check));
+    const std::string data = str(path, *ct, w, "data", "", c.check.check != "hydrostatic");
+    if (!data.empty()) {
+      c.check.data = (dir / data).lexically_normal().string();
+      if (!fs::exists(c.check.data))
+        suiteError(path, fmt::format("{}.data: file '{}' not found", w, c.check.data));
+    }
+    if (!fs::exists(c.scene)) suiteError(path, fmt::format("{}.scene: file '{}' not found", w, c.scene));
+    const toml::array* sp = ct->get("spacings") ? ct->get("spacings")->as_array() : nullptr;
+    if (!sp || sp->empty()) suiteError(path, w + ".spacings: expected a non-empty list of numbers (m)");
+    for (const auto& e : *sp) {
+      const auto v = e.value<double>();
+      if (!v || !(*v > 0)) suiteError(path, w + ".spacings: expected positive numbers (m)");
+      c.spacings.push_back(*v);
+    }
+    std::sort(c.spacings.begin(), c.spacings.end(), std::greater<double>());  // coarse first
+    c.end = num(path, *ct, w, "end", 0);
+    c.sets = strList(path, *ct, w, "set", {});
+    c.check.series = str(path, *ct, w, "series", "");
+    c.check.sensor = str(path, *ct, w, "sensor", "");
+    if (c.check.check == "wall_pressure" && c.check.sensor.empty())
+      suiteError(path, w + ".sensor: required for check = \"wall_pressure\"");
+    c.check.t_max = num(path, *ct, w, "t_max", 3.0);
+    c.check.average_from = num(path, *ct, w, "average_from", 0.8);
+    c.check.target = num(path, *ct, w, "target", kNaN);
+    c.check.density_target = num(path, *ct, w, "density_target", kNaN);
+    s.cases.push_back(std::move(c));
+  }
+  return s;
+}
+
+// ---- child processes ---------------------------------------------------------------------------
+
+std::string selfExe() {
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("sph") : p.string();
+}
+
+// Runs argv with stdout and stderr into `log` (appended); returns the wait status text ("ok",
+// "exit N", "signal N", "timeout") and the exit code in *code.
+std::string spawnAndWait(const std::vector<std::string>& argv, const std::string& log,
+                         double timeout, int* code, const std::string& cwd = "") {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  if (!cwd.empty()) posix_spawn_file_actions_addchdir_np(&fa, cwd.c_str());
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = argv[0].find('/') == std::string::npos
+                     ? posix_spawnp(&pid, argv[0].c_str(), &fa, nullptr, args.data(), environ)
+                     : posix_spawn(&pid, argv[0].c_str(), &fa, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  *code = -1;
+  if (rc != 0) return fmt::format("cannot start {}: {}", argv[0], std::strerror(rc));
+  const auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  bool timed_out = false;
+  while (true) {
+    const pid_t w = waitpid(pid, &status, WNOHANG);
+    if (w == pid) break;
+    if (w < 0) return fmt::format("waitpid: {}", std::strerror(errno));
+    if (!timed_out && timeout > 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout) {
+      kill(pid, SIGTERM);  // sph run checkpoints nothing here; it stops after the current step
+      timed_out = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (timed_out) return "timeout";
+  if (WIFEXITED(status)) {
+    *code = WEXITSTATUS(status);
+    return *code == 0 ? "ok" : fmt::format("exit {}", *code);
+  }
+  if (WIFSIGNALED(status)) return fmt::format("signal {}", WTERMSIG(status));
+  return "unknown wait status";
+}
+
+std::string findGnuplot(const std::string& name) {
+  if (name.find('/') != std::string::npos) return access(name.c_str(), X_OK) == 0 ? name : "";
+  const char* path = std::getenv("PATH");
+  std::stringstream ss(path ? path : "");
+  std::string d;
+  while (std::getline(ss, d, ':')) {
+    const std::string p = d + "/" + name;
+    if (!d.empty() && access(p.c_str(), X_OK) == 0) return p;
+  }
+  return "";
+}
+
+// ---- report pieces -----------------------------------------------------------------------------
+
+std::string fmtNum(double v, int digits = 4) {
+  if (std::isnan(v)) return "-";
+  return fmt::format("{:.{}g}", v, digits);
+}
+
+std::string spacingTag(double dx) { return fmt::format("dx{:g}", dx); }
+
+std::string machineText(const std::string& backend) {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  std::string cpu = "unknown";
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("model name", 0) == 0) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  std::string why;
+  const int gpus = cudaDeviceCount(&why);
+  const std::string gpu = gpus > 0 ? cudaDeviceName(0) : fmt::format("none ({})", why);
+  const std::time_t now = std::time(nullptr);
+  char date[64];
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  return fmt::format(
+      "- host: `{}`; CPU: {} ({} hardware threads)\n- GPU: {}\n- backend of the runs: **{}**\n"
+      "- sph {} (git {}), {}\n",
+      host, cpu, std::thread::hardware_concurrency(), gpu, backend, SPH_VERSION, SPH_GIT_HASH, date);
+}
+
+void writeFile(const fs::path& p, const std::string& text) {
+  fs::create_directories(p.parent_path());
+  std::ofstream f(p);
+  f << text;
+  if (!f) throw std::runtime_error(fmt::format("cannot write '{}'", p.string()));
+}
+
+std::string gpHead(const std::string& png, const std::string& title, const std::string& xl,
+                   const std::string& yl) {
+  return fmt::format(
+      "# gnuplot script written by sph validate; run from this folder: gnuplot {}.gp\n"
+      "set terminal pngcairo size 960,640 enhanced font 'Sans,11'\nset output '{}.png'\n"
+      "set datafile separator ','\nset datafile missing 'nan'\nset title \"{}\" noenhanced\n"
+      "set xlabel \"{}\"\nset ylabel \"{}\"\nset grid\nset key left top noenhanced\n",
+      png, png, title, xl, yl);
+}
+
+// The reference points of a case as plain CSV for gnuplot (series filtered).
+void writeReferencePoints(const CaseSpec& c, const CsvTable& ref, const fs::path& out) {
+  std::string text;
+  if (c.check.check == "surge_front") {
+    text = "T,Z\n";
+    const int rs = ref.column("series"), rT = ref.column("T"), rZ = ref.column("Z");
+    for (std::size_t i = 0; i < ref.rows.size(); ++i) {
+      if (!c.check.series.empty() && rs >= 0 && ref.rows[i][std::size_t(rs)] != c.check.series) continue;
+      text += fmt::format("{},{}\n", ref.number(i, rT), ref.number(i, rZ));
+    }
+  } else if (c.check.check == "wall_pressure") {
+    text = "T,p2_5,median,p97_5\n";
+    for (std::size_t i = 0; i < ref.rows.size(); ++i)
+      text += fmt::format("{},{},{},{}\n", ref.number(i, 0), ref.number(i, 1), ref.number(i, 2),
+                          ref.number(i, 3));
+  }
+  if (!text.empty()) writeFile(out, text);
+}
+
+std::string quantityPlot(const CaseSpec& c, const std::vector<const RunResult*>& runs) {
+  std::string gp;
+  std::vector<std::string> items;
+  if (c.check.check == "surge_front") {
+    gp = gpHead(c.name + "_quantity", c.name + ": surge front", "T = t sqrt(2g/a)", "Z = x / a");
+    gp += fmt::format("set xrange [0:{}]\n", c.check.t_max + 0.5);
+    items.push_back(fmt::format("'../reference/{}_points.csv' using 1:2 with points pt 7 ps 1.3 "
+                                "lc rgb 'black' title 'measured{}'",
+                                c.name, c.check.series.empty() ? "" : " (" + c.check.series + ")"));
+    for (const RunResult* r : runs)
+      items.push_back(fmt::format("'../curves/{}.csv' using 1:2 with lines lw 2 title '{} dx={:g} m ({} fluid)'",
+                                  r->id, r->solver, r->spacing, r->n_fluid));
+  } else if (c.check.check == "hydrostatic") {
+    gp = gpHead(c.name + "_quantity", c.name + ": time-averaged pressure against depth",
+                "p [Pa]", "z [m]");
+    gp += "set key right top\n";
+    if (!runs.empty())
+      items.push_back(fmt::format("'../curves/{}.csv' using 3:1 with lines lw 2 lc rgb 'black' "
+                                  "title 'rho0 g (H - z)'",
+                                  runs.front()->id));
+    for (const RunResult* r : runs)
+      items.push_back(fmt::format("'../curves/{}.csv' using 2:1 with linespoints pt 7 title '{} dx={:g} m'",
+                                  r->id, r->solver, r->spacing));
+  } else {
+    gp = gpHead(c.name + "_quantity", c.name + ": wall pressure at " + c.check.sensor,
+                "T = t sqrt(g/H)", "P = p / (rho0 g H)");
+    gp += "set xrange [0:7]\nset key right top\n";
+    items.push_back(fmt::format("'../reference/{}_points.csv' using 1:2:4 with filledcurves "
+                                "fc rgb '#c0c0c0' title 'measured 2.5-97.5 %'",
+                                c.name));
+    items.push_back(fmt::format("'../reference/{}_points.csv' using 1:3 with lines lw 2 lc rgb "
+                                "'black' title 'measured median'",
+                                c.name));
+    for (const RunResult* r : runs) {
+      // The sensor's column in the curve: T, then the pressure probes in scene order.
+      items.push_back(fmt::format("'../curves/{}.csv' using 1:(column('{}')) with lines lw 1.5 "
+                                  "title '{} dx={:g} m'",
+                                  r->id, c.check.sensor, r->solver, r->spacing));
+    }
+  }
+  gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
+  return gp;
+}
+
+std::string costPlot(const CaseSpec& c, const Metric& m, const std::vector<std::string>& solvers) {
+  std::string gp = gpHead(c.name + "_cost", c.name + ": " + m.label + " against cost",
+                          "wall-clock seconds per simulated second", m.label + " [" + m.unit + "]");
+  gp += "set logscale x\nset key right top\nset offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+  std::vector<std::string> items;
+  for (const auto& s : solvers) {
+    items.push_back(fmt::format("'../errors/{}__{}.csv' using 1:2 with linespoints lw 2 pt 7 ps 1.5 title '{}'",
+                                c.name, s, s));
+    items.push_back(fmt::format("'../errors/{}__{}.csv' using 1:2:(sprintf('%d', $4)) with labels "
+                                "offset char 1,1 font ',9' notitle",
+                                c.name, s));
+  }
+  if (!std::isnan(m.target))
+    items.push_back(fmt::format("{} with lines dt 2 lc rgb 'red' title 'target {:g} {}'", m.target,
+                                m.target, m.unit));
+  gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
+  return gp;
+}
+
+// What would close a missed target: the observed order between the two finest resolutions and the
+// spacing it predicts.
+std::string closeGap(const std::vector<const RunResult*>& runs, std::size_t metric, double target) {
+  std::vector<std::pair<double, double>> pts;  // (dx, error)
+  for (const RunResult* r : runs)
+    if (r->status == "ok" && r->check.metrics.size() > metric && std::isfinite(r->check.metrics[metric].value))
+      pts.emplace_back(r->spacing, r->check.metrics[metric].value);
+  if (pts.size() < 2) return "only one resolution ran; no convergence trend to extrapolate.";
+  std::sort(pts.begin(), pts.end());
+  const auto [dx1, e1] = pts[0];  // finest
+  const auto [dx2, e2] = pts[1];
+  if (!(e1 < e2) || e1 <= 0)
+    return fmt::format("the error does not fall with resolution ({:.3g} at dx = {:g} m, {:.3g} at "
+                       "{:g} m): refinement alone will not close it; the model (boundary "
+                       "treatment, viscosity, solver) has to change.",
+                       e1, dx1, e2, dx2);
+  const double order = std::log(e2 / e1) / std::log(dx2 / dx1);
+  const double dx_needed = dx1 * std::pow(target / e1, 1.0 / order);
+  return fmt::format("the error falls with order {:.2f} between dx = {:g} and {:g} m; at that rate "
+                     "dx = {:.3g} m ({:.1f}x the particles of the finest run) would reach the target.",
+                     order, dx2, dx1, dx_needed, std::pow(dx1 / dx_needed, 3.0));
+}
+
+const char* kPlotsMissingBegin = "<!-- plots-missing -->";
+const char* kPlotsMissingEnd = "<!-- /plots-missing -->";
+
+// Runs every plots/*.gp; returns the number that failed (messages logged).
+int makePlots(const fs::path& report, const std::string& gnuplot) {
+  int failed = 0;
+  std::vector<fs::path> scripts;
+  for (const auto& e : fs::directory_iterator(report / "plots"))
+    if (e.path().extension() == ".gp") scripts.push_back(e.path());
+  std::sort(scripts.begin(), scripts.end());
+  for (const auto& s : scripts) {
+    int code = 0;
+    const std::string st = spawnAndWait({gnuplot, s.filename().string()},
+                                        (report / "plots" / "gnuplot.log").string(), 120, &code,
+                                        (report / "plots").string());
+    fs::path png = s;
+    png.replace_extension(".png");
+    if (st != "ok" || !fs::exists(png)) {
+      logError(fmt::format("gnuplot failed on {} ({}); see plots/gnuplot.log", s.string(), st));
+      ++failed;
+    }
+  }
+  return failed;
+}
+
+// Removes the "plots missing" note from report.md once the PNGs exist.
+void finishMarkdown(const fs::path& report) {
+  std::ifstream f(report / "report.md");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string md = ss.str();
+  const auto b = md.find(kPlotsMissingBegin);
+  const auto e = md.find(kPlotsMissingEnd);
+  if (b != std::string::npos && e != std::string::npos && e > b)
+    md.erase(b, e + std::strlen(kPlotsMissingEnd) - b + 1);
+  writeFile(report / "report.md", md);
+}
+
+int plotOnly(const ValidateArgs& a) {
+  const fs::path report = a.plot_only;
+  if (!fs::exists(report / "report.md") || !fs::is_directory(report / "plots")) {
+    logError(fmt::format("--plot-only: '{}' is not a report folder of sph validate (no report.md "
+                         "and plots/)",
+                         report.string()));
+    return 2;
+  }
+  const std::string gp = findGnuplot(a.gnuplot);
+  if (gp.empty()) {
+    logError(fmt::format("--plot-only: gnuplot '{}' not found (install gnuplot-nox)", a.gnuplot));
+    return 2;
+  }
+  const int failed = makePlots(report, gp);
+  if (failed) return 1;
+  finishMarkdown(report);
+  logInfo(fmt::format("plots written to {}/plots; report {}/report.md complete", report.string(),
+                      report.string()));
+  return 0;
+}
+
+// ---- the suite ---------------------------------------------------------------------------------
+
+RunResult runOne(const Suite& suite, const CaseSpec& c, const std::string& solver, double dx,
+                 const std::string& backend, const fs::path& report) {
+  RunResult r;
+  r.case_name = c.name;
+  r.solver = solver;
+  r.spacing = dx;
+  r.id = fmt::format("{}__{}__{}", c.name, solver, spacingTag(dx));
+  std::vector<std::string> sets = c.sets;
+  sets.push_back(fmt::format("particles.spacing={}", dx));
+  sets.push_back(fmt::format("solver.method=\"{}\"", solver));
+  sets.push_back("output.interval=0");
+  if (c.end > 0) sets.push_back(fmt::format("time.end={}", c.end));
+  SceneConfig cfg;
+  try {
+    cfg = loadScene(c.scene, sets);
+    const Scene scene = buildScene(cfg);
+    r.n_fluid = scene.n_fluid;
+    r.n_all = scene.particles.size();
+  } catch (const ConfigError& e) {
+    r.status = fmt::format("scene error: {}", e.what());
+    logError(fmt::format("{}: {}", r.id, e.what()));
+    return r;
+  }
+  const fs::path dir = report / "runs" / r.id;
+  const std::string log = (report / "runs" / (r.id + ".log")).string();
+  std::vector<std::string> argv{selfExe(), "run", c.scene, "--out", dir.string(), "--backend",
+                                backend, "--overwrite"};
+  for (const auto& s : sets) argv.insert(argv.end(), {"--set", s});
+  {
+    std::string cmd;
+    for (const auto& x : argv) cmd += (cmd.empty() ? "" : " ") + (x.find_first_of(" \"") == std::string::npos ? x : "'" + x + "'");
+    writeFile(log, "$ " + cmd + "\n");
+  }
+  logInfo(fmt::format("run {}: {} fluid / {} particles, dx = {:g} m", r.id, r.n_fluid, r.n_all, dx));
+  const auto t0 = std::chrono::steady_clock::now();
+  int code = 0;
+  const std::string st = spawnAndWait(argv, log, suite.timeout, &code);
+  r.process_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (st != "ok") r.status = st == "timeout" ? fmt::format("timeout ({:g} s)", suite.timeout) : "failed (" + st + ")";
+  // Whatever the run left in probes.csv is evaluated (a failed run's partial series too).
+  const fs::path probes = dir / "probes.csv";
+  if (!fs::exists(probes)) {
+    if (r.status == "ok") r.status = "no probes.csv";
+    return r;
+  }
+  try {
+    const CsvTable t = readCsv(probes.string());
+    const int ct = t.column("t"), cw = t.column("solver_wall"), cs = t.column("step");
+    if (!t.rows.empty()) {
+      r.sim_time = t.number(t.rows.size() - 1, ct);
+      r.solver_wall = t.number(t.rows.size() - 1, cw);
+      r.steps = static_cast<long long>(t.number(t.rows.size() - 1, cs));
+    }
+    const CsvTable ref = c.check.data.empty() ? CsvTable{} : readCsv(c.check.data);
+    r.check = runCheck(c.check, cfg, t, ref);
+    std::string text = r.check.curve_header + "\n";
+    for (const auto& row : r.check.curve) {
+      for (std::size_t i = 0; i < row.size(); ++i)
+        text += (i ? "," : "") + (std::isnan(row[i]) ? std::string("nan") : fmt::format("{:.8g}", row[i]));
+      text += "\n";
+    }
+    writeFile(report / "curves" / (r.id + ".csv"), text);
+  } catch (const std::exception& e) {
+    if (r.status == "ok") r.status = fmt::format("check error: {}", e.what());
+    logError(fmt::format("{}: {}", r.id, e.what()));
+  }
+  std::string line = fmt::format("run {}: {} in {:.1f} s", r.id, r.status, r.process_wall);
+  for (const auto& m : r.check.metrics)
+    if (!std::isnan(m.target)) line += fmt::format("; {} = {} {}", m.name, fmtNum(m.value), m.unit);
+  logInfo(line);
+  return r;
+}
+
+std::string caseMarkdown(const CaseSpec& c, const std::vector<std::string>& solvers,
+                         const std::vector<RunResult>& all) {
+  std::vector<const RunResult*> runs;
+  for (const auto& r : all)
+    if (r.case_name == c.name) runs.push_back(&r);
+  std::string md = fmt::format("\n## {}\n\nScene `{}`, check `{}`", c.name,
+                               fs::path(c.scene).filename().string(), c.check.check);
+  if (!c.check.data.empty()) md += fmt::format(", reference `{}`", fs::path(c.check.data).filename().string());
+  md += ".\n\n";
+  // Metric columns from the first run that has them.
+  std::vector<Metric> names;
+  for (const RunResult* r : runs)
+    if (r->check.metrics.size() > names.size()) names = r->check.metrics;
+  md += "| solver | dx [m] | fluid | all particles | status | steps | simulated [s] | solver wall [s] | wall s per simulated s |";
+  for (const auto& m : names) md += fmt::format(" {} [{}] |", m.label, m.unit);
+  md += "\n|---|---:|---:|---:|---|---:|---:|---:|---:|";
+  for (std::size_t i = 0; i < names.size(); ++i) md += "---:|";
+  md += "\n";
+  for (const RunResult* r : runs) {
+    md += fmt::format("| {} | {:g} | {} | {} | {} | {} | {} | {} | {} |", r->solver, r->spacing,
+                      r->n_fluid, r->n_all, r->status, r->steps, fmtNum(r->sim_time),
+                      fmtNum(r->solver_wall), fmtNum(r->wallPerSimSecond()));
+    for (std::size_t i = 0; i < names.size(); ++i)
+      md += " " + (i < r->check.metrics.size() ? fmtNum(r->check.metrics[i].value) : "-") + " |";
+    md += "\n";
+  }
+  // Targets at the finest resolution that produced the metric, per solver.
+  for (const auto& s : solvers) {
+    std::vector<const RunResult*> mine;
+    for (const RunResult* r : runs)
+      if (r->solver == s) mine.push_back(r);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (std::isnan(names[i].target)) continue;
+      const RunResult* finest = nullptr;
+      for (const RunResult* r : mine)
+        if (r->status == "ok" && r->check.metrics.size() > i && std::isfinite(r->check.metrics[i].value) &&
+            (!finest || r->spacing < finest->spacing))
+          finest = r;
+      const double tgt = names[i].target;
+      if (!finest) {
+        md += fmt::format("\n- **{}**, {} <= {:g} {}: no result (every run failed or ended early).\n",
+                          s, names[i].label, tgt, names[i].unit);
+        continue;
+      }
+      const double v = finest->check.metrics[i].value;
+      if (v <= tgt)
+        md += fmt::format("\n- **{}**, {} <= {:g} {}: **met** at dx = {:g} m ({:.3g} {}).\n", s,
+                          names[i].label, tgt, names[i].unit, finest->spacing, v, names[i].unit);
+      else
+        md += fmt::format("\n- **{}**, {} <= {:g} {}: **missed** at dx = {:g} m: {:.3g} {}, {:.3g} "
+                          "{} over ({:.2g}x the target); {}\n",
+                          s, names[i].label, tgt, names[i].unit, finest->spacing, v, names[i].unit,
+                          v - tgt, names[i].unit, v / tgt, closeGap(mine, i, tgt));
+    }
+  }
+  for (const RunResult* r : runs)
+    if (!r->check.note.empty()) md += fmt::format("\n- {}: {}\n", r->id, r->check.note);
+  bool any_curve = false, any_error = false;
+  for (const RunResult* r : runs) {
+    any_curve = any_curve || !r->check.curve.empty();
+    any_error = any_error || r->hasError();
+  }
+  if (any_curve)
+    md += fmt::format("\n![{0} against the reference](plots/{0}_quantity.png)\n", c.name);
+  if (any_error)
+    md += fmt::format("\n![{0}: error against wall-clock time per simulated second](plots/{0}_cost.png)\n",
+                      c.name);
+  if (!any_curve && !any_error) md += "\nNo plots: no run of this case produced probe data.\n";
+  return md;
+}
+
+int runSuite(const ValidateArgs& a) {
+  Suite suite;
+  try {
+    suite = loadSuite(a.suite);
+  } catch (const ConfigError& e) {
+    logError(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    logError(fmt::format("{}: {}", a.suite, e.what()));
+    return 2;
+  }
+  if (!a.solvers.empty()) suite.solvers = a.solvers;
+  if (!a.backend.empty()) suite.backend = a.backend;
+  std::string backend = suite.backend;
+  std::string why;
+  if (backend == "auto") backend = cudaDeviceCount(&why) > 0 ? "cuda" : "cpu";
+  if (a.out.empty()) {
+    logError("sph validate: --out REPORT_FOLDER is required");
+    return 2;
+  }
+  const fs::path report = fs::absolute(a.out);
+  std::error_code ec;
+  if (fs::exists(report, ec) && !fs::is_empty(report, ec)) {
+    if (!a.overwrite) {
+      logError(fmt::format("report folder '{}' is not empty; pass --overwrite or choose another --out",
+                           report.string()));
+      return 2;
+    }
+    for (const char* sub : {"runs", "curves", "errors", "plots", "reference"}) fs::remove_all(report / sub, ec);
+    for (const char* f : {"report.md", "summary.csv", "metrics.csv"}) fs::remove(report / f, ec);
+  }
+  fs::create_directories(report / "runs", ec);
+  if (ec) {
+    logError(fmt::format("cannot create report folder '{}': {}", report.string(), ec.message()));
+    return 2;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<RunResult> results;
+  for (const auto& c : suite.cases)
+    for (const auto& s : suite.solvers)
+      for (double dx : c.spacings) results.push_back(runOne(suite, c, s, dx, backend, report));
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // CSVs.
+  std::string summary =
+      "case,solver,spacing [m],fluid particles,all particles,status,steps,simulated [s],solver "
+      "wall [s],wall per simulated second [s/s],process wall [s],primary error,primary error "
+      "value,unit\n";
+  std::string metrics = "case,solver,spacing [m],metric,value,unit,target\n";
+  for (const auto& r : results) {
+    const Metric m = r.check.metrics.empty() ? Metric{} : r.check.metrics.front();
+    std::string status = r.status;
+    std::replace(status.begin(), status.end(), ',', ';');
+    std::replace(status.begin(), status.end(), '\n', ' ');
+    summary += fmt::format("{},{},{:g},{},{},{},{},{},{},{},{:.3f},{},{},{}\n", r.case_name, r.solver,
+                           r.spacing, r.n_fluid, r.n_all, status, r.steps, fmtNum(r.sim_time, 8),
+                           fmtNum(r.solver_wall, 8), fmtNum(r.wallPerSimSecond(), 6),
+                           r.process_wall, m.name, fmtNum(m.value, 6), m.unit);
+    for (const auto& x : r.check.metrics)
+      metrics += fmt::format("{},{},{:g},{},{},{},{}\n", r.case_name, r.solver, r.spacing, x.name,
+                             fmtNum(x.value, 6), x.unit, fmtNum(x.target, 6));
+  }
+  writeFile(report / "summary.csv", summary);
+  writeFile(report / "metrics.csv", metrics);
+
+  // Reference copies, error-vs-cost series and plot scripts per case.
+  for (const auto& c : suite.cases) {
+    std::vector<const RunResult*> ok;
+    for (const auto& r : results)
+      if (r.case_name == c.name && !r.check.curve.empty()) ok.push_back(&r);
+    if (!c.check.data.empty()) {
+      fs::create_directories(report / "reference");
+      fs::copy_file(c.check.data, report / "reference" / fs::path(c.check.data).filename(),
+                    fs::copy_options::overwrite_existing, ec);
+      writeReferencePoints(c, readCsv(c.check.data), report / "reference" / (c.name + "_points.csv"));
+    }
+    Metric primary;
+    for (const RunResult* r : ok)
+      if (!r->check.metrics.empty()) primary = r->check.metrics.front();
+    for (const auto& s : suite.solvers) {
+      std::string text = "wall per simulated second [s/s],error [" + primary.unit + "],spacing [m],fluid particles\n";
+      for (const RunResult* r : ok)
+        if (r->solver == s && r->hasError())
+          text += fmt::format("{:.6g},{:.6g},{:g},{}\n", r->wallPerSimSecond(), r->check.metrics[0].value,
+                              r->spacing, r->n_fluid);
+      writeFile(report / "errors" / (c.name + "__" + s + ".csv"), text);
+    }
+    // Plots only where there is something to draw (gnuplot fails on an empty plot).
+    std::vector<std::string> with_points;
+    for (const auto& s : suite.solvers)
+      for (const RunResult* r : ok)
+        if (r->solver == s && r->hasError()) {
+          with_points.push_back(s);
+          break;
+        }
+    if (!ok.empty()) writeFile(report / "plots" / (c.name + "_quantity.gp"), quantityPlot(c, ok));
+    if (!with_points.empty())
+      writeFile(report / "plots" / (c.name + "_cost.gp"), costPlot(c, primary, with_points));
+  }
+
+  // Markdown.
+  const std::string gnuplot = findGnuplot(a.gnuplot);
+  int failed_plots = -1;
+  if (!gnuplot.empty()) failed_plots = makePlots(report, gnuplot);
+  int failed_runs = 0;
+  for (const auto& r : results) failed_runs += r.status != "ok";
+  std::string md = fmt::format("# Validation report: suite `{}`\n\n{}\n", suite.name,
+                               suite.description.empty() ? "" : suite.description + "\n");
+  if (failed_plots != 0)
+    md += fmt::format("{}\n> **Plots not made yet**: {}. The gnuplot scripts are in plots/; run "
+                      "`sph validate --plot-only {}` where gnuplot (gnuplot-nox) is installed to make "
+                      "the PNGs and drop this note.\n{}\n",
+                      kPlotsMissingBegin,
+                      gnuplot.empty() ? fmt::format("gnuplot ('{}') was not found on this machine", a.gnuplot)
+                                      : fmt::format("{} gnuplot script(s) failed", failed_plots),
+                      a.out, kPlotsMissingEnd);
+  md += "\n## Machine\n\n" + machineText(backend);
+  md += fmt::format("- suite file: `{}`; solvers: {}; {} runs ({} failed) in {:.0f} s\n",
+                    fs::path(suite.path).filename().string(), fmt::join(suite.solvers, ", "),
+                    results.size(), failed_runs, total);
+  md += "\nTimes: *solver wall* is the run's stepping time from its probes.csv (probe sampling "
+        "excluded); *wall s per simulated s* divides it by the simulated time reached. Errors are in "
+        "summary.csv and metrics.csv; each run's probes.csv, scene.toml and log are under runs/.\n";
+  for (const auto& c : suite.cases) md += caseMarkdown(c, suite.solvers, results);
+  writeFile(report / "report.md", md);
+  logInfo(fmt::format("report written to {}/report.md ({} runs, {} failed{})", report.string(),
+                      results.size(), failed_runs,
+                      gnuplot.empty() ? "; gnuplot not found: run sph validate --plot-only later" : ""));
+  return failed_runs ? 3 : 0;
+}
+
+}  // namespace
+
+std::function<int()> addValidateCommand(CLI::App& app) {
+  auto a = std::make_shared<ValidateArgs>();
+  auto* cmd = app.add_subcommand(
+      "validate",
+      "Run a validation suite (TOML) at several resolutions and solvers and write a report folder");
+  cmd->add_option("suite", a->suite, "Suite file, e.g. configs/validation/suite_ci.toml");
+  cmd->add_option("--out", a->out, "Report folder (report.md, CSVs, plots/)");
+  cmd->add_option("--solvers", a->solvers, "Solvers to run (overrides suite.solvers), e.g. wcsph pcisph")
+      ->delimiter(',');
+  cmd->add_option("--backend", a->backend, "auto, cpu or cuda (overrides suite.backend)")
+      ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
+  cmd->add_option("--gnuplot", a->gnuplot, "gnuplot executable (default: gnuplot on the PATH)");
+  cmd->add_option("--plot-only", a->plot_only,
+                  "Only make the PNGs of an existing report folder and finish its report.md");
+  cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing report folder");
+  cmd->footer(
+      "Suite file: [suite] name, description, solvers, backend, timeout (s per run); one [[case]]\n"
+      "per scene: name, scene (path relative to the suite), check = surge_front | hydrostatic |\n"
+      "wall_pressure, data (reference CSV), spacings (m), end (time.end, s), set (extra --set\n"
+      "overrides), series, sensor, t_max, average_from, target, density_target (%).\n"
+      "Exit status: 0 all runs finished, 3 some run failed (the report says which), 2 bad input.");
+  return [a]() {
+    if (!a->plot_only.empty()) return plotOnly(*a);
+    if (a->suite.empty()) {
+      logError("sph validate: give a suite file (or --plot-only REPORT_FOLDER)");
+      return 2;
+    }
+    return runSuite(*a);
+  };
+}
+
+}  // namespace sph::app

@@ -1,0 +1,256 @@
+// Error measures of `sph validate`; see validate_checks.h.
+#include "app/validate_checks.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace sph::app {
+
+namespace {
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, ',')) {
+    while (!cell.empty() && (cell.back() == '\r' || cell.back() == ' ')) cell.pop_back();
+    out.push_back(cell);
+  }
+  return out;
+}
+
+// The column of `name` or a clear error naming the run's file.
+int need(const CsvTable& t, const std::string& name, const std::string& what) {
+  const int c = t.column(name);
+  if (c < 0)
+    throw std::runtime_error(fmt::format("probes.csv has no column '{}' ({})", name, what));
+  return c;
+}
+
+double gravity(const SceneConfig& s) {
+  return std::sqrt(s.gravity[0] * s.gravity[0] + s.gravity[1] * s.gravity[1] +
+                   s.gravity[2] * s.gravity[2]);
+}
+
+// Largest compression over the run, in %, when the scene writes it.
+void addDensity(const CheckSpec& spec, const CsvTable& probes, CheckResult& r) {
+  const int c = probes.column("rho_compression_max");
+  if (c < 0) return;
+  double mx = kNaN;
+  for (std::size_t i = 0; i < probes.rows.size(); ++i) {
+    const double v = probes.number(i, c);
+    if (std::isfinite(v)) mx = std::isnan(mx) ? v : std::max(mx, v);
+  }
+  r.metrics.push_back(Metric{"density_max", "max density deviation (rho - rho0) / rho0",
+                             100 * mx, "%", spec.density_target});
+}
+
+CheckResult surgeFront(const CheckSpec& spec, const SceneConfig& scene, const CsvTable& probes,
+                       const CsvTable& ref) {
+  const double a = scene.fluids.at(0).box.max[0] - scene.fluids.at(0).box.min[0];
+  const double scale = std::sqrt(2 * gravity(scene) / a);
+  const int ct = need(probes, "t", "time"), cf = need(probes, "front", "probes.surge_front");
+  CheckResult r;
+  std::vector<double> T, Z;
+  for (std::size_t i = 0; i < probes.rows.size(); ++i) {
+    const double t = probes.number(i, ct), f = probes.number(i, cf);
+    if (!std::isfinite(t) || !std::isfinite(f)) continue;
+    T.push_back(t * scale);
+    Z.push_back(f / a);
+    r.curve.push_back({t * scale, f / a});
+  }
+  r.curve_header = "T,Z";
+  const int rs = ref.column("series"), rT = ref.column("T"), rZ = ref.column("Z");
+  if (rT < 0 || rZ < 0) throw std::runtime_error("reference data has no T and Z columns");
+  double sum2 = 0, worst = 0;
+  int n = 0, missing = 0;
+  for (std::size_t i = 0; i < ref.rows.size(); ++i) {
+    if (!spec.series.empty() && rs >= 0 && ref.rows[i][std::size_t(rs)] != spec.series) continue;
+    const double Tr = ref.number(i, rT), Zr = ref.number(i, rZ);
+    if (!(Tr <= spec.t_max) || !(Zr > 0) || Tr <= 0) continue;
+    const double z = interpolate(T, Z, Tr);
+    if (std::isnan(z)) {
+      ++missing;
+      continue;
+    }
+    const double e = (z - Zr) / Zr;
+    sum2 += e * e;
+    worst = std::max(worst, std::fabs(e));
+    ++n;
+  }
+  const bool ok = n > 0 && missing == 0;
+  if (missing) r.note = fmt::format("{} reference point(s) with T <= {} lie beyond the run", missing, spec.t_max);
+  r.metrics.push_back(Metric{"front_rms", fmt::format("surge front RMS error, T <= {}", spec.t_max),
+                             ok ? 100 * std::sqrt(sum2 / n) : kNaN, "%", spec.target});
+  r.metrics.push_back(Metric{"front_max", fmt::format("surge front max error, T <= {}", spec.t_max),
+                             ok ? 100 * worst : kNaN, "%", kNaN});
+  r.metrics.push_back(Metric{"front_points", "reference points compared", double(n), "1", kNaN});
+  addDensity(spec, probes, r);
+  return r;
+}
+
+CheckResult hydrostatic(const CheckSpec& spec, const SceneConfig& scene, const CsvTable& probes) {
+  double H = -1e300;
+  for (const auto& f : scene.fluids) H = std::max(H, f.box.max[2]);
+  const double rho_g = scene.rest_density * gravity(scene);
+  const int ct = need(probes, "t", "time");
+  double t_end = 0;
+  for (std::size_t i = 0; i < probes.rows.size(); ++i) t_end = std::max(t_end, probes.number(i, ct));
+  const double t_from = spec.average_from * t_end;
+  CheckResult r;
+  r.curve_header = "z [m],p_mean [Pa],p_exact [Pa]";
+  double num = 0, den = 0;
+  int used = 0;
+  for (const auto& pr : scene.probes) {
+    if (pr.quantity != "pressure") continue;
+    const int c = need(probes, pr.name + "_p", "pressure probe");
+    double s = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < probes.rows.size(); ++i) {
+      if (probes.number(i, ct) < t_from) continue;
+      const double v = probes.number(i, c);
+      if (std::isfinite(v)) s += v, ++n;
+    }
+    const double z = pr.position[2];
+    const double exact = rho_g * (H - z);
+    const double mean = n ? s / n : kNaN;
+    r.curve.push_back({z, mean, exact});
+    num += (mean - exact) * (mean - exact);
+    den += exact * exact;
+    ++used;
+  }
+  if (used == 0) throw std::runtime_error("the scene has no pressure probes");
+  std::sort(r.curve.begin(), r.curve.end());
+  r.metrics.push_back(Metric{"pressure_l2",
+                             fmt::format("hydrostatic pressure L2 error ({} probes, t >= {:.3g} s)",
+                                         used, t_from),
+                             den > 0 ? 100 * std::sqrt(num / den) : kNaN, "%", spec.target});
+  addDensity(spec, probes, r);
+  return r;
+}
+
+CheckResult wallPressure(const CheckSpec& spec, const SceneConfig& scene, const CsvTable& probes,
+                         const CsvTable& ref) {
+  double zmin = 1e300, zmax = -1e300;
+  for (const auto& f : scene.fluids) zmin = std::min(zmin, f.box.min[2]), zmax = std::max(zmax, f.box.max[2]);
+  const double H = zmax - zmin, g = gravity(scene);
+  const double tscale = std::sqrt(g / H), pscale = 1.0 / (scene.rest_density * g * H);
+  const int ct = need(probes, "t", "time");
+  CheckResult r;
+  // Curve: T and P of every pressure probe (sensor columns in scene order).
+  r.curve_header = "T";
+  std::vector<int> cols;
+  for (const auto& pr : scene.probes)
+    if (pr.quantity == "pressure") {
+      cols.push_back(need(probes, pr.name + "_p", "pressure probe"));
+      r.curve_header += "," + pr.name;
+    }
+  const int cs = need(probes, spec.sensor + "_p", "the sensor named by the case");
+  std::vector<double> T, P;
+  for (std::size_t i = 0; i < probes.rows.size(); ++i) {
+    const double t = probes.number(i, ct);
+    std::vector<double> row{t * tscale};
+    for (int c : cols) row.push_back(probes.number(i, c) * pscale);
+    r.curve.push_back(row);
+    T.push_back(t * tscale);
+    P.push_back(probes.number(i, cs) * pscale);
+  }
+  // Reference: first-impact window T in [2, 3.5] of the percentile curves.
+  const int rT = ref.column("t_sqrt_g_over_H"), rlo = ref.column("p_over_rhogH_p2_5"),
+            rmed = ref.column("p_over_rhogH_median"), rhi = ref.column("p_over_rhogH_p97_5");
+  if (rT < 0 || rlo < 0 || rmed < 0 || rhi < 0)
+    throw std::runtime_error("reference data lacks the percentile columns");
+  double med_peak = -1e300, lo_peak = -1e300, hi_peak = -1e300, med_impact = kNaN;
+  for (std::size_t i = 0; i < ref.rows.size(); ++i) {
+    const double t = ref.number(i, rT);
+    if (std::isnan(med_impact) && ref.number(i, rmed) > 0.1) med_impact = t;
+    if (t < 2.0 || t > 3.5) continue;
+    med_peak = std::max(med_peak, ref.number(i, rmed));
+    lo_peak = std::max(lo_peak, ref.number(i, rlo));
+    hi_peak = std::max(hi_peak, ref.number(i, rhi));
+  }
+  double peak = kNaN, impact = kNaN;
+  bool reached = false;
+  for (std::size_t i = 0; i < T.size(); ++i) {
+    if (!std::isfinite(P[i])) continue;
+    if (T[i] >= 3.5) reached = true;
+    if (std::isnan(impact) && P[i] > 0.1) impact = T[i];
+    if (T[i] >= 2.0 && T[i] <= 3.5) peak = std::isnan(peak) ? P[i] : std::max(peak, P[i]);
+  }
+  if (!reached) {
+    r.note = "the run ended before T = 3.5 (end of the first-impact window)";
+    peak = kNaN;
+  }
+  r.metrics.push_back(Metric{"peak_error", "first-impact peak |P - median| / median",
+                             100 * std::fabs(peak - med_peak) / med_peak, "%", spec.target});
+  r.metrics.push_back(Metric{"peak", fmt::format("first-impact peak P (median {:.3g}, band {:.3g}-{:.3g})",
+                                                 med_peak, lo_peak, hi_peak),
+                             peak, "1", kNaN});
+  r.metrics.push_back(Metric{"peak_in_band", "peak inside the 2.5-97.5 % band (1 = yes)",
+                             std::isnan(peak) ? kNaN : double(peak >= lo_peak && peak <= hi_peak),
+                             "1", kNaN});
+  r.metrics.push_back(Metric{"impact_T", fmt::format("impact T (P > 0.1; median {:.3g})", med_impact),
+                             impact, "1", kNaN});
+  addDensity(spec, probes, r);
+  return r;
+}
+
+}  // namespace
+
+int CsvTable::column(const std::string& name) const {
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (header[i] == name || header[i].rfind(name + " [", 0) == 0) return int(i);
+  return -1;
+}
+
+double CsvTable::number(std::size_t row, int col) const {
+  if (col < 0 || row >= rows.size() || std::size_t(col) >= rows[row].size()) return kNaN;
+  const std::string& s = rows[row][std::size_t(col)];
+  if (s.empty()) return kNaN;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() ? kNaN : v;
+}
+
+CsvTable readCsv(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error(fmt::format("cannot read '{}'", path));
+  CsvTable t;
+  std::string line;
+  bool header = true;
+  while (std::getline(f, line)) {
+    if (line.empty() || line[0] == '#' || line == "\r") continue;
+    if (header) {
+      t.header = splitCsv(line);
+      header = false;
+    } else {
+      t.rows.push_back(splitCsv(line));
+    }
+  }
+  if (header) throw std::runtime_error(fmt::format("'{}' has no header line", path));
+  return t;
+}
+
+double interpolate(const std::vector<double>& x, const std::vector<double>& y, double at) {
+  if (x.empty() || at < x.front() || at > x.back()) return kNaN;
+  const auto it = std::lower_bound(x.begin(), x.end(), at);
+  const std::size_t k = std::size_t(it - x.begin());
+  if (k == 0) return y[0];
+  const double x0 = x[k - 1], x1 = x[k];
+  return x1 > x0 ? y[k - 1] + (y[k] - y[k - 1]) * (at - x0) / (x1 - x0) : y[k];
+}
+
+CheckResult runCheck(const CheckSpec& spec, const SceneConfig& scene, const CsvTable& probes,
+                     const CsvTable& reference) {
+  if (spec.check == "surge_front") return surgeFront(spec, scene, probes, reference);
+  if (spec.check == "hydrostatic") return hydrostatic(spec, scene, probes);
+  if (spec.check == "wall_pressure") return wallPressure(spec, scene, probes, reference);
+  throw std::runtime_error(fmt::format("unknown check '{}'", spec.check));
+}
+
+}  // namespace sph::app

@@ -1,0 +1,264 @@
+// Probes: see probes.h.
+#include "solver/probes.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+
+#include "core/mpi_check.h"
+#include "smoothing.cuh"
+
+namespace sph {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kFixed = 4294967296.0;  // 2^32: fixed-point scale of the deviation sum
+
+int valuesOf(const std::string& quantity) { return quantity == "velocity" ? 3 : 1; }
+
+double kernelW(const PhysicsParams& P, float r2) {
+  if (P.kernel == KernelType::kWendlandC2) return WendlandC2::make(P.h).W(r2);
+  return CubicSpline::make(P.h).W(r2);
+}
+
+std::string formatValue(double v) {
+  if (std::isnan(v)) return "nan";
+  return fmt::format("{:.9g}", v);
+}
+
+}  // namespace
+
+ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cfg), m_phys(phys) {
+  for (const auto& p : cfg.probes) {
+    if (p.quantity == "pressure") m_columns.push_back(p.name + "_p [Pa]");
+    else if (p.quantity == "density") m_columns.push_back(p.name + "_rho [kg/m^3]");
+    else
+      for (const char* c : {"_vx [m/s]", "_vy [m/s]", "_vz [m/s]"}) m_columns.push_back(p.name + c);
+  }
+  for (const auto& g : cfg.gauges) m_columns.push_back(g.name + "_h [m]");
+  if (cfg.surge_front) {
+    m_columns.push_back("front [m]");
+    const Vec3d& d = cfg.front_direction;
+    const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    m_dir = {d[0] / n, d[1] / n, d[2] / n};
+  }
+  if (cfg.density_stats) {
+    m_columns.push_back("rho_compression_max [1]");
+    m_columns.push_back("rho_dev_mean [1]");
+  }
+}
+
+ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
+  ProbePartial out;
+  out.terms.resize(m_cfg.probes.size());
+  const std::size_t n_max = m_cfg.gauges.size() + (m_cfg.surge_front ? 1 : 0) +
+                            (m_cfg.density_stats ? 1 : 0);
+  out.maxima.assign(n_max, -std::numeric_limits<double>::infinity());
+  const double support2 = double(m_phys.support2);
+  const double h2 = double(m_phys.h) * double(m_phys.h);
+  const double rho0 = m_cfg.rest_density;
+  const Vec3d& o = m_cfg.front_origin;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != kFluid) continue;
+    const double x = s.x[i], y = s.y[i], z = s.z[i];
+    for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
+      const PointProbe& pr = m_cfg.probes[k];
+      const double dx = x - pr.position[0], dy = y - pr.position[1], dz = z - pr.position[2];
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= support2) continue;
+      const double wv = kernelW(m_phys, float(r2)) * double(s.mass[i]) / double(s.rho[i]);
+      ProbePartial::Term t{s.id[i], wv, {0, 0, 0}};
+      if (pr.quantity == "pressure") t.q[0] = wv * s.p[i];
+      else if (pr.quantity == "density") t.q[0] = wv * s.rho[i];
+      else t.q[0] = wv * s.vx[i], t.q[1] = wv * s.vy[i], t.q[2] = wv * s.vz[i];
+      out.terms[k].push_back(t);
+    }
+    std::size_t m = 0;
+    for (const HeightGauge& g : m_cfg.gauges) {
+      const double dx = x - g.x, dy = y - g.y;
+      if (dx * dx + dy * dy <= h2) out.maxima[m] = std::max(out.maxima[m], z);
+      ++m;
+    }
+    if (m_cfg.surge_front) {
+      if (m_cfg.front_max_height <= 0 || z - o[2] < m_cfg.front_max_height)
+        out.maxima[m] = std::max(
+            out.maxima[m], m_dir[0] * (x - o[0]) + m_dir[1] * (y - o[1]) + m_dir[2] * (z - o[2]));
+      ++m;
+    }
+    if (m_cfg.density_stats) {
+      const double dev = (double(s.rho[i]) - rho0) / rho0;
+      out.maxima[m] = std::max(out.maxima[m], dev);
+      out.dev_sum_fixed += static_cast<long long>(std::llround(std::fabs(dev) * kFixed));
+      ++out.fluid_count;
+    }
+  }
+  return out;
+}
+
+std::vector<double> ProbeSet::finish(ProbePartial all) const {
+  std::vector<double> v;
+  v.reserve(m_columns.size());
+  for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
+    auto& terms = all.terms[k];
+    std::sort(terms.begin(), terms.end(),
+              [](const ProbePartial::Term& a, const ProbePartial::Term& b) { return a.id < b.id; });
+    double w = 0, q[3] = {0, 0, 0};
+    for (const auto& t : terms) {
+      w += t.w;
+      for (int c = 0; c < 3; ++c) q[c] += t.q[c];
+    }
+    const std::string& quantity = m_cfg.probes[k].quantity;
+    for (int c = 0; c < valuesOf(quantity); ++c)
+      v.push_back(w > 0 ? q[c] / w : (quantity == "pressure" ? 0.0 : kNaN));
+  }
+  const double half = 0.5 * m_cfg.spacing;
+  std::size_t m = 0;
+  for (const HeightGauge& g : m_cfg.gauges) {
+    const double top = all.maxima[m++];
+    v.push_back(std::isfinite(top) ? std::max(0.0, top + half - g.z0) : 0.0);
+  }
+  if (m_cfg.surge_front) {
+    const double f = all.maxima[m++];
+    v.push_back(std::isfinite(f) ? f + half : kNaN);
+  }
+  if (m_cfg.density_stats) {
+    const double c = all.maxima[m++];
+    v.push_back(std::isfinite(c) ? c : kNaN);
+    v.push_back(all.fluid_count > 0 ? double(all.dev_sum_fixed) / kFixed / double(all.fluid_count)
+                                    : kNaN);
+  }
+  return v;
+}
+
+ProbePartial ProbeSet::reduce(MPI_Comm comm, const ProbePartial& local) const {
+  const int rank = mpiRank(comm), size = mpiSize(comm);
+  // Terms as rows of 6 doubles: probe index, id, w, q0, q1, q2 (ids < 2^32 are exact).
+  std::vector<double> rows;
+  for (std::size_t k = 0; k < local.terms.size(); ++k)
+    for (const auto& t : local.terms[k])
+      rows.insert(rows.end(), {double(k), double(t.id), t.w, t.q[0], t.q[1], t.q[2]});
+  int count = static_cast<int>(rows.size());
+  std::vector<int> counts(rank == 0 ? size : 0), offsets;
+  MPI_CHECK(MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm));
+  std::vector<double> all;
+  if (rank == 0) {
+    offsets.assign(size, 0);
+    for (int r = 1; r < size; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    all.resize(std::size_t(offsets[size - 1] + counts[size - 1]));
+  }
+  MPI_CHECK(MPI_Gatherv(rows.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                        MPI_DOUBLE, 0, comm));
+  ProbePartial out;
+  out.maxima.assign(local.maxima.size(), 0.0);
+  if (!local.maxima.empty())
+    MPI_CHECK(MPI_Reduce(local.maxima.data(), out.maxima.data(), int(local.maxima.size()),
+                         MPI_DOUBLE, MPI_MAX, 0, comm));
+  long long sums[2] = {local.dev_sum_fixed, local.fluid_count}, total[2] = {0, 0};
+  MPI_CHECK(MPI_Reduce(sums, total, 2, MPI_LONG_LONG, MPI_SUM, 0, comm));
+  if (rank != 0) return ProbePartial{};
+  out.dev_sum_fixed = total[0];
+  out.fluid_count = total[1];
+  out.terms.resize(local.terms.size());
+  for (std::size_t r = 0; r + 5 < all.size(); r += 6)
+    out.terms[std::size_t(all[r])].push_back(ProbePartial::Term{
+        static_cast<uint32_t>(all[r + 1]), all[r + 2], {all[r + 3], all[r + 4], all[r + 5]}});
+  return out;
+}
+
+// ---- recorder ----------------------------------------------------------------------------------
+
+ProbeRecorder::ProbeRecorder(const SceneConfig& cfg, const PhysicsParams& phys,
+                             const std::string& out_dir, bool write, long long resume_after_step)
+    : m_set(cfg, phys), m_interval(std::max(1, cfg.probe_interval_steps)) {
+  m_t0 = m_last_flush = std::chrono::steady_clock::now();
+  if (m_set.empty() || !write) return;
+  m_path = out_dir + "/probes.csv";
+  if (resume_after_step >= 0) {
+    // Keep the comment and header lines and the rows up to the checkpoint's step.
+    std::ifstream in(m_path);
+    std::string kept, line;
+    double wall = 0;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      if (line[0] == '#' || line.rfind("step,", 0) == 0) {
+        kept += line + '\n';
+        continue;
+      }
+      char* end = nullptr;
+      const long long step = std::strtoll(line.c_str(), &end, 10);
+      if (step > resume_after_step) break;
+      const auto c2 = line.find(',', line.find(',') + 1);
+      if (c2 != std::string::npos) wall = std::strtod(line.c_str() + c2 + 1, nullptr);
+      kept += line + '\n';
+      m_last_step = step;
+    }
+    if (!kept.empty()) {
+      in.close();
+      m_file.open(m_path, std::ios::trunc);
+      m_file << kept;
+      if (!m_file) throw std::runtime_error(fmt::format("cannot write '{}'", m_path));
+      m_probe_seconds = -wall;  // solver_wall continues from the last kept row
+      m_started = true;
+      return;
+    }
+  }
+  m_file.open(m_path);
+  if (!m_file) throw std::runtime_error(fmt::format("cannot write '{}'", m_path));
+  m_file << fmt::format("# sph probes of scene '{}': spacing {} m, sampled every {} step(s)\n",
+                        cfg.name, cfg.spacing, m_interval);
+  m_file << "# solver_wall: wall-clock seconds of stepping since step 0, sampling excluded\n";
+  m_file << "step,t [s],solver_wall [s]";
+  for (const auto& c : m_set.columns()) m_file << ',' << c;
+  m_file << '\n';
+}
+
+ProbeRecorder::~ProbeRecorder() {
+  if (m_file.is_open()) m_file.flush();
+}
+
+void ProbeRecorder::writeRow(long long step, double time, double wall,
+                             const std::vector<double>& values) {
+  if (!m_file.is_open()) return;
+  m_file << step << ',' << formatValue(time) << ',' << fmt::format("{:.6f}", wall);
+  for (double v : values) m_file << ',' << formatValue(v);
+  m_file << '\n';
+  const auto now = std::chrono::steady_clock::now();
+  if (now - m_last_flush > std::chrono::seconds(2)) {  // readable while the run goes on
+    m_file.flush();
+    m_last_flush = now;
+  }
+}
+
+void ProbeRecorder::sample(long long step, double time,
+                           const std::function<ParticleStore()>& snapshot, bool last) {
+  if (!due(step, last)) return;
+  m_last_step = step;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
+  const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
+  writeRow(step, time, wall, m_set.evaluate(snapshot()));
+  m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void ProbeRecorder::sampleDistributed(MPI_Comm comm, long long step, double time,
+                                      const ParticleStore& owned, bool last) {
+  if (!due(step, last)) return;
+  m_last_step = step;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
+  const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
+  ProbePartial all = m_set.reduce(comm, m_set.evaluateLocal(owned));
+  if (m_file.is_open()) writeRow(step, time, wall, m_set.finish(std::move(all)));
+  m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+void ProbeRecorder::flush() {
+  if (m_file.is_open()) m_file.flush();
+}
+
+}  // namespace sph

@@ -1,0 +1,114 @@
+// Scene-defined probes sampled from a host particle snapshot into OUTDIR/probes.csv, one row per
+// sample (every probes.interval_steps steps), so that any run can be compared with measurements.
+//   [[probe]]  point value: Shepard-normalised SPH interpolation of the fluid particles within
+//              the support radius 2h, q(x) = sum_j q_j W_j V_j / sum_j W_j V_j, V_j = m_j / rho_j.
+//              Boundary particles never contribute, so a probe on a wall's inner face is a wall
+//              pressure sensor reading the kernel-weighted fluid pressure next to the wall. With
+//              no fluid in reach a probe reads p = 0 (gauge pressure of air), rho and v = nan.
+//   [[gauge]]  water height above z0 at (x, y): the highest fluid particle within a horizontal
+//              distance h of (x, y), plus dx/2 (its half spacing); 0 when dry.
+//   [probes]   surge_front: max over fluid of d.(x - o) + dx/2 (only particles less than
+//              front_max_height above o when that is set); density: max (rho - rho0) / rho0 and
+//              mean |rho - rho0| / rho0 over the fluid.
+// Results do not depend on the particle order or on how particles are spread over MPI ranks:
+// the point sums run over contributions sorted by particle id, maxima are exact, and the mean
+// deviation is summed in fixed point.
+#pragma once
+
+#include <mpi.h>
+
+#include <chrono>
+#include <cstdint>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/particle_store.h"
+#include "core/scene_config.h"
+#include "params.cuh"
+
+namespace sph {
+
+// One sample's raw pieces from some of the particles (one rank's, or all of them).
+struct ProbePartial {
+  // Per point probe: (id, W V, W V q...) rows; q is p, rho or (vx, vy, vz).
+  struct Term {
+    uint32_t id;
+    double w, q[3];
+  };
+  std::vector<std::vector<Term>> terms;
+  std::vector<double> maxima;  // gauges, then the front, then the max compression
+  // Sum of |rho - rho0| / rho0 over the fluid in 2^-32 fixed point (exact, so in any order)
+  // and the number of fluid particles.
+  long long dev_sum_fixed = 0, fluid_count = 0;
+};
+
+class ProbeSet {
+ public:
+  ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys);
+
+  bool empty() const { return m_columns.empty(); }
+  // Column names with units, e.g. "P1_p [Pa]", "front [m]".
+  const std::vector<std::string>& columns() const { return m_columns; }
+
+  ProbePartial evaluateLocal(const ParticleStore& s) const;
+  // Values in column order from the (merged) pieces.
+  std::vector<double> finish(ProbePartial all) const;
+  // Collective: rank 0 gets every rank's pieces (terms gathered, maxima reduced); others
+  // get an empty partial.
+  ProbePartial reduce(MPI_Comm comm, const ProbePartial& local) const;
+
+  std::vector<double> evaluate(const ParticleStore& s) const { return finish(evaluateLocal(s)); }
+
+ private:
+  SceneConfig m_cfg;
+  PhysicsParams m_phys;
+  Vec3d m_dir{1, 0, 0};
+  std::vector<std::string> m_columns;
+};
+
+// Writes probes.csv: a header naming each column with its unit, then
+//   step, t [s], solver_wall [s], <probe columns>
+// solver_wall is the wall-clock time since the first sample (step 0) minus the time spent sampling,
+// i.e. what the run would have cost without probes.
+class ProbeRecorder {
+ public:
+  // Opens OUTDIR/probes.csv when the scene has probes and `write` is set (rank 0 of a
+  // distributed run); otherwise active() is false on every rank.
+  // resume_after_step >= 0 (a restart): the existing file keeps its rows up to that step and
+  // new rows are appended, solver_wall continuing from the last kept row.
+  ProbeRecorder(const SceneConfig& cfg, const PhysicsParams& phys, const std::string& out_dir,
+                bool write = true, long long resume_after_step = -1);
+  ~ProbeRecorder();
+
+  bool active() const { return !m_set.empty(); }
+  // Due every interval_steps steps (step 0 included); `last` (the final state) is always due
+  // unless that step was sampled already.
+  bool due(long long step, bool last = false) const {
+    return active() && step != m_last_step && (last || step % m_interval == 0);
+  }
+  void sample(long long step, double time, const std::function<ParticleStore()>& snapshot,
+              bool last = false);
+  // Distributed: every rank calls it with its owned particles (collective when due).
+  void sampleDistributed(MPI_Comm comm, long long step, double time, const ParticleStore& owned,
+                         bool last = false);
+  void flush();
+  double samplingSeconds() const { return m_probe_seconds; }
+  std::string path() const { return m_path; }
+
+ private:
+  void writeRow(long long step, double time, double wall, const std::vector<double>& values);
+
+  ProbeSet m_set;
+  int m_interval = 1;
+  std::string m_path;
+  std::ofstream m_file;
+  std::chrono::steady_clock::time_point m_t0;
+  double m_probe_seconds = 0;
+  long long m_last_step = -1;
+  bool m_started = false;
+  std::chrono::steady_clock::time_point m_last_flush;
+};
+
+}  // namespace sph
