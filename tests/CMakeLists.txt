@@ -9,7 +9,8 @@ add_executable(sph_unit_tests
   unit/test_neighbours.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp
-  unit/test_checkpoint.cpp)
+  unit/test_checkpoint.cpp
+  unit/test_probes.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -19,7 +20,8 @@ gtest_discover_tests(sph_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 # Validation: physics against analytic results (hydrostatic tank, dam break stability).
 add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/test_dam_break.cpp
   validation/test_free_fall.cpp
-  validation/test_restart.cpp)
+  validation/test_restart.cpp
+  validation/test_martin_moyce.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
@@ -42,7 +44,11 @@ add_test(NAME cli.dam_break_xdmf
 add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
+# sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
+add_test(NAME cli.validate
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          OMP_NUM_THREADS=1 bash ${CLI_DIR}/validate.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.validate PROPERTIES LABELS cli)
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores
