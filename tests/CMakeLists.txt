@@ -74,6 +74,13 @@ add_test(NAME mpi.failing_rank_aborts
 set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 
+# probes.csv of sph run: header and rows, restart continuation, 2 and 3 ranks equal to one.
+add_test(NAME cli.probes
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/probes.sh)
+set_tests_properties(cli.probes PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
 # Output at several ranks equals the one-rank output (collective parallel-HDF5 writes).
 foreach(np 2 4)
   add_test(NAME mpi.output_np${np}
