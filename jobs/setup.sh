@@ -12,6 +12,7 @@ packages=(
   libtomlplusplus-dev                       # scene files
   libcli11-dev libfmt-dev                   # command line, formatting
   libgtest-dev                              # tests
+  gnuplot-nox                               # sph validate plots (pngcairo terminal)
 )
 
 missing=()

@@ -64,7 +64,7 @@ struct Suite {
 
 struct ValidateArgs {
   std::string suite, out, plot_only, backend, gnuplot = "gnuplot";
-  std::vector<std::string> solvers;
+  std::vector<std::string> solvers, cases;
   bool overwrite = false;
 };
 
@@ -639,6 +639,22 @@ int runSuite(const ValidateArgs& a) {
     return 2;
   }
   if (!a.solvers.empty()) suite.solvers = a.solvers;
+  if (!a.cases.empty()) {
+    std::vector<CaseSpec> keep;
+    for (const auto& name : a.cases) {
+      auto it = std::find_if(suite.cases.begin(), suite.cases.end(),
+                             [&](const CaseSpec& c) { return c.name == name; });
+      if (it == suite.cases.end()) {
+        std::vector<std::string> names;
+        for (const auto& c : suite.cases) names.push_back(c.name);
+        logError(fmt::format("--cases: '{}' is not a case of {} (cases: {})", name, a.suite,
+                             fmt::join(names, ", ")));
+        return 2;
+      }
+      keep.push_back(*it);
+    }
+    suite.cases = keep;
+  }
   if (!a.backend.empty()) suite.backend = a.backend;
   std::string backend = suite.backend;
   std::string why;
@@ -768,6 +784,8 @@ std::function<int()> addValidateCommand(CLI::App& app) {
   cmd->add_option("suite", a->suite, "Suite file, e.g. configs/validation/suite_ci.toml");
   cmd->add_option("--out", a->out, "Report folder (report.md, CSVs, plots/)");
   cmd->add_option("--solvers", a->solvers, "Solvers to run (overrides suite.solvers), e.g. wcsph pcisph")
+      ->delimiter(',');
+  cmd->add_option("--cases", a->cases, "Run only these cases of the suite (comma-separated names)")
       ->delimiter(',');
   cmd->add_option("--backend", a->backend, "auto, cpu or cuda (overrides suite.backend)")
       ->check(CLI::IsMember({"auto", "cpu", "cuda"}));
