@@ -17,6 +17,7 @@
 
 #define TOML_HEADER_ONLY 1
 #include <fmt/format.h>
+#include <fmt/ranges.h>  // fmt::join (moved here in fmt 11)
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -608,7 +609,12 @@ std::string caseMarkdown(const CaseSpec& c, const std::vector<std::string>& solv
         md += fmt::format("\n- **{}**, {} <= {:g} {}: **missed** at dx = {:g} m: {:.3g} {}, {:.3g} "
                           "{} over ({:.2g}x the target); {}\n",
                           s, names[i].label, tgt, names[i].unit, finest->spacing, v, names[i].unit,
-                          v - tgt, names[i].unit, v / tgt, closeGap(mine, i, tgt));
+                          v - tgt, names[i].unit, v / tgt,
+                          names[i].name == "density_max"
+                              ? "the weakly compressible deviation scales as (U / c0)^2: raising "
+                                "eos.sound_speed_factor from f to f' divides it by (f'/f)^2 and "
+                                "multiplies the step count by f'/f (or use an incompressible solver)."
+                              : closeGap(mine, i, tgt));
     }
   }
   for (const RunResult* r : runs)
@@ -763,6 +769,12 @@ int runSuite(const ValidateArgs& a) {
   md += fmt::format("- suite file: `{}`; solvers: {}; {} runs ({} failed) in {:.0f} s\n",
                     fs::path(suite.path).filename().string(), fmt::join(suite.solvers, ", "),
                     results.size(), failed_runs, total);
+  std::string cmdline = "sph validate " + a.suite + " --out " + a.out;
+  if (!a.solvers.empty()) cmdline += fmt::format(" --solvers {}", fmt::join(a.solvers, ","));
+  if (!a.cases.empty()) cmdline += fmt::format(" --cases {}", fmt::join(a.cases, ","));
+  if (!a.backend.empty()) cmdline += " --backend " + a.backend;
+  md += fmt::format("- command: `{}` (each run's own `sph run` command line heads its log in runs/)\n",
+                    cmdline);
   md += "\nTimes: *solver wall* is the run's stepping time from its probes.csv (probe sampling "
         "excluded); *wall s per simulated s* divides it by the simulated time reached. Errors are in "
         "summary.csv and metrics.csv; each run's probes.csv, scene.toml and log are under runs/.\n";
