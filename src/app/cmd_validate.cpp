@@ -67,6 +67,7 @@ struct ValidateArgs {
   std::string suite, out, plot_only, backend, gnuplot = "gnuplot";
   std::vector<std::string> solvers, cases;
   bool overwrite = false;
+  bool dry_run = false;
 };
 
 struct RunResult {
@@ -665,6 +666,28 @@ int runSuite(const ValidateArgs& a) {
   std::string backend = suite.backend;
   std::string why;
   if (backend == "auto") backend = cudaDeviceCount(&why) > 0 ? "cuda" : "cpu";
+  if (a.dry_run) {  // the runs and their sizes, nothing written
+    int bad = 0;
+    for (const auto& c : suite.cases)
+      for (const auto& s : suite.solvers)
+        for (double dx : c.spacings) {
+          std::vector<std::string> sets = c.sets;
+          sets.push_back(fmt::format("particles.spacing={}", dx));
+          sets.push_back(fmt::format("solver.method=\"{}\"", s));
+          if (c.end > 0) sets.push_back(fmt::format("time.end={}", c.end));
+          try {
+            const SceneConfig cfg = loadScene(c.scene, sets);
+            const Scene sc = buildScene(cfg);
+            logInfo(fmt::format("{}__{}__{}: {} fluid, {} particles, t_end {} s, backend {}", c.name,
+                                s, spacingTag(dx), sc.n_fluid, sc.particles.size(), cfg.end_time,
+                                backend));
+          } catch (const ConfigError& e) {
+            logError(fmt::format("{}__{}__{}: {}", c.name, s, spacingTag(dx), e.what()));
+            ++bad;
+          }
+        }
+    return bad ? 2 : 0;
+  }
   if (a.out.empty()) {
     logError("sph validate: --out REPORT_FOLDER is required");
     return 2;
@@ -805,6 +828,7 @@ std::function<int()> addValidateCommand(CLI::App& app) {
   cmd->add_option("--plot-only", a->plot_only,
                   "Only make the PNGs of an existing report folder and finish its report.md");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing report folder");
+  cmd->add_flag("--dry-run", a->dry_run, "List the runs with their particle counts; run nothing");
   cmd->footer(
       "Suite file: [suite] name, description, solvers, backend, timeout (s per run); one [[case]]\n"
       "per scene: name, scene (path relative to the suite), check = surge_front | hydrostatic |\n"

@@ -7,7 +7,8 @@
 #     their plausible range, the same values in summary.csv, metrics.csv and report.md;
 # (3) without gnuplot (--gnuplot pointing nowhere) no PNG is made and report.md says so;
 #     --plot-only then makes every PNG (when gnuplot is installed) and removes the note;
-# (4) bad input: a missing suite, an unknown suite key, a non-empty report folder -> exit 2.
+# (4) bad input: a missing suite, an unknown suite key, a non-empty report folder -> exit 2;
+# (5) the GPU suite's runs (--dry-run): 13 per solver with the expected particle counts.
 set -u
 exe=${SPH_EXE:?}
 src=${SPH_SOURCE_DIR:?}
@@ -87,5 +88,13 @@ printf '[suite]\nname = "x"\nsolver = ["wcsph"]\n' > "$tmp/bad.toml"
 [ -e "$tmp/r3" ] && bad "a bad suite created its report folder"
 "$exe" validate "$suite" --out "$rep" > "$tmp/e.log" 2>&1; rc=$?
 [ $rc -eq 2 ] && grep -q "not empty" "$tmp/e.log" || bad "non-empty report folder: exit $rc"
+# (5) the GPU suite parses and its spacings fill the scenes exactly (--dry-run runs nothing)
+"$exe" validate "$src/configs/validation/suite_gpu.toml" --dry-run --solvers wcsph --backend cpu \
+  > "$tmp/dry.log" 2>&1 || bad "suite_gpu --dry-run failed: $(cat "$tmp/dry.log")"
+for want in "martin_moyce__wcsph__dx0.0025: 512000 fluid" "hydrostatic__wcsph__dx0.0025: 128000 fluid" \
+            "koshizuka_oka__wcsph__dx0.00243333: 216000 fluid" "lobovsky__wcsph__dx0.00333333: 243000 fluid"; do
+  grep -q "$want" "$tmp/dry.log" || bad "suite_gpu --dry-run lacks '$want'"
+done
+[ "$(grep -c ' fluid, ' "$tmp/dry.log")" -eq 13 ] || bad "suite_gpu should list 13 runs per solver"
 [ $fail -eq 0 ] && echo "validate: all checks passed"
 exit $fail
