@@ -151,7 +151,8 @@ target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_
 
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
-  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp)
+  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp
+  src/app/validate_plots.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files
 target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
