@@ -128,7 +128,7 @@ Suite loadSuite(const std::string& path) {
     if (!ct) suiteError(path, w + ": expected a table");
     checkKnown(path, *ct, w,
                {"name", "scene", "check", "data", "spacings", "end", "set", "series", "sensor",
-                "t_max", "average_from", "target", "density_target"});
+                "t_max", "average_from", "target", "density_target", "sensors_data"});
     CaseSpec c;
     c.name = str(path, *ct, w, "name", "", true);
     if (c.name.empty() || !std::all_of(c.name.begin(), c.name.end(), [](char ch) {
@@ -146,6 +146,12 @@ Suite loadSuite(const std::string& path) {
       c.check.data = (dir / data).lexically_normal().string();
       if (!fs::exists(c.check.data))
         suiteError(path, fmt::format("{}.data: file '{}' not found", w, c.check.data));
+    }
+    const std::string sd = str(path, *ct, w, "sensors_data", "");
+    if (!sd.empty()) {
+      c.check.sensors_data = (dir / sd).lexically_normal().string();
+      if (!fs::exists(c.check.sensors_data))
+        suiteError(path, fmt::format("{}.sensors_data: file '{}' not found", w, c.check.sensors_data));
     }
     if (!fs::exists(c.scene)) suiteError(path, fmt::format("{}.scene: file '{}' not found", w, c.scene));
     const toml::array* sp = ct->get("spacings") ? ct->get("spacings")->as_array() : nullptr;
@@ -394,6 +400,9 @@ std::string caseMarkdown(const CaseSpec& c, const std::vector<std::string>& solv
   }
   if (any_curve)
     md += fmt::format("\n![{0} against the reference](plots/{0}_quantity.png)\n", c.name);
+  if (any_curve && !c.check.sensors_data.empty())
+    md += fmt::format("\n![{0}: every sensor against the digitised measurements](plots/{0}_sensors.png)\n",
+                      c.name);
   if (any_error)
     md += fmt::format("\n![{0}: error against wall-clock time per simulated second](plots/{0}_cost.png)\n",
                       c.name);
@@ -515,6 +524,12 @@ int runSuite(const ValidateArgs& a) {
                     fs::copy_options::overwrite_existing, ec);
       writeReferencePoints(c, readCsv(c.check.data), report / "reference" / (c.name + "_points.csv"));
     }
+    if (!c.check.sensors_data.empty() && !ok.empty()) {
+      fs::copy_file(c.check.sensors_data, report / "reference" / fs::path(c.check.sensors_data).filename(),
+                    fs::copy_options::overwrite_existing, ec);
+      const std::string gp = sensorsPlot(c, readCsv(c.check.sensors_data), ok, report / "reference");
+      if (!gp.empty()) writeFile(report / "plots" / (c.name + "_sensors.gp"), gp);
+    }
     Metric primary;
     for (const RunResult* r : ok)
       if (!r->check.metrics.empty()) primary = r->check.metrics.front();
@@ -600,7 +615,7 @@ std::function<int()> addValidateCommand(CLI::App& app) {
       "Suite file: [suite] name, description, solvers, backend, timeout (s per run); one [[case]]\n"
       "per scene: name, scene (path relative to the suite), check = surge_front | hydrostatic |\n"
       "wall_pressure, data (reference CSV), spacings (m), end (time.end, s), set (extra --set\n"
-      "overrides), series, sensor, t_max, average_from, target, density_target (%).\n"
+      "overrides), series, sensor, sensors_data, t_max, average_from, target, density_target (%).\n"
       "Exit status: 0 all runs finished, 3 some run failed (the report says which), 2 bad input.");
   return [a]() {
     if (!a->plot_only.empty()) return plotOnly(*a);

@@ -59,6 +59,10 @@ void writeFile(const std::filesystem::path& p, const std::string& text);
 void writeReferencePoints(const CaseSpec& c, const CsvTable& ref, const std::filesystem::path& out);
 std::string quantityPlot(const CaseSpec& c, const std::vector<const RunResult*>& runs);
 std::string costPlot(const CaseSpec& c, const Metric& m, const std::vector<std::string>& solvers);
+// wall_pressure: one panel per digitised series whose name is a probe of the runs (their curves'
+// columns); writes reference/<case>__<series>.csv; "" when no series matches.
+std::string sensorsPlot(const CaseSpec& c, const CsvTable& digitised,
+                        const std::vector<const RunResult*>& runs, const std::filesystem::path& ref_dir);
 
 // report.md carries the "plots not made yet" note between these markers.
 extern const char* const kPlotsMissingBegin;

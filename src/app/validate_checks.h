@@ -46,6 +46,7 @@ struct Metric {
 struct CheckSpec {
   std::string check;       // surge_front | hydrostatic | wall_pressure
   std::string data;        // reference CSV (absolute path)
+  std::string sensors_data;  // wall_pressure: digitised series "sensor,T,P" named like probes
   std::string series;      // surge_front: only this series of the data ("" = all)
   std::string sensor;      // wall_pressure: the probe compared with the percentiles
   double t_max = 3.0;      // surge_front: largest T compared

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -181,6 +182,44 @@ std::string costPlot(const CaseSpec& c, const Metric& m, const std::vector<std::
                                 m.target, m.unit));
   gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
   return gp;
+}
+
+std::string sensorsPlot(const CaseSpec& c, const CsvTable& digitised,
+                        const std::vector<const RunResult*>& runs, const fs::path& ref_dir) {
+  if (runs.empty() || digitised.header.size() < 3) return "";
+  std::vector<std::string> series;
+  std::map<std::string, std::string> text;
+  for (std::size_t i = 0; i < digitised.rows.size(); ++i) {
+    const std::string& s = digitised.rows[i][0];
+    if (!text.count(s)) series.push_back(s), text[s] = "T,P\n";
+    text[s] += fmt::format("{},{}\n", digitised.number(i, 1), digitised.number(i, 2));
+  }
+  std::vector<std::string> used;
+  const std::string& head = runs.front()->check.curve_header;
+  for (const auto& s : series)
+    if (head.find("," + s) != std::string::npos) used.push_back(s);
+  if (used.empty()) return "";
+  std::string gp = fmt::format(
+      "# gnuplot script written by sph validate; run from this folder: gnuplot {0}_sensors.gp\n"
+      "set terminal pngcairo size 960,{1} enhanced font 'Sans,10'\nset output '{0}_sensors.png'\n"
+      "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key right top noenhanced\n"
+      "set xrange [0:7]\nset multiplot layout {2},1\n",
+      c.name, 320 * used.size(), used.size());
+  for (const auto& s : used) {
+    writeFile(ref_dir / (c.name + "__" + s + ".csv"), text[s]);
+    gp += fmt::format("set title \"{}: {}\" noenhanced\nset xlabel \"T = t sqrt(g/H)\"\n"
+                      "set ylabel \"P = p / (rho0 g H)\"\n",
+                      c.name, s);
+    std::vector<std::string> items{fmt::format(
+        "'../reference/{}__{}.csv' using 1:2 with linespoints pt 7 ps 0.6 lc rgb 'black' title "
+        "'measured (digitised)'",
+        c.name, s)};
+    for (const RunResult* r : runs)
+      items.push_back(fmt::format("'../curves/{}.csv' using 1:(column('{}')) with lines title '{} dx={:g} m'",
+                                  r->id, s, r->solver, r->spacing));
+    gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
+  }
+  return gp + "unset multiplot\n";
 }
 
 const char* const kPlotsMissingBegin = "<!-- plots-missing -->";
