@@ -179,10 +179,16 @@ Suite loadSuite(const std::string& path) {
 
 // ---- child processes ---------------------------------------------------------------------------
 
+// This executable; /proc/self/exe itself once the file was replaced (a rebuild during a suite):
+// the running binary's inode can still be executed through it.
 std::string selfExe() {
   std::error_code ec;
-  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("sph") : p.string();
+  const std::string p = fs::read_symlink("/proc/self/exe", ec).string();
+  if (ec) return "/proc/self/exe";
+  const std::string deleted = " (deleted)";
+  if (p.size() > deleted.size() && p.compare(p.size() - deleted.size(), deleted.size(), deleted) == 0)
+    return "/proc/self/exe";
+  return p;
 }
 
 
