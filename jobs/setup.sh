@@ -15,6 +15,7 @@ packages=(
   libegl-dev libopengl-dev libgl-dev        # renderer: EGL + OpenGL (glvnd) headers and libs
   libegl-mesa0 libgl1-mesa-dri              # Mesa's EGL and llvmpipe: headless GL 4.5 without a GPU
   libpng-dev                                # PNG frames
+  gnuplot-nox                               # sph validate plots (pngcairo terminal)
 )
 
 missing=()

@@ -11,6 +11,7 @@ add_executable(sph_unit_tests
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp
   render/test_surface.cpp)
+  unit/test_probes.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -22,6 +23,7 @@ add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/t
   validation/test_free_fall.cpp
   validation/test_restart.cpp
   validation/test_pcisph.cpp)
+  validation/test_martin_moyce.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
@@ -44,7 +46,11 @@ add_test(NAME cli.dam_break_xdmf
 add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
+# sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
+add_test(NAME cli.validate
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          OMP_NUM_THREADS=1 bash ${CLI_DIR}/validate.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.validate PROPERTIES LABELS cli)
 if(SPH_HAVE_EGL)
   add_test(NAME cli.render
     COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
@@ -74,6 +80,13 @@ endforeach()
 add_test(NAME mpi.failing_rank_aborts
   COMMAND bash -c "out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph_mpi_abort_helper> ${MPIEXEC_POSTFLAGS} 2>&1); rc=$?; echo \"$out\"; test $rc -ne 0 -a $rc -ne 124 && echo \"$out\" | grep -q 'rank 1 of 2: deliberate failure'")
 set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
+# probes.csv of sph run: header and rows, restart continuation, 2 and 3 ranks equal to one.
+add_test(NAME cli.probes
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/probes.sh)
+set_tests_properties(cli.probes PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 
 # Output at several ranks equals the one-rank output (collective parallel-HDF5 writes).

@@ -1,4 +1,4 @@
-// Subcommands of the sph executable. Each add* function registers its subcommand on the app and
+// Subcommands of the sph executable (run, info, bench, validate). Each add* function registers its subcommand on the app and
 // returns the function that runs it (returning the process exit code).
 #pragma once
 
@@ -12,5 +12,6 @@ std::function<int()> addRunCommand(CLI::App& app);
 std::function<int()> addInfoCommand(CLI::App& app);
 std::function<int()> addBenchCommand(CLI::App& app);
 std::function<int()> addRenderCommand(CLI::App& app);
+std::function<int()> addValidateCommand(CLI::App& app);
 
 }  // namespace sph::app
