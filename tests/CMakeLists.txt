@@ -10,7 +10,7 @@ add_executable(sph_unit_tests
   unit/test_config.cpp
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp
-  render/test_surface.cpp)
+  render/test_surface.cpp
   unit/test_probes.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
@@ -22,7 +22,7 @@ gtest_discover_tests(sph_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/test_dam_break.cpp
   validation/test_free_fall.cpp
   validation/test_restart.cpp
-  validation/test_pcisph.cpp)
+  validation/test_pcisph.cpp
   validation/test_martin_moyce.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
