@@ -146,12 +146,12 @@ target_link_libraries(sph_dist PUBLIC sph_core PRIVATE sph_warnings)
 
 # solver: time stepping, WCSPH, guards, the distributed (MPI) driver
 add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp
-  src/solver/distributed.cpp)
+  src/solver/distributed.cpp src/solver/diagnostics.cpp)
 target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_warnings)
 
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
-  src/app/run_setup.cpp src/app/cmd_run_dist.cpp)
+  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/run_control.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

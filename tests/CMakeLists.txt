@@ -42,7 +42,11 @@ add_test(NAME cli.dam_break_xdmf
 add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart PROPERTIES LABELS cli)
+add_test(NAME cli.kill_checkpoint
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          bash ${CLI_DIR}/kill_checkpoint.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
+  PROPERTIES LABELS cli)
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores
@@ -76,3 +80,14 @@ foreach(np 2 4)
   set_tests_properties(mpi.output_np${np} PROPERTIES PROCESSORS ${np} LABELS mpi TIMEOUT 300
     ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 endforeach()
+
+# Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
+# signals and the wall limit stopping every rank together. Killing one rank ends the job.
+add_test(NAME mpi.restart_np2
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/restart_dist.sh)
+add_test(NAME mpi.kill_rank_np2
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/kill_rank.sh)
+set_tests_properties(mpi.restart_np2 mpi.kill_rank_np2 PROPERTIES PROCESSORS 2 LABELS mpi
+  TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")

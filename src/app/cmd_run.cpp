@@ -1,6 +1,5 @@
 // sph run SCENE: load and validate the scene, build particles, step to the end time, and write
 // HDF5 + XDMF output with the resolved scene beside it.
-#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -9,13 +8,13 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "app/commands.h"
+#include "app/run_control.h"
 #include "app/run_setup.h"
 #include "core/build_info.h"
 #include "core/config.h"
@@ -23,6 +22,7 @@
 #include "core/mpi_check.h"
 #include "io/checkpoint.h"
 #include "io/hdf5_writer.h"
+#include "solver/diagnostics.h"
 #include "solver/solver.h"
 
 namespace sph::app {
@@ -43,45 +43,6 @@ struct RunArgs {
   std::string restart;  // "latest" or a checkpoint file; "" = a new run
 };
 
-// Set by SIGTERM / SIGUSR1; the step loop checks it after each step.
-volatile std::sig_atomic_t g_stop_signal = 0;
-
-extern "C" void onStopSignal(int sig) { g_stop_signal = sig; }
-
-void installStopHandlers() {
-  g_stop_signal = 0;
-  struct sigaction sa {};
-  sa.sa_handler = onStopSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESTART;
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGUSR1, &sa, nullptr);
-}
-
-// The hash a checkpoint is matched against: the resolved scene without the keys that only say
-// how long to run and how to checkpoint (time.end, time.max_steps, checkpoint.*), which a restart
-// may change.
-std::string restartSceneHash(SceneConfig cfg) {
-  const SceneConfig defaults;
-  cfg.end_time = defaults.end_time;
-  cfg.max_steps = defaults.max_steps;
-  cfg.checkpoint_interval_steps = defaults.checkpoint_interval_steps;
-  cfg.checkpoint_keep = defaults.checkpoint_keep;
-  cfg.checkpoint_wall_limit = defaults.checkpoint_wall_limit;
-  return hashText(resolvedSceneToml(cfg));
-}
-
-// step_NNNNNN.h5 -> NNNNNN (-1 for other names).
-long long stepFileNumber(const fs::path& p) {
-  const std::string n = p.filename().string();
-  long long step = -1;
-  char tail = 0;
-  if (n.rfind("step_", 0) != 0 || p.extension() != ".h5" ||
-      std::sscanf(n.c_str(), "step_%lld.h5%c", &step, &tail) != 1)
-    return -1;
-  return step;
-}
-
 }  // namespace
 
 // Files a previous run of ours leaves in an output folder.
@@ -89,7 +50,7 @@ bool isOurOutput(const fs::path& p) {
   const std::string n = p.filename().string();
   return (n.rfind("step_", 0) == 0 && p.extension() == ".h5") ||
          (n.rfind("checkpoint_", 0) == 0 && p.extension() == ".h5") || n == "series.xdmf" ||
-         n == "boundary.h5" || n == "scene.toml" || n == "run.log";
+         n == "boundary.h5" || n == "scene.toml" || n == "run.log" || n == "diagnostics.json";
 }
 
 // Prepares the output folder: refuses to touch a non-empty folder without --overwrite, and
@@ -140,14 +101,8 @@ int doRun(const RunArgs& a) {
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
   const bool restart = !a.restart.empty();
-  if (restart && mpiSize() > 1) {
-    if (mpiRank() == 0)
-      logError(fmt::format("--restart is not supported yet with more than one MPI rank ({} ranks); "
-                           "restart on one rank",
-                           mpiSize()));
-    return 2;
-  }
-  if (mpiSize() > 1) return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite});
+  if (mpiSize() > 1)
+    return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite, a.restart});
   const std::string resolved = resolvedSceneToml(cfg);
   const std::string ckpt_hash = restartSceneHash(cfg);
 
@@ -156,30 +111,9 @@ int doRun(const RunArgs& a) {
   CheckpointState ckpt;
   std::string ckpt_path;
   if (restart) {
-    std::error_code ec;
-    if (!fs::is_directory(out, ec)) {
-      logError(fmt::format("--restart: output folder '{}' does not exist (pass the --out of the "
-                           "run to continue)",
-                           out));
-      return 2;
-    }
-    ckpt_path = a.restart == "latest" ? latestCheckpoint(out) : a.restart;
-    if (ckpt_path.empty()) {
-      logError(fmt::format("--restart latest: no checkpoint_*.h5 in '{}'", out));
-      return 2;
-    }
-    try {
-      ckpt = readCheckpoint(ckpt_path);
-    } catch (const std::exception& e) {
-      logError(fmt::format("--restart: cannot use checkpoint '{}': {}", ckpt_path, e.what()));
-      return 2;
-    }
-    if (ckpt.scene_hash != ckpt_hash) {
-      logError(fmt::format(
-          "--restart: checkpoint '{}' was written for a different scene (scene hash {}) than "
-          "'{}' with the given --set overrides (scene hash {}); only time.end, time.max_steps and "
-          "checkpoint.* may change on a restart",
-          ckpt_path, ckpt.scene_hash, a.scene, ckpt_hash));
+    std::string error;
+    if (!loadRestartCheckpoint(out, a.restart, a.scene, ckpt_hash, &ckpt, &ckpt_path, &error)) {
+      logError(error);
       return 2;
     }
   }
@@ -224,9 +158,7 @@ int doRun(const RunArgs& a) {
   long long outputs = 1;
   if (restart) {
     // Step files after the checkpoint belong to the interrupted continuation: superseded.
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(out, ec))
-      if (stepFileNumber(e.path()) > ckpt.step) fs::remove(e.path(), ec);
+    removeStepFilesAfter(out, ckpt.step);
     writer.adoptExisting(ckpt.step);
     next_out = ckpt.next_output;
     // The step files listed now (the checkpoint's own count misses a final output step written
@@ -242,6 +174,14 @@ int doRun(const RunArgs& a) {
     if (s.countKind(kBoundary) > 0) writer.writeBoundary(s);
     writer.writeStep(0, 0.0, s);
   }
+  // Diagnostics of the state this run starts from, and of the end state (diagnostics.json).
+  const double h = sim.scene().phys.h;
+  const Diagnostics diag0 = computeDiagnostics(sim.snapshot(), cfg, h, sim.stepCount(), sim.time());
+  auto diagnose = [&](const ParticleStore& s, const std::string& outcome, const std::string& msg) {
+    const Diagnostics d = computeDiagnostics(s, cfg, h, sim.stepCount(), sim.time());
+    writeDiagnosticsFile(out + "/diagnostics.json", diag0, d, outcome, msg);
+    logInfo(diagnosticsSummary(diag0, d));
+  };
 
   long long last_ckpt = restart ? sim.stepCount() : -1;
   auto checkpoint = [&]() {
@@ -280,7 +220,7 @@ int doRun(const RunArgs& a) {
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const int sig = g_stop_signal;
+      const int sig = stopSignal();
       const bool wall_out = cfg.checkpoint_wall_limit > 0 && wall >= cfg.checkpoint_wall_limit;
       if (sig != 0 || wall_out) {
         std::string step_file;
@@ -291,11 +231,9 @@ int doRun(const RunArgs& a) {
         const std::string cp = last_ckpt == sim.stepCount()
                                    ? out + "/" + checkpointName(sim.stepCount())
                                    : checkpoint();
-        const std::string why = sig == SIGTERM   ? std::string("received SIGTERM")
-                                : sig == SIGUSR1 ? std::string("received SIGUSR1")
-                                                 : fmt::format("wall-time limit of {} s reached",
-                                                               cfg.checkpoint_wall_limit);
+        const std::string why = stopReason(sig, cfg.checkpoint_wall_limit);
         progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+        diagnose(sim.snapshot(), "stopped", why);
         logInfo(fmt::format("{} at step {} (t = {:.6g} s): checkpoint written to {}{}; continue "
                             "with: sph run {} --out {} --restart latest",
                             why, sim.stepCount(), sim.time(), cp,
@@ -305,13 +243,15 @@ int doRun(const RunArgs& a) {
     }
   } catch (const SimulationError& e) {
     // Keep what was computed: the state at the failing step goes out as a last output step.
-    const std::string f = writer.writeStep(sim.stepCount(), sim.time(), sim.snapshot());
+    const ParticleStore last = sim.snapshot();
+    const std::string f = writer.writeStep(sim.stepCount(), sim.time(), last);
     logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
+    diagnose(last, "numerical_error", e.what());
     return 3;
   }
+  ParticleStore last = sim.snapshot();
   if (interval > 0 && outputs > 0) {
     // Always finish with the final state.
-    ParticleStore last = sim.snapshot();
     if (next_out - interval < sim.time() - 1e-12 && last_out_step != sim.stepCount())
       writer.writeStep(sim.stepCount(), sim.time(), last), ++outputs;
   }
@@ -319,6 +259,7 @@ int doRun(const RunArgs& a) {
   if (ckpt_every > 0 && last_ckpt != sim.stepCount()) checkpoint();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+  diagnose(last, "completed", "");
   logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
                       "particle-steps/s); {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
@@ -342,7 +283,7 @@ std::function<int()> addRunCommand(CLI::App& app) {
   cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
   cmd->add_option("--restart", a->restart,
                   "Continue from a checkpoint in the existing --out folder: 'latest' or a "
-                  "checkpoint file (one MPI rank only)");
+                  "checkpoint file (written at any MPI rank count)");
   cmd->footer("Scene keys (section.key  type  unit  default  range  description):\n" + schemaHelp());
   return [a]() { return doRun(*a); };
 }

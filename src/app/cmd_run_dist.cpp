@@ -1,7 +1,9 @@
 // sph run under mpirun with more than one rank: the distributed driver (solver/distributed.h).
 // Every rank loads the scene and builds it identically; rank 0 prepares the output folder and
-// writes every file (the ranks' particles are gathered to it), so the output is the same as a
-// one-rank run's. Any exception on one rank ends the whole job with that rank's message.
+// writes every file (the ranks' particles are gathered to it, or written collectively with
+// parallel HDF5), so the output is the same as a one-rank run's. Checkpoints are global (gathered
+// on rank 0) and restart at any rank count; SIGTERM / SIGUSR1 / the wall limit stop all ranks in
+// the same step. Any exception on one rank ends the whole job with that rank's message.
 #include <mpi.h>
 #if __has_include(<mpi-ext.h>)
 #include <mpi-ext.h>  // Open MPI: MPIX_Query_cuda_support
@@ -9,16 +11,21 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 
+#include "app/run_control.h"
 #include "app/run_setup.h"
 #include "core/build_info.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
 #include "io/hdf5_writer.h"
+#include "solver/diagnostics.h"
 #include "solver/distributed.h"
 
 namespace sph::app {
@@ -64,8 +71,39 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     return 2;
   }
   const std::string resolved = resolvedSceneToml(cfg);
+  const std::string ckpt_hash = restartSceneHash(cfg);
+  const bool restart = !o.restart.empty();
+  // Restart: every rank reads the same (global) checkpoint and verifies it; all must succeed
+  // before anything is written. A checkpoint of any rank count fits: it holds every particle.
+  CheckpointState ckpt;
+  std::string ckpt_path;
+  if (restart) {
+    std::string error;
+    int ok = loadRestartCheckpoint(o.out, o.restart, o.scene_path, ckpt_hash, &ckpt, &ckpt_path,
+                                   &error)
+                 ? 1
+                 : 0;
+    if (ok && ckpt.particles.size() != scene.particles.size()) {
+      ok = 0;
+      error = fmt::format("--restart: checkpoint '{}' holds {} particles, the scene {}", ckpt_path,
+                          ckpt.particles.size(), scene.particles.size());
+    }
+    int all_ok = 0;
+    MPI_CHECK(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm));
+    if (!all_ok) {
+      if (rank == 0)
+        logError(error.empty() ? "--restart: the checkpoint could not be read on every rank" : error);
+      return 2;
+    }
+  }
   if (!onRootShared(comm, [&] {
-        prepareOutputDir(o.out, o.overwrite);
+        if (restart) {
+          if (access(o.out.c_str(), W_OK) != 0)
+            throw ConfigError(fmt::format("output folder '{}' is not writable: {}", o.out,
+                                          std::strerror(errno)));
+        } else {
+          prepareOutputDir(o.out, o.overwrite);
+        }
         writeText(o.out + "/scene.toml", resolved);
       }))
     return 2;
@@ -114,11 +152,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   const bool collective = OutputWriter::parallelAvailable();
   std::unique_ptr<OutputWriter> writer;
   if (rank == 0 || collective) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
+  const double h = scene.phys.h;
   DistributedSimulation sim(comm, std::move(scene), std::move(backend));
-  sim.initialise();
-  const std::string map =
-      rankMap(comm, device_name, sim.owned().size(), sim.owned().countKind(kFluid));
-  if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
   auto writeStep = [&](bool boundary) {
     std::string f;
     if (collective && !boundary)
@@ -130,10 +165,68 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     }
     return f;
   };
-  writeStep(true);
   const double interval = cfg.output_interval;
   double next_out = interval;
-  int outputs = 1;
+  long long outputs = 1;
+  if (restart) {
+    if (rank == 0) {
+      // Step files after the checkpoint belong to the interrupted continuation: superseded.
+      removeStepFilesAfter(o.out, ckpt.step);
+      writer->adoptExisting(ckpt.step);  // only rank 0 writes the XDMF series
+      outputs = std::max<long long>(ckpt.outputs, static_cast<long long>(writer->stepFiles()));
+    }
+    MPI_CHECK(MPI_Bcast(&outputs, 1, MPI_LONG_LONG, 0, comm));
+    next_out = ckpt.next_output;
+    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt);
+    sim.initialise();
+    logInfo(fmt::format("restarted from {} at step {}, t = {:.6g} s, on {} ranks", ckpt_path,
+                        sim.stepCount(), sim.time(), size));
+  } else {
+    sim.initialise();
+    writeStep(true);
+  }
+  const std::string map =
+      rankMap(comm, device_name, sim.owned().size(), sim.owned().countKind(kFluid));
+  if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
+
+  // Diagnostics (rank 0, from the gathered particles) of the start and end states.
+  Diagnostics diag0;
+  {
+    const ParticleStore all = sim.gather(0);
+    if (rank == 0) diag0 = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+  }
+  auto diagnose = [&](const std::string& outcome, const std::string& msg) {
+    const ParticleStore all = sim.gather(0);
+    if (rank != 0) return;
+    const Diagnostics d = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+    writeDiagnosticsFile(o.out + "/diagnostics.json", diag0, d, outcome, msg);
+    logInfo(diagnosticsSummary(diag0, d));
+  };
+  // Checkpoints hold the global state (every rank's particles gathered on rank 0), so they
+  // restart at any rank count; rank 0 writes them atomically (checkpoint.h).
+  long long last_ckpt = restart ? sim.stepCount() : -1;
+  auto checkpoint = [&]() {
+    CheckpointState st;
+    st.particles = sim.gather(0);
+    st.time = sim.time();
+    st.dt = sim.lastDt();
+    st.step = sim.stepCount();
+    st.outputs = outputs;
+    st.next_output = next_out;
+    st.scene_toml = resolved;
+    st.scene_hash = ckpt_hash;
+    const std::string path = o.out + "/" + checkpointName(st.step);
+    if (rank == 0) {
+      writeCheckpoint(path, st);
+      pruneCheckpoints(o.out, cfg.checkpoint_keep);
+    }
+    last_ckpt = st.step;
+    return path;
+  };
+
+  installStopHandlers();
+  const long long ckpt_every = cfg.checkpoint_interval_steps;
+  long long last_out_step = restart ? -1 : 0;
   ProgressLine progress(cfg.end_time);
   const std::size_t n = sim.globalCount();
   const auto t0 = std::chrono::steady_clock::now();
@@ -143,20 +236,54 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
       sim.step();
       if (interval > 0 && sim.time() >= next_out - 1e-12) {
         writeStep(false);
+        last_out_step = sim.stepCount();
         ++outputs;
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
+      if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
+      // A signal may reach only some ranks (or reach them in different steps), and wall clocks
+      // differ: all ranks take the stop decision together, from the maximum over the ranks.
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      int stop[2] = {stopSignal(), cfg.checkpoint_wall_limit > 0 && wall >= cfg.checkpoint_wall_limit},
+          any[2] = {0, 0};
+      MPI_CHECK(MPI_Allreduce(stop, any, 2, MPI_INT, MPI_MAX, comm));
+      if (any[0] != 0 || any[1] != 0) {
+        std::string step_file;
+        if (interval > 0 && last_out_step != sim.stepCount()) {
+          step_file = writeStep(false);
+          ++outputs;
+        }
+        const std::string cp = last_ckpt == sim.stepCount()
+                                   ? o.out + "/" + checkpointName(sim.stepCount())
+                                   : checkpoint();
+        const std::string reason = stopReason(any[0], cfg.checkpoint_wall_limit);
+        progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+        diagnose("stopped", reason);
+        logInfo(fmt::format("{} at step {} (t = {:.6g} s): all {} ranks stopped; checkpoint "
+                            "written to {}{}; continue (at any rank count) with: sph run {} "
+                            "--out {} --restart latest",
+                            reason, sim.stepCount(), sim.time(), size, cp,
+                            step_file.empty() ? "" : ", output step to " + step_file,
+                            o.scene_path, o.out));
+        return 0;
+      }
     }
   } catch (const SimulationError& e) {
     // Every rank throws it (the guards are all-reduced): write the state, then report.
     const std::string f = writeStep(false);
     if (rank == 0) logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
+    diagnose("numerical_error", e.what());
     return 3;
   }
-  if (interval > 0 && next_out - interval < sim.time() - 1e-12) writeStep(false), ++outputs;
+  if (interval > 0 && next_out - interval < sim.time() - 1e-12 && last_out_step != sim.stepCount())
+    writeStep(false), ++outputs;
+  // A run that checkpoints ends with a checkpoint of its final state, so it can be extended.
+  if (ckpt_every > 0 && last_ckpt != sim.stepCount()) checkpoint();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+  diagnose("completed", "");
   // Communication per step: halo (build, ghost import, refreshes) and the rest (migration,
   // balance, reductions); time as the slowest rank's, bytes summed over the ranks.
   const double steps = double(std::max<long long>(sim.stepCount(), 1));

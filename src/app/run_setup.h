@@ -25,6 +25,7 @@ void writeText(const std::string& path, const std::string& text);
 struct DistributedRunOptions {
   std::string scene_path, out, backend = "auto";
   bool overwrite = false;
+  std::string restart;  // --restart: "latest", a checkpoint file, or "" for a new run
 };
 int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& opt);
 

@@ -46,9 +46,21 @@ DistributedSimulation::DistributedSimulation(MPI_Comm comm, Scene scene,
   fillMortonTables(m_tables);
 }
 
+void DistributedSimulation::restore(ParticleStore particles, double time, long long step,
+                                    double last_dt) {
+  if (m_initialised)
+    throw std::logic_error("DistributedSimulation::restore: call it before initialise()");
+  m_scene.particles = std::move(particles);
+  m_time = time;
+  m_step = step;
+  m_dt = last_dt;
+  m_restored = true;
+}
+
 void DistributedSimulation::initialise() {
   // Every rank holds the same whole scene; boundary masses come out identical everywhere.
-  computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
+  if (!m_restored)
+    computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
   const ParticleStore& all = m_scene.particles;
   const std::size_t n = all.size();
   const std::size_t b = n * std::size_t(m_rank) / std::size_t(m_size);

@@ -42,8 +42,13 @@ class DistributedSimulation {
   DistributedSimulation(const DistributedSimulation&) = delete;
   DistributedSimulation& operator=(const DistributedSimulation&) = delete;
 
-  // Boundary masses (whole scene, identically on every rank), initial split and balance,
-  // then the first neighbour/density/force passes. Collective.
+  // Restart: replaces the scene's particles by a saved global state (every rank passes the same
+  // particles, in any order, masses included, e.g. a checkpoint written at any rank count) at the
+  // given time and step. Call before initialise(), which then skips the boundary masses. The
+  // continuation is bitwise the uninterrupted run's: the step depends on (key, id) order only.
+  void restore(ParticleStore particles, double time, long long step, double last_dt = 0);
+  // Boundary masses (whole scene, identically on every rank; not after restore()), initial split
+  // and balance, then the first neighbour/density/force passes. Collective.
   void initialise();
   // One full step. Collective. Throws SimulationError on every rank when a guard trips on any.
   void step();
@@ -101,6 +106,7 @@ class DistributedSimulation {
   long long m_step = 0;
   std::size_t m_migrated = 0;
   bool m_initialised = false;
+  bool m_restored = false;
   bool m_forces_ready = false;
 };
 

@@ -3,7 +3,7 @@
 # and the XDMF series and end bitwise equal to an uninterrupted 60-step run; (2) SIGTERM writes a
 # checkpoint and exits 0, and the run restarts from it; (3) after SIGKILL the previous checkpoint
 # still restarts; (4) a different scene is refused (exit 2, scene hash named, nothing written);
-# (5) a truncated checkpoint is refused naming the file; (6) --restart with 2 MPI ranks is refused.
+# (5) a truncated checkpoint is refused naming the file.
 set -u
 exe=${SPH_EXE:?}
 src=${SPH_SOURCE_DIR:?}
@@ -94,13 +94,7 @@ msg=$("$exe" run "$scene" --out "$a" "${common[@]}" --restart latest --max-steps
 [ "$rc" -ne 0 ] || bad "truncated checkpoint: exit code 0"
 grep -q "checkpoint_00000060.h5" <<<"$msg" || bad "truncated checkpoint: message does not name the file: $msg"
 
-# (6) more than one rank: not supported yet
-if command -v mpirun >/dev/null; then
-  msg=$(OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 \
-        mpirun -np 2 "$exe" run "$scene" --out "$b" "${common[@]}" --restart latest 2>&1); rc=$?
-  [ "$rc" -ne 0 ] || bad "2 ranks: --restart accepted"
-  grep -q "not supported yet" <<<"$msg" || bad "2 ranks: no 'not supported yet' message: $msg"
-fi
+# Restarts under MPI (any rank count, bitwise): tests/mpi/restart_dist.sh.
 
 [ $fail -eq 0 ] && echo "ok: restart continues bitwise, SIGTERM/SIGKILL/scene/corruption checks pass"
 exit $fail
