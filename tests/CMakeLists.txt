@@ -9,7 +9,8 @@ add_executable(sph_unit_tests
   unit/test_neighbours.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp
-  unit/test_checkpoint.cpp)
+  unit/test_checkpoint.cpp
+  unit/test_block_overflow.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -25,7 +26,7 @@ target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
-add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp)
+add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_reliability.cpp)
 target_link_libraries(sph_gpu_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_gpu_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)

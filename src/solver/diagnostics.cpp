@@ -99,11 +99,13 @@ std::string jsonString(const std::string& s) {
 std::string jsonObject(const Diagnostics& d) {
   return fmt::format(
       "{{\"step\": {}, \"time\": {}, \"fluid\": {}, \"boundary\": {}, \"non_finite\": {}, "
-      "\"max_density_error\": {}, \"mean_density_error\": {}, \"outside_walls\": {}, "
+      "\"max_density_error\": {}, \"mean_density_error\": {}, \"min_density_ratio\": {}, "
+      "\"outside_walls\": {}, "
       "\"outside_domain\": {}, \"min_pair_distance\": {}, \"isolated\": {}, \"kinetic\": {}, "
       "\"potential\": {}, \"energy\": {}}}",
       d.step, jsonNumber(d.time), d.fluid, d.boundary, d.non_finite,
-      jsonNumber(d.max_density_error), jsonNumber(d.mean_density_error), d.outside_walls,
+      jsonNumber(d.max_density_error), jsonNumber(d.mean_density_error),
+      jsonNumber(d.min_density_ratio), d.outside_walls,
       d.outside_domain, jsonNumber(d.min_pair_distance), d.isolated, jsonNumber(d.kinetic),
       jsonNumber(d.potential), jsonNumber(d.energy()));
 }
@@ -122,6 +124,7 @@ Diagnostics computeDiagnostics(const ParticleStore& s, const SceneConfig& cfg, d
   std::vector<uint32_t> usable;
   usable.reserve(s.size());
   double err_sum = 0;
+  std::size_t usable_fluid = 0;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.kind[i] != kFluid) {
       ++d.boundary;
@@ -135,9 +138,10 @@ Diagnostics computeDiagnostics(const ParticleStore& s, const SceneConfig& cfg, d
       continue;
     }
     usable.push_back(uint32_t(i));
-    const double err = std::abs(double(s.rho[i]) / rho0 - 1.0);
-    d.max_density_error = std::max(d.max_density_error, err);
-    err_sum += err;
+    const double ratio = double(s.rho[i]) / rho0;
+    d.max_density_error = std::max(d.max_density_error, ratio - 1.0);
+    d.min_density_ratio = usable_fluid++ == 0 ? ratio : std::min(d.min_density_ratio, ratio);
+    err_sum += std::abs(ratio - 1.0);
     const double v2 = double(s.vx[i]) * s.vx[i] + double(s.vy[i]) * s.vy[i] + double(s.vz[i]) * s.vz[i];
     d.kinetic += 0.5 * s.mass[i] * v2;
     d.potential -= s.mass[i] * (g[0] * (x - lo[0]) + g[1] * (y - lo[1]) + g[2] * (z - lo[2]));
@@ -170,11 +174,13 @@ double energyDrift(const Diagnostics& start, const Diagnostics& end) {
 std::string diagnosticsSummary(const Diagnostics& a, const Diagnostics& b) {
   return fmt::format(
       "diagnostics at step {} (t = {:.6g} s), {} fluid particles:\n"
-      "  density error |rho/rho0 - 1|: max {:.4g}, mean {:.4g} (start: max {:.4g})\n"
+      "  density: max compression rho/rho0 - 1 = {:.4g} (start {:.4g}), mean |rho/rho0 - 1| "
+      "{:.4g}, min rho/rho0 {:.4g}\n"
       "  behind a wall: {}, outside the domain: {}, non-finite: {}\n"
       "  min pair distance {:.4g} dx (start {:.4g} dx), isolated particles {}\n"
       "  energy kinetic {:.6g} J + potential {:.6g} J = {:.6g} J, drift {:+.4g} of the start",
-      b.step, b.time, b.fluid, b.max_density_error, b.mean_density_error, a.max_density_error,
+      b.step, b.time, b.fluid, b.max_density_error, a.max_density_error, b.mean_density_error,
+      b.min_density_ratio,
       b.outside_walls, b.outside_domain, b.non_finite, b.min_pair_distance, a.min_pair_distance,
       b.isolated, b.kinetic, b.potential, b.energy(), energyDrift(a, b));
 }

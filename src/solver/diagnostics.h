@@ -17,8 +17,11 @@ struct Diagnostics {
   double time = 0;
   std::size_t fluid = 0, boundary = 0;
   std::size_t non_finite = 0;        // fluid particles with a NaN/Inf position, velocity or density
-  double max_density_error = 0;      // max over fluid of |rho / rho0 - 1|
+  // Compression: max over fluid of rho / rho0 - 1 (free-surface particles, short of neighbours,
+  // read low densities; they are the min_density_ratio, not an error of the solver).
+  double max_density_error = 0;
   double mean_density_error = 0;     // mean over fluid of |rho / rho0 - 1|
+  double min_density_ratio = 0;      // min over fluid of rho / rho0
   // Fluid particles behind a wall: beyond the container's inner faces (the lid only when the
   // top is closed) or inside an obstacle box. Must be 0.
   std::size_t outside_walls = 0;

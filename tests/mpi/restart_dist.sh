@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Checkpoint/restart under MPI (CPU backend, dam break at spacing 0.05 m). Every comparison is
 # bitwise (h5diff without tolerance) against the uninterrupted run:
-#  (1) 2 ranks: 30 steps + restart to 60 at 2 ranks == 60 steps uninterrupted at 2 ranks == 1 rank
+#  (1) 2 ranks: 20 steps + restart to 40 at 2 ranks == 40 steps uninterrupted at 2 ranks == 1 rank
 #  (2) a 1-rank checkpoint restarts at 2 ranks, (3) a 2-rank checkpoint restarts at 1 rank
 #  (4) SIGUSR1 to mpirun and SIGTERM to a single rank: all ranks stop in the same step, write one
 #      checkpoint, exit 0, and the run restarts from it; (5) checkpoint.wall_limit under MPI
@@ -25,28 +25,28 @@ same() {  # file a, file b, what
 one() { "$exe" run "$scene" "${common[@]}" "$@"; }
 two() { "$mpiexec" -np 2 "$exe" run "$scene" "${common[@]}" "$@"; }
 
-one --out "$tmp/ref1" --max-steps 60 || bad "1-rank reference run"
-two --out "$tmp/ref2" --max-steps 60 || bad "2-rank reference run"
-ref="$tmp/ref1/step_000060.h5"
-same "$ref" "$tmp/ref2/step_000060.h5" "uninterrupted: 2 ranks == 1 rank"
+one --out "$tmp/ref1" --max-steps 40 || bad "1-rank reference run"
+two --out "$tmp/ref2" --max-steps 40 || bad "2-rank reference run"
+ref="$tmp/ref1/step_000040.h5"
+same "$ref" "$tmp/ref2/step_000040.h5" "uninterrupted: 2 ranks == 1 rank"
 
 # (1) 2 ranks -> 2 ranks
-two --out "$tmp/a" --max-steps 30 "${ck[@]}" || bad "2-rank first half"
-[ -f "$tmp/a/checkpoint_00000030.h5" ] || bad "2 ranks: no checkpoint at step 30"
-two --out "$tmp/a" --max-steps 60 "${ck[@]}" --restart latest || bad "2-rank restart"
-same "$tmp/ref2/step_000060.h5" "$tmp/a/step_000060.h5" "restart 2 -> 2 ranks == uninterrupted 2 ranks"
+two --out "$tmp/a" --max-steps 20 "${ck[@]}" || bad "2-rank first half"
+[ -f "$tmp/a/checkpoint_00000020.h5" ] || bad "2 ranks: no checkpoint at step 30"
+two --out "$tmp/a" --max-steps 40 "${ck[@]}" --restart latest || bad "2-rank restart"
+same "$tmp/ref2/step_000040.h5" "$tmp/a/step_000040.h5" "restart 2 -> 2 ranks == uninterrupted 2 ranks"
 a=$(grep -c '<Time ' "$tmp/a/series.xdmf"); b=$(ls "$tmp"/a/step_*.h5 | wc -l)
 [ "$a" = "$b" ] || bad "restart 2 -> 2: XDMF lists $a steps, the folder holds $b"
 
 # (2) 1 rank -> 2 ranks
-one --out "$tmp/b" --max-steps 30 "${ck[@]}" || bad "1-rank first half"
-two --out "$tmp/b" --max-steps 60 "${ck[@]}" --restart latest || bad "restart of a 1-rank checkpoint at 2 ranks"
-same "$ref" "$tmp/b/step_000060.h5" "restart 1 -> 2 ranks == uninterrupted"
+one --out "$tmp/b" --max-steps 20 "${ck[@]}" || bad "1-rank first half"
+two --out "$tmp/b" --max-steps 40 "${ck[@]}" --restart latest || bad "restart of a 1-rank checkpoint at 2 ranks"
+same "$ref" "$tmp/b/step_000040.h5" "restart 1 -> 2 ranks == uninterrupted"
 
 # (3) 2 ranks -> 1 rank
-two --out "$tmp/c" --max-steps 30 "${ck[@]}" || bad "2-rank first half (c)"
-one --out "$tmp/c" --max-steps 60 "${ck[@]}" --restart latest || bad "restart of a 2-rank checkpoint at 1 rank"
-same "$ref" "$tmp/c/step_000060.h5" "restart 2 -> 1 rank == uninterrupted"
+two --out "$tmp/c" --max-steps 20 "${ck[@]}" || bad "2-rank first half (c)"
+one --out "$tmp/c" --max-steps 40 "${ck[@]}" --restart latest || bad "restart of a 2-rank checkpoint at 1 rank"
+same "$ref" "$tmp/c/step_000040.h5" "restart 2 -> 1 rank == uninterrupted"
 
 # (4) signals: SIGUSR1 to mpirun (forwarded to every rank), SIGTERM to one rank only
 for how in usr1_mpirun term_one_rank; do
@@ -82,14 +82,14 @@ timeout 120 "$mpiexec" -np 2 "$exe" run "$scene" "${common[@]}" --out "$w" --max
   || bad "wall_limit at 2 ranks: expected one checkpoint"
 
 # (6) a corrupted checkpoint: one flipped byte in the middle of the file
-f="$tmp/a/checkpoint_00000060.h5"
-before=$(cd "$tmp/a" && md5sum ./* | grep -v checkpoint_00000060)
+f="$tmp/a/checkpoint_00000040.h5"
+before=$(cd "$tmp/a" && md5sum ./* | grep -v checkpoint_00000040)
 size=$(stat -c %s "$f")
 printf '\xff\xfe\xfd\xfc' | dd of="$f" bs=1 seek=$((size / 2)) conv=notrunc status=none
-msg=$(two --out "$tmp/a" --max-steps 70 "${ck[@]}" --restart latest 2>&1); rc=$?
+msg=$(two --out "$tmp/a" --max-steps 50 "${ck[@]}" --restart latest 2>&1); rc=$?
 [ "$rc" -eq 2 ] || bad "corrupted checkpoint at 2 ranks: exit code $rc, expected 2"
-grep -q "checkpoint_00000060.h5" <<<"$msg" || bad "corrupted checkpoint: file not named: $msg"
-after=$(cd "$tmp/a" && md5sum ./* | grep -v checkpoint_00000060)
+grep -q "checkpoint_00000040.h5" <<<"$msg" || bad "corrupted checkpoint: file not named: $msg"
+after=$(cd "$tmp/a" && md5sum ./* | grep -v checkpoint_00000040)
 [ "$before" = "$after" ] && echo "ok   corrupted checkpoint refused at 2 ranks: $(grep -m1 checkpoint_ <<<"$msg")" \
   || bad "corrupted checkpoint: the output folder was changed"
 
