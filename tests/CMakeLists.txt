@@ -46,8 +46,11 @@ add_test(NAME cli.restart
 add_test(NAME cli.kill_checkpoint
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/kill_checkpoint.sh)
+add_test(NAME cli.hard_cases
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          bash ${CLI_DIR}/hard_cases.sh)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
-  PROPERTIES LABELS cli)
+  cli.hard_cases PROPERTIES LABELS cli)
 
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores

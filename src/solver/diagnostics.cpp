@@ -17,6 +17,10 @@ namespace sph {
 
 namespace {
 
+// A fluid particle with fewer other particles than this within 2h belongs to a droplet of a few
+// particles (a free-surface particle of a body of water has ~25 at the default h = 1.2 dx).
+constexpr int kIsolatedBelow = 12;
+
 bool finite3(float a, float b, float c) { return std::isfinite(a) && std::isfinite(b) && std::isfinite(c); }
 
 // Minimum distance from each fluid particle to any other particle within `support`, through a
@@ -51,7 +55,7 @@ void pairDistances(const ParticleStore& s, const std::vector<uint32_t>& usable, 
     const uint32_t i = usable[k];
     if (s.kind[i] != kFluid) continue;
     const int64_t cx = cellOf(i, 0), cy = cellOf(i, 1), cz = cellOf(i, 2);
-    bool any = false;
+    int neighbours = 0;
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
@@ -64,12 +68,12 @@ void pairDistances(const ParticleStore& s, const std::vector<uint32_t>& usable, 
                          ez = double(s.z[j]) - s.z[i];
             const double r2 = ex * ex + ey * ey + ez * ez;
             if (r2 < r2max) {
-              any = true;
+              ++neighbours;
               best2 = std::min(best2, r2);
             }
           }
         }
-    if (!any) ++lonely;
+    if (neighbours < kIsolatedBelow) ++lonely;
   }
   *min_dist = std::sqrt(best2);
   *isolated = lonely;
@@ -101,12 +105,14 @@ std::string jsonObject(const Diagnostics& d) {
       "{{\"step\": {}, \"time\": {}, \"fluid\": {}, \"boundary\": {}, \"non_finite\": {}, "
       "\"max_density_error\": {}, \"mean_density_error\": {}, \"min_density_ratio\": {}, "
       "\"outside_walls\": {}, "
-      "\"outside_domain\": {}, \"min_pair_distance\": {}, \"isolated\": {}, \"kinetic\": {}, "
+      "\"outside_domain\": {}, \"min_pair_distance\": {}, \"isolated\": {}, \"max_speed\": {}, "
+      "\"kinetic\": {}, "
       "\"potential\": {}, \"energy\": {}}}",
       d.step, jsonNumber(d.time), d.fluid, d.boundary, d.non_finite,
       jsonNumber(d.max_density_error), jsonNumber(d.mean_density_error),
       jsonNumber(d.min_density_ratio), d.outside_walls,
-      d.outside_domain, jsonNumber(d.min_pair_distance), d.isolated, jsonNumber(d.kinetic),
+      d.outside_domain, jsonNumber(d.min_pair_distance), d.isolated, jsonNumber(d.max_speed),
+      jsonNumber(d.kinetic),
       jsonNumber(d.potential), jsonNumber(d.energy()));
 }
 
@@ -144,6 +150,7 @@ Diagnostics computeDiagnostics(const ParticleStore& s, const SceneConfig& cfg, d
     err_sum += std::abs(ratio - 1.0);
     const double v2 = double(s.vx[i]) * s.vx[i] + double(s.vy[i]) * s.vy[i] + double(s.vz[i]) * s.vz[i];
     d.kinetic += 0.5 * s.mass[i] * v2;
+    d.max_speed = std::max(d.max_speed, std::sqrt(v2));
     d.potential -= s.mass[i] * (g[0] * (x - lo[0]) + g[1] * (y - lo[1]) + g[2] * (z - lo[2]));
     if (x < cfg.domain.min[0] || x > cfg.domain.max[0] || y < cfg.domain.min[1] ||
         y > cfg.domain.max[1] || z < cfg.domain.min[2] || z > cfg.domain.max[2])
@@ -177,12 +184,12 @@ std::string diagnosticsSummary(const Diagnostics& a, const Diagnostics& b) {
       "  density: max compression rho/rho0 - 1 = {:.4g} (start {:.4g}), mean |rho/rho0 - 1| "
       "{:.4g}, min rho/rho0 {:.4g}\n"
       "  behind a wall: {}, outside the domain: {}, non-finite: {}\n"
-      "  min pair distance {:.4g} dx (start {:.4g} dx), isolated particles {}\n"
+      "  min pair distance {:.4g} dx (start {:.4g} dx), isolated particles {}, max speed {:.4g} m/s\n"
       "  energy kinetic {:.6g} J + potential {:.6g} J = {:.6g} J, drift {:+.4g} of the start",
       b.step, b.time, b.fluid, b.max_density_error, a.max_density_error, b.mean_density_error,
       b.min_density_ratio,
       b.outside_walls, b.outside_domain, b.non_finite, b.min_pair_distance, a.min_pair_distance,
-      b.isolated, b.kinetic, b.potential, b.energy(), energyDrift(a, b));
+      b.isolated, b.max_speed, b.kinetic, b.potential, b.energy(), energyDrift(a, b));
 }
 
 std::string diagnosticsJson(const Diagnostics& start, const Diagnostics& end,

@@ -28,7 +28,9 @@ struct Diagnostics {
   std::size_t outside_domain = 0;    // fluid particles outside domain.min/max
   double min_pair_distance = 0;      // min distance of a fluid particle to any other particle,
                                      // relative to particles.spacing (capped at the support 2h)
-  std::size_t isolated = 0;          // fluid particles with no other particle within 2h
+  std::size_t isolated = 0;          // fluid particles with fewer than 12 other particles
+                                     // within 2h: droplets of a few particles
+  double max_speed = 0;              // max over fluid of |v| (m/s)
   double kinetic = 0;                // sum over fluid 1/2 m |v|^2 (J)
   double potential = 0;              // sum over fluid -m g . (x - domain.min) (J)
   double energy() const { return kinetic + potential; }
