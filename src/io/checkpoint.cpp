@@ -23,8 +23,22 @@ using h5::Handle;
 namespace fs = std::filesystem;
 
 constexpr const char* kFormat = "sph-checkpoint";
-constexpr int64_t kFormatVersion = 1;
+// Version 2: the counters, times and strings carry a checksum too ("meta_fnv1a64").
+constexpr int64_t kFormatVersion = 2;
 constexpr const char* kChecksumAttr = "fnv1a64";
+constexpr const char* kMetaChecksumAttr = "meta_fnv1a64";
+
+// Checksum over everything a checkpoint holds besides the datasets, in a fixed byte layout.
+uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
+  std::string b;
+  auto put = [&b](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
+  const int64_t step = st.step, outputs = st.outputs;
+  put(&count, 8), put(&step, 8), put(&outputs, 8);
+  put(&st.time, 8), put(&st.dt, 8), put(&st.next_output, 8);
+  const uint64_t a = st.scene_toml.size(), c = st.scene_hash.size();
+  put(&a, 8), b += st.scene_toml, put(&c, 8), b += st.scene_hash;
+  return fnv1a64(b.data(), b.size());
+}
 
 [[noreturn]] void bad(const std::string& path, const std::string& what) {
   throw std::runtime_error("checkpoint '" + path + "': " + what);
@@ -203,6 +217,8 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     writeAttr(f, path, "next_output", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.next_output);
     writeString(f, path, "scene_toml", st.scene_toml);
     writeString(f, path, "scene_hash", st.scene_hash);
+    const uint64_t meta = metaChecksum(count, st);
+    writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
     check(file.close(), path, "cannot close file");
     h5::syncFile(tmp);
   } catch (...) {
@@ -227,7 +243,8 @@ CheckpointState readCheckpoint(const std::string& path) {
     bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
   const auto version = readScalar<int64_t>(f, path, "format_version", H5T_INTEGER, H5T_NATIVE_INT64);
   if (version != kFormatVersion)
-    bad(path, "unsupported checkpoint format version " + std::to_string(version));
+    bad(path, "unsupported checkpoint format version " + std::to_string(version) + " (this sph "
+              "reads version " + std::to_string(kFormatVersion) + ")");
   CheckpointState st;
   const auto count = readScalar<int64_t>(f, path, "particles", H5T_INTEGER, H5T_NATIVE_INT64);
   if (count < 0) bad(path, "negative particle count");
@@ -246,6 +263,11 @@ CheckpointState readCheckpoint(const std::string& path) {
   st.next_output = readScalar<double>(f, path, "next_output", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.scene_toml = readString(f, path, "scene_toml");
   st.scene_hash = readString(f, path, "scene_hash");
+  const uint64_t stored =
+      readScalar<uint64_t>(f, path, kMetaChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64);
+  if (stored != metaChecksum(count, st))
+    bad(path, "checksum mismatch in the step counters, times or scene text (root attributes); "
+              "the file is corrupted");
   check(file.close(), path, "cannot close file");
   return st;
 }

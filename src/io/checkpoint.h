@@ -1,7 +1,8 @@
 // Restart checkpoints: the complete particle state of a run (every array, native precision, the
 // backend's current sorted order) plus the time-stepping and output counters and the resolved
-// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, which
-// readCheckpoint verifies, so a damaged checkpoint is refused instead of silently resumed.
+// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
+// the root attributes (counters, times, scene text and hash) one more; readCheckpoint verifies
+// them all, so a damaged checkpoint is refused instead of silently resumed.
 // Files are written to "<path>.tmp", fsync'ed, renamed into place and the folder fsync'ed: a
 // crash leaves either the previous checkpoint or the new one, never a half-written file.
 #pragma once
