@@ -10,6 +10,7 @@ set_property(CACHE SPH_ENABLE_EGL PROPERTY STRINGS AUTO ON OFF)
 set_property(CACHE SPH_ENABLE_CATALYST PROPERTY STRINGS AUTO ON OFF)
 option(SPH_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(SPH_BUILD_TESTS "Build the tests" ON)
+option(SPH_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; instruments everything with ASan)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,6 +18,14 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(SPH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SPH_FUZZ=ON needs clang (CXX=clang++ CC=clang); found ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
 endif()
 
 # ---- required dependencies -------------------------------------------------------------------
@@ -159,6 +168,10 @@ target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(SPH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(SPH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- feature summary ---------------------------------------------------------------------------

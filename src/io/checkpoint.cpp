@@ -120,6 +120,9 @@ std::string readString(hid_t obj, const std::string& path, const std::string& na
     bad(path, "attribute '" + name + "' is not a fixed-length string");
   const std::size_t size = H5Tget_size(type.get());
   if (size == 0) fail(path, "cannot size attribute '" + name + "'");
+  // Scene texts are a few kB; a corrupted size must not drive the allocation.
+  if (size > (std::size_t(1) << 24))
+    bad(path, "attribute '" + name + "' claims " + std::to_string(size) + " bytes; the file is corrupted");
   std::vector<char> buf(size + 1, '\0');
   check(H5Aread(attr.get(), type.get(), buf.data()), path, "cannot read attribute '" + name + "'");
   return std::string(buf.data(), strnlen(buf.data(), size));
@@ -229,15 +232,10 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
   h5::syncDirectory(fs::path(path).parent_path().string());
 }
 
-CheckpointState readCheckpoint(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
-  ErrorSilencer quiet;
-  Handle fapl = h5::makeFapl(path);
-  Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
-                    "cannot open checkpoint file (truncated, or not an HDF5 file?)"),
-              H5Fclose);
-  const hid_t f = file.get();
+namespace {
+
+// Validation and reading of an open checkpoint file; path names it in messages.
+CheckpointState readOpenCheckpoint(hid_t f, const std::string& path) {
   htri_t has_format = H5Aexists(f, "format");
   if (has_format <= 0 || readString(f, path, "format") != kFormat)
     bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
@@ -268,7 +266,37 @@ CheckpointState readCheckpoint(const std::string& path) {
   if (stored != metaChecksum(count, st))
     bad(path, "checksum mismatch in the step counters, times or scene text (root attributes); "
               "the file is corrupted");
+  return st;
+}
+
+}  // namespace
+
+CheckpointState readCheckpoint(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
+  ErrorSilencer quiet;
+  Handle fapl = h5::makeFapl(path);
+  Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
+                    "cannot open checkpoint file (truncated, or not an HDF5 file?)"),
+              H5Fclose);
+  CheckpointState st = readOpenCheckpoint(file.get(), path);
   check(file.close(), path, "cannot close file");
+  return st;
+}
+
+CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label) {
+  ErrorSilencer quiet;
+  if (size == 0) bad(label, "empty file image");
+  Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), label, "cannot create file access property list"),
+              H5Pclose);
+  check(H5Pset_fapl_core(fapl.get(), 1 << 16, false), label, "cannot select the core driver");
+  check(H5Pset_file_image(fapl.get(), const_cast<void*>(data), size), label,
+        "cannot set the file image");
+  Handle file(check(H5Fopen(label.c_str(), H5F_ACC_RDONLY, fapl.get()), label,
+                    "cannot open checkpoint image (truncated, or not an HDF5 file?)"),
+              H5Fclose);
+  CheckpointState st = readOpenCheckpoint(file.get(), label);
+  check(file.close(), label, "cannot close file image");
   return st;
 }
 

@@ -32,6 +32,9 @@ void writeCheckpoint(const std::string& path, const CheckpointState& state);
 // Throws std::runtime_error naming the file (and the dataset, where one is concerned) when the
 // file is missing, truncated, not HDF5, or a dataset has the wrong shape or checksum.
 CheckpointState readCheckpoint(const std::string& path);
+// The same checks on an in-memory HDF5 file image (the fuzz target's entry; label names it in
+// messages).
+CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label);
 
 // "checkpoint_00000042.h5" for step 42.
 std::string checkpointName(long long step);
