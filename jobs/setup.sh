@@ -12,6 +12,7 @@ packages=(
   libtomlplusplus-dev                       # scene files
   libcli11-dev libfmt-dev                   # command line, formatting
   libgtest-dev                              # tests
+  clang libclang-rt-dev libomp-dev          # fuzzing (jobs/fuzz.sh): libFuzzer + ASan, OpenMP for clang
 )
 
 missing=()
