@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include "io/h5_util.h"
@@ -40,11 +42,45 @@ uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
   return fnv1a64(b.data(), b.size());
 }
 
+// Trailer appended after the HDF5 data (HDF5 ignores bytes past its end of allocation): magic,
+// size of the HDF5 part and FNV-1a of it, 8 bytes each, little-endian. The reader verifies it
+// before HDF5 sees a byte, so a damaged file never reaches HDF5's parser (which has memory
+// errors on some corrupted files: fuzz_checkpoint found a use-after-free in H5Aexists of 1.10.8).
+constexpr char kTrailerMagic[8] = {'S', 'P', 'H', 'C', 'K', 'S', 'U', 'M'};
+constexpr std::size_t kTrailerSize = 24;
+
+uint64_t loadLE64(const unsigned char* p) {
+  uint64_t v = 0;
+  for (int k = 7; k >= 0; --k) v = (v << 8) | p[k];
+  return v;
+}
+
+void storeLE64(unsigned char* p, uint64_t v) {
+  for (int k = 0; k < 8; ++k) p[k] = static_cast<unsigned char>(v >> (8 * k));
+}
+
 [[noreturn]] void bad(const std::string& path, const std::string& what) {
   throw std::runtime_error("checkpoint '" + path + "': " + what);
 }
 
 // ---- writing -----------------------------------------------------------------------------------
+
+void appendTrailer(const std::string& tmp, const std::string& path) {
+  std::vector<char> bytes;
+  {
+    std::ifstream in(tmp, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) bad(path, "cannot read back '" + tmp + "'");
+  }
+  unsigned char t[kTrailerSize];
+  std::memcpy(t, kTrailerMagic, 8);
+  storeLE64(t + 8, bytes.size());
+  storeLE64(t + 16, fnv1a64(bytes.data(), bytes.size()));
+  std::ofstream out(tmp, std::ios::binary | std::ios::app);
+  out.write(reinterpret_cast<const char*>(t), kTrailerSize);
+  out.close();
+  if (!out) bad(path, "cannot append the checksum trailer to '" + tmp + "'");
+}
 
 void writeAttr(hid_t obj, const std::string& label, const std::string& name, hid_t file_type,
                hid_t mem_type, const void* data) {
@@ -223,6 +259,7 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     const uint64_t meta = metaChecksum(count, st);
     writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
     check(file.close(), path, "cannot close file");
+    appendTrailer(tmp, path);
     h5::syncFile(tmp);
   } catch (...) {
     std::remove(tmp.c_str());
@@ -274,14 +311,32 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path) {
 CheckpointState readCheckpoint(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
-  ErrorSilencer quiet;
-  Handle fapl = h5::makeFapl(path);
-  Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
-                    "cannot open checkpoint file (truncated, or not an HDF5 file?)"),
-              H5Fclose);
-  CheckpointState st = readOpenCheckpoint(file.get(), path);
-  check(file.close(), path, "cannot close file");
-  return st;
+  std::vector<char> bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) bad(path, "cannot open the file for reading");
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) bad(path, "cannot read the file");
+  }
+  return readCheckpointBytes(bytes.data(), bytes.size(), path);
+}
+
+CheckpointState readCheckpointBytes(const void* data, std::size_t size, const std::string& label) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  if (size < kTrailerSize || std::memcmp(p + size - kTrailerSize, kTrailerMagic, 8) != 0)
+    bad(label, "not an sph checkpoint, or truncated (no checksum trailer at the end of the file)");
+  const uint64_t n = loadLE64(p + size - 16), stored = loadLE64(p + size - 8);
+  if (n != size - kTrailerSize)
+    bad(label, "truncated or extended: the trailer records " + std::to_string(n) +
+                   " bytes of HDF5 data, the file holds " + std::to_string(size - kTrailerSize));
+  const uint64_t actual = fnv1a64(p, std::size_t(n));
+  if (stored != actual) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "whole-file checksum mismatch (stored %016llx, computed %016llx)",
+                  static_cast<unsigned long long>(stored), static_cast<unsigned long long>(actual));
+    bad(label, std::string(msg) + "; the file is corrupted");
+  }
+  return readCheckpointImage(p, std::size_t(n), label);
 }
 
 CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label) {
@@ -292,7 +347,8 @@ CheckpointState readCheckpointImage(const void* data, std::size_t size, const st
   check(H5Pset_fapl_core(fapl.get(), 1 << 16, false), label, "cannot select the core driver");
   check(H5Pset_file_image(fapl.get(), const_cast<void*>(data), size), label,
         "cannot set the file image");
-  Handle file(check(H5Fopen(label.c_str(), H5F_ACC_RDONLY, fapl.get()), label,
+  // The core driver refuses a name that exists on disk: give it one that cannot.
+  Handle file(check(H5Fopen("<memory>/checkpoint-image.h5", H5F_ACC_RDONLY, fapl.get()), label,
                     "cannot open checkpoint image (truncated, or not an HDF5 file?)"),
               H5Fclose);
   CheckpointState st = readOpenCheckpoint(file.get(), label);

@@ -32,8 +32,11 @@ void writeCheckpoint(const std::string& path, const CheckpointState& state);
 // Throws std::runtime_error naming the file (and the dataset, where one is concerned) when the
 // file is missing, truncated, not HDF5, or a dataset has the wrong shape or checksum.
 CheckpointState readCheckpoint(const std::string& path);
-// The same checks on an in-memory HDF5 file image (the fuzz target's entry; label names it in
-// messages).
+// The file's bytes: the trailer (size, whole-file checksum) first, then readCheckpointImage on
+// the HDF5 part. This is what readCheckpoint runs; fuzz_checkpoint fuzzes it.
+CheckpointState readCheckpointBytes(const void* data, std::size_t size, const std::string& label);
+// The HDF5 part alone (no trailer) as an in-memory file image: format, version, shapes and the
+// per-dataset and attribute checksums. HDF5 parses these bytes unprotected (fuzz_checkpoint_image).
 CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label);
 
 // "checkpoint_00000042.h5" for step 42.

@@ -62,7 +62,8 @@ if run impact impact "${I[@]}"; then
 fi
 if run tall_column tall_column "${T[@]}"; then
   check exit0 "$rc == 0"; check finite "$nonfinite == 0"; check inside "$behind == 0"
-  check "compression<0.1" "$comp < 0.1"; check "vmax<2" "$vmax < 2"
+  # no particle faster than free fall from the top (sqrt(2 g H) = 8.9 m/s): the column holds
+  check "compression<0.05" "$comp < 0.05"; check "vmax<8.9" "$vmax < 8.9"
   finish tall_column
 fi
 if run splash splash "${S[@]}"; then

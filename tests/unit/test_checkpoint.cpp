@@ -9,6 +9,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -137,10 +138,29 @@ TEST(Checkpoint, CorruptedByteNamesTheDataset) {
     f.seekp(std::streamoff(off + 37));
     f.write(&c, 1);
   }
+  // First line of defence: the whole-file checksum in the trailer, before HDF5 parses anything.
   const std::string msg = errorOf(path);
-  EXPECT_NE(msg.find("/vy"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("checksum"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("whole-file checksum"), std::string::npos) << msg;
   EXPECT_NE(msg.find(path), std::string::npos) << msg;
+  // Second: with the trailer made to match the damaged bytes, the dataset's own checksum
+  // still catches it and names the dataset.
+  std::vector<char> bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(bytes.size(), 24u);
+  const std::size_t n = bytes.size() - 24;
+  uint64_t sum = fnv1a64(bytes.data(), n);
+  for (int k = 0; k < 8; ++k) bytes[n + 16 + k] = char(sum >> (8 * k));
+  std::string msg2;
+  try {
+    readCheckpointBytes(bytes.data(), bytes.size(), path);
+  } catch (const std::exception& e) {
+    msg2 = e.what();
+  }
+  EXPECT_NE(msg2.find("/vy"), std::string::npos) << msg2;
+  EXPECT_NE(msg2.find("checksum mismatch"), std::string::npos) << msg2;
 }
 
 TEST(Checkpoint, TruncatedOrMissingFileNamesTheFile) {
