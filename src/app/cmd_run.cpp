@@ -40,6 +40,7 @@ struct RunArgs {
   bool gpu_debug = false;
   bool overwrite = false;
   bool quiet = false;
+  bool distributed = false;  // the MPI driver even on one rank (measures its overhead)
   std::string restart;  // "latest" or a checkpoint file; "" = a new run
 };
 
@@ -101,7 +102,15 @@ int doRun(const RunArgs& a) {
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
   const bool restart = !a.restart.empty();
-  if (mpiSize() > 1)
+  if ((mpiSize() > 1 || a.distributed) && cfg.solver == "pcisph") {
+    // The pressure iterations would need a halo exchange of x*, rho* and p per iteration.
+    if (mpiRank() == 0)
+      logError(fmt::format("{}: solver.method = \"pcisph\" is not supported with more than one MPI "
+                           "rank ({} ranks); run it on one rank, or use solver.method = \"wcsph\"",
+                           a.scene, mpiSize()));
+    return 2;
+  }
+  if (mpiSize() > 1 || a.distributed)
     return runDistributed(cfg, DistributedRunOptions{a.scene, out, a.backend, a.overwrite, a.restart});
   const std::string resolved = resolvedSceneToml(cfg);
   const std::string ckpt_hash = restartSceneHash(cfg);
@@ -260,10 +269,17 @@ int doRun(const RunArgs& a) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
   diagnose(last, "completed", "");
-  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.1f} s ({:.1f} steps/s, {:.3g} "
+  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.3f} s ({:.1f} steps/s, {:.3g} "
                       "particle-steps/s); {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), outputs, out));
+  if (sim.pcisph()) {
+    const PcisphStats& ps = sim.pcisphStats();
+    logInfo(fmt::format("PCISPH: {:.2f} iterations per step (most {}), largest density error {:.3g}% "
+                        "(target {:.3g}%), {} step(s) at the iteration cap",
+                        ps.meanIterations(), ps.max_iterations_used, 100.0 * ps.max_density_error,
+                        100.0 * cfg.density_error, ps.cap_hits));
+  }
   return 0;
 }
 
@@ -281,6 +297,8 @@ std::function<int()> addRunCommand(CLI::App& app) {
   cmd->add_flag("--gpu-debug", a->gpu_debug, "Synchronise and check after every GPU launch");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing output folder");
   cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
+  cmd->add_flag("--distributed", a->distributed,
+                "Use the MPI driver (halo, migration) even on one rank, to measure its overhead");
   cmd->add_option("--restart", a->restart,
                   "Continue from a checkpoint in the existing --out folder: 'latest' or a "
                   "checkpoint file (written at any MPI rank count)");

@@ -270,6 +270,53 @@ TEST(GpuBackend, DensityMatchesCpu) {
   }
 }
 
+// The halo refresh path: readField gathers rho/p at sorted indices on the device (through pinned
+// staging) and writeField scatters; both must address exactly the elements download() shows.
+TEST(GpuBackend, HaloReadWriteFieldAddressesSortedIndices) {
+  SPH_NEED_GPU();
+  RandomScene r = randomScene(20000, 7u);
+  auto c = cpu();
+  auto g = gpu();
+  buildBoth(*c, *g, r.s, r.phys, r.surf);
+  g->computeFluidDensity();
+  ParticleStore d;
+  g->download(d);
+  std::vector<uint32_t> idx;
+  for (uint32_t i = 0; i < g->size(); i += 7) idx.push_back(i);
+  std::reverse(idx.begin(), idx.end());  // any order, not just ascending
+  for (ScalarField f : {ScalarField::kDensity, ScalarField::kPressure}) {
+    const std::vector<float>& ref = f == ScalarField::kDensity ? d.rho : d.p;
+    std::vector<float> vg;
+    g->readField(f, idx, vg);
+    ASSERT_EQ(vg.size(), idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) ASSERT_EQ(vg[k], ref[idx[k]]) << "index " << idx[k];
+    // Write distinct values, read back everything: only the written elements changed.
+    std::vector<float> before;
+    std::vector<uint32_t> all(g->size());
+    for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    g->readField(f, all, before);
+    std::vector<float> in(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) in[k] = 1000.0f + float(k);
+    g->writeField(f, idx, in);
+    std::vector<float> after;
+    g->readField(f, all, after);
+    std::vector<char> written(all.size(), 0);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      written[idx[k]] = 1;
+      ASSERT_EQ(after[idx[k]], in[k]);
+    }
+    for (uint32_t i = 0; i < all.size(); ++i) {
+      if (!written[i]) {
+        ASSERT_EQ(after[i], before[i]) << "untouched index " << i;
+      }
+    }
+  }
+  std::vector<float> none;
+  g->readField(ScalarField::kDensity, {}, none);
+  EXPECT_TRUE(none.empty());
+  EXPECT_THROW(g->readField(ScalarField::kDensity, {uint32_t(g->size())}, none), std::logic_error);
+}
+
 TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
   SPH_NEED_GPU();
   Scene sc = damBreak();
