@@ -10,6 +10,7 @@ set_property(CACHE SPH_ENABLE_EGL PROPERTY STRINGS AUTO ON OFF)
 set_property(CACHE SPH_ENABLE_CATALYST PROPERTY STRINGS AUTO ON OFF)
 option(SPH_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(SPH_BUILD_TESTS "Build the tests" ON)
+option(SPH_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; instruments everything with ASan)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,6 +18,14 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(SPH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SPH_FUZZ=ON needs clang (CXX=clang++ CC=clang); found ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address)
 endif()
 
 # ---- required dependencies -------------------------------------------------------------------
@@ -150,7 +159,7 @@ target_link_libraries(sph_dist PUBLIC sph_core PRIVATE sph_warnings)
 
 # solver: time stepping, WCSPH, guards, the distributed (MPI) driver
 add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp src/solver/probes.cpp
-  src/solver/distributed.cpp)
+  src/solver/distributed.cpp src/solver/diagnostics.cpp)
 target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_warnings)
 
 # render: headless EGL + OpenGL 4.5 raycaster of the partial distance field (paper section 4).
@@ -182,8 +191,8 @@ endif()
 
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
-  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/cmd_render.cpp src/app/frames.cpp
-  src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp)
+  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/run_control.cpp src/app/cmd_render.cpp
+  src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files
 if(SPH_HAVE_EGL)
@@ -195,6 +204,10 @@ target_compile_definitions(sph PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(SPH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(SPH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # ---- feature summary ---------------------------------------------------------------------------

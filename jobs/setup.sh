@@ -16,6 +16,7 @@ packages=(
   libegl-mesa0 libgl1-mesa-dri              # Mesa's EGL and llvmpipe: headless GL 4.5 without a GPU
   libpng-dev                                # PNG frames
   gnuplot-nox                               # sph validate plots (pngcairo terminal)
+  clang libclang-rt-dev libomp-dev          # fuzzing (jobs/fuzz.sh): libFuzzer + ASan, OpenMP for clang
 )
 
 missing=()

@@ -11,7 +11,8 @@ add_executable(sph_unit_tests
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp
   render/test_surface.cpp
-  unit/test_probes.cpp)
+  unit/test_probes.cpp
+  unit/test_block_overflow.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -29,7 +30,8 @@ target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
-add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp)
+add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp
+  gpu/test_gpu_reliability.cpp)
 target_link_libraries(sph_gpu_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_gpu_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
@@ -46,11 +48,18 @@ add_test(NAME cli.dam_break_xdmf
 add_test(NAME cli.restart
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/restart.sh)
+add_test(NAME cli.kill_checkpoint
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          bash ${CLI_DIR}/kill_checkpoint.sh)
+add_test(NAME cli.hard_cases
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          bash ${CLI_DIR}/hard_cases.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
+  cli.hard_cases cli.validate PROPERTIES LABELS cli)
 # sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
 add_test(NAME cli.validate
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           OMP_NUM_THREADS=1 bash ${CLI_DIR}/validate.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.validate PROPERTIES LABELS cli)
 if(SPH_HAVE_EGL)
   add_test(NAME cli.render
     COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
@@ -118,3 +127,14 @@ if(SPH_HAVE_EGL)
     gtest_discover_tests(sph_gpu_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;render")
   endif()
 endif()
+
+# Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
+# signals and the wall limit stopping every rank together. Killing one rank ends the job.
+add_test(NAME mpi.restart_np2
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/restart_dist.sh)
+add_test(NAME mpi.kill_rank_np2
+  COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=$<TARGET_FILE:sph> SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
+          MPIEXEC=${MPIEXEC_EXECUTABLE} bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/kill_rank.sh)
+set_tests_properties(mpi.restart_np2 mpi.kill_rank_np2 PROPERTIES PROCESSORS 2 LABELS mpi
+  TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")

@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 #include "io/h5_util.h"
@@ -23,14 +25,62 @@ using h5::Handle;
 namespace fs = std::filesystem;
 
 constexpr const char* kFormat = "sph-checkpoint";
-constexpr int64_t kFormatVersion = 1;
+// Version 2: the counters, times and strings carry a checksum too ("meta_fnv1a64").
+constexpr int64_t kFormatVersion = 2;
 constexpr const char* kChecksumAttr = "fnv1a64";
+constexpr const char* kMetaChecksumAttr = "meta_fnv1a64";
+
+// Checksum over everything a checkpoint holds besides the datasets, in a fixed byte layout.
+uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
+  std::string b;
+  auto put = [&b](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
+  const int64_t step = st.step, outputs = st.outputs;
+  put(&count, 8), put(&step, 8), put(&outputs, 8);
+  put(&st.time, 8), put(&st.dt, 8), put(&st.next_output, 8);
+  const uint64_t a = st.scene_toml.size(), c = st.scene_hash.size();
+  put(&a, 8), b += st.scene_toml, put(&c, 8), b += st.scene_hash;
+  return fnv1a64(b.data(), b.size());
+}
+
+// Trailer appended after the HDF5 data (HDF5 ignores bytes past its end of allocation): magic,
+// size of the HDF5 part and FNV-1a of it, 8 bytes each, little-endian. The reader verifies it
+// before HDF5 sees a byte, so a damaged file never reaches HDF5's parser (which has memory
+// errors on some corrupted files: fuzz_checkpoint found a use-after-free in H5Aexists of 1.10.8).
+constexpr char kTrailerMagic[8] = {'S', 'P', 'H', 'C', 'K', 'S', 'U', 'M'};
+constexpr std::size_t kTrailerSize = 24;
+
+uint64_t loadLE64(const unsigned char* p) {
+  uint64_t v = 0;
+  for (int k = 7; k >= 0; --k) v = (v << 8) | p[k];
+  return v;
+}
+
+void storeLE64(unsigned char* p, uint64_t v) {
+  for (int k = 0; k < 8; ++k) p[k] = static_cast<unsigned char>(v >> (8 * k));
+}
 
 [[noreturn]] void bad(const std::string& path, const std::string& what) {
   throw std::runtime_error("checkpoint '" + path + "': " + what);
 }
 
 // ---- writing -----------------------------------------------------------------------------------
+
+void appendTrailer(const std::string& tmp, const std::string& path) {
+  std::vector<char> bytes;
+  {
+    std::ifstream in(tmp, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) bad(path, "cannot read back '" + tmp + "'");
+  }
+  unsigned char t[kTrailerSize];
+  std::memcpy(t, kTrailerMagic, 8);
+  storeLE64(t + 8, bytes.size());
+  storeLE64(t + 16, fnv1a64(bytes.data(), bytes.size()));
+  std::ofstream out(tmp, std::ios::binary | std::ios::app);
+  out.write(reinterpret_cast<const char*>(t), kTrailerSize);
+  out.close();
+  if (!out) bad(path, "cannot append the checksum trailer to '" + tmp + "'");
+}
 
 void writeAttr(hid_t obj, const std::string& label, const std::string& name, hid_t file_type,
                hid_t mem_type, const void* data) {
@@ -106,6 +156,9 @@ std::string readString(hid_t obj, const std::string& path, const std::string& na
     bad(path, "attribute '" + name + "' is not a fixed-length string");
   const std::size_t size = H5Tget_size(type.get());
   if (size == 0) fail(path, "cannot size attribute '" + name + "'");
+  // Scene texts are a few kB; a corrupted size must not drive the allocation.
+  if (size > (std::size_t(1) << 24))
+    bad(path, "attribute '" + name + "' claims " + std::to_string(size) + " bytes; the file is corrupted");
   std::vector<char> buf(size + 1, '\0');
   check(H5Aread(attr.get(), type.get(), buf.data()), path, "cannot read attribute '" + name + "'");
   return std::string(buf.data(), strnlen(buf.data(), size));
@@ -203,7 +256,10 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     writeAttr(f, path, "next_output", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.next_output);
     writeString(f, path, "scene_toml", st.scene_toml);
     writeString(f, path, "scene_hash", st.scene_hash);
+    const uint64_t meta = metaChecksum(count, st);
+    writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
     check(file.close(), path, "cannot close file");
+    appendTrailer(tmp, path);
     h5::syncFile(tmp);
   } catch (...) {
     std::remove(tmp.c_str());
@@ -213,21 +269,17 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
   h5::syncDirectory(fs::path(path).parent_path().string());
 }
 
-CheckpointState readCheckpoint(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
-  ErrorSilencer quiet;
-  Handle fapl = h5::makeFapl(path);
-  Handle file(check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), path,
-                    "cannot open checkpoint file (truncated, or not an HDF5 file?)"),
-              H5Fclose);
-  const hid_t f = file.get();
+namespace {
+
+// Validation and reading of an open checkpoint file; path names it in messages.
+CheckpointState readOpenCheckpoint(hid_t f, const std::string& path) {
   htri_t has_format = H5Aexists(f, "format");
   if (has_format <= 0 || readString(f, path, "format") != kFormat)
     bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
   const auto version = readScalar<int64_t>(f, path, "format_version", H5T_INTEGER, H5T_NATIVE_INT64);
   if (version != kFormatVersion)
-    bad(path, "unsupported checkpoint format version " + std::to_string(version));
+    bad(path, "unsupported checkpoint format version " + std::to_string(version) + " (this sph "
+              "reads version " + std::to_string(kFormatVersion) + ")");
   CheckpointState st;
   const auto count = readScalar<int64_t>(f, path, "particles", H5T_INTEGER, H5T_NATIVE_INT64);
   if (count < 0) bad(path, "negative particle count");
@@ -246,7 +298,61 @@ CheckpointState readCheckpoint(const std::string& path) {
   st.next_output = readScalar<double>(f, path, "next_output", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.scene_toml = readString(f, path, "scene_toml");
   st.scene_hash = readString(f, path, "scene_hash");
-  check(file.close(), path, "cannot close file");
+  const uint64_t stored =
+      readScalar<uint64_t>(f, path, kMetaChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64);
+  if (stored != metaChecksum(count, st))
+    bad(path, "checksum mismatch in the step counters, times or scene text (root attributes); "
+              "the file is corrupted");
+  return st;
+}
+
+}  // namespace
+
+CheckpointState readCheckpoint(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) bad(path, "no such file");
+  std::vector<char> bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) bad(path, "cannot open the file for reading");
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) bad(path, "cannot read the file");
+  }
+  return readCheckpointBytes(bytes.data(), bytes.size(), path);
+}
+
+CheckpointState readCheckpointBytes(const void* data, std::size_t size, const std::string& label) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  if (size < kTrailerSize || std::memcmp(p + size - kTrailerSize, kTrailerMagic, 8) != 0)
+    bad(label, "not an sph checkpoint, or truncated (no checksum trailer at the end of the file)");
+  const uint64_t n = loadLE64(p + size - 16), stored = loadLE64(p + size - 8);
+  if (n != size - kTrailerSize)
+    bad(label, "truncated or extended: the trailer records " + std::to_string(n) +
+                   " bytes of HDF5 data, the file holds " + std::to_string(size - kTrailerSize));
+  const uint64_t actual = fnv1a64(p, std::size_t(n));
+  if (stored != actual) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "whole-file checksum mismatch (stored %016llx, computed %016llx)",
+                  static_cast<unsigned long long>(stored), static_cast<unsigned long long>(actual));
+    bad(label, std::string(msg) + "; the file is corrupted");
+  }
+  return readCheckpointImage(p, std::size_t(n), label);
+}
+
+CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label) {
+  ErrorSilencer quiet;
+  if (size == 0) bad(label, "empty file image");
+  Handle fapl(check(H5Pcreate(H5P_FILE_ACCESS), label, "cannot create file access property list"),
+              H5Pclose);
+  check(H5Pset_fapl_core(fapl.get(), 1 << 16, false), label, "cannot select the core driver");
+  check(H5Pset_file_image(fapl.get(), const_cast<void*>(data), size), label,
+        "cannot set the file image");
+  // The core driver refuses a name that exists on disk: give it one that cannot.
+  Handle file(check(H5Fopen("<memory>/checkpoint-image.h5", H5F_ACC_RDONLY, fapl.get()), label,
+                    "cannot open checkpoint image (truncated, or not an HDF5 file?)"),
+              H5Fclose);
+  CheckpointState st = readOpenCheckpoint(file.get(), label);
+  check(file.close(), label, "cannot close file image");
   return st;
 }
 

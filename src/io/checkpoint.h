@@ -1,7 +1,8 @@
 // Restart checkpoints: the complete particle state of a run (every array, native precision, the
 // backend's current sorted order) plus the time-stepping and output counters and the resolved
-// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, which
-// readCheckpoint verifies, so a damaged checkpoint is refused instead of silently resumed.
+// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
+// the root attributes (counters, times, scene text and hash) one more; readCheckpoint verifies
+// them all, so a damaged checkpoint is refused instead of silently resumed.
 // Files are written to "<path>.tmp", fsync'ed, renamed into place and the folder fsync'ed: a
 // crash leaves either the previous checkpoint or the new one, never a half-written file.
 #pragma once
@@ -31,6 +32,12 @@ void writeCheckpoint(const std::string& path, const CheckpointState& state);
 // Throws std::runtime_error naming the file (and the dataset, where one is concerned) when the
 // file is missing, truncated, not HDF5, or a dataset has the wrong shape or checksum.
 CheckpointState readCheckpoint(const std::string& path);
+// The file's bytes: the trailer (size, whole-file checksum) first, then readCheckpointImage on
+// the HDF5 part. This is what readCheckpoint runs; fuzz_checkpoint fuzzes it.
+CheckpointState readCheckpointBytes(const void* data, std::size_t size, const std::string& label);
+// The HDF5 part alone (no trailer) as an in-memory file image: format, version, shapes and the
+// per-dataset and attribute checksums. HDF5 parses these bytes unprotected (fuzz_checkpoint_image).
+CheckpointState readCheckpointImage(const void* data, std::size_t size, const std::string& label);
 
 // "checkpoint_00000042.h5" for step 42.
 std::string checkpointName(long long step);
