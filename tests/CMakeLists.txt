@@ -54,12 +54,12 @@ add_test(NAME cli.kill_checkpoint
 add_test(NAME cli.hard_cases
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           bash ${CLI_DIR}/hard_cases.sh)
-set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
-  cli.hard_cases cli.validate PROPERTIES LABELS cli)
 # sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
 add_test(NAME cli.validate
   COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
           OMP_NUM_THREADS=1 bash ${CLI_DIR}/validate.sh)
+set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
+  cli.hard_cases cli.validate PROPERTIES LABELS cli)
 if(SPH_HAVE_EGL)
   add_test(NAME cli.render
     COMMAND ${CMAKE_COMMAND} -E env SPH_EXE=${SPH_EXE} SPH_SOURCE_DIR=${CMAKE_SOURCE_DIR}
