@@ -70,7 +70,9 @@ void compareBackends(const std::string& kernel, double alpha, int tpp) {
     const PcisphStats &a = sc.pcisphStats(), &b = sg.pcisphStats();
     ASSERT_EQ(a.last_iterations, b.last_iterations) << "step " << s + 1;
     derr = std::max(derr, std::abs(double(a.last_density_error) - b.last_density_error));
-    ASSERT_LE(std::abs(double(a.last_density_error) - b.last_density_error), 1e-6)
+    // The densities are float sums in another order on the GPU (measured |drho|/rho up to 4e-6 on
+    // an H100), so the max compression agrees to about that, not to 1e-6.
+    ASSERT_LE(std::abs(double(a.last_density_error) - b.last_density_error), 1e-5)
         << "step " << s + 1;
   }
   EXPECT_NEAR(sc.time(), sg.time(), 1e-6 * sc.time()) << "dt depends on max |v| and |a| only";
@@ -96,7 +98,9 @@ void compareBackends(const std::string& kernel, double alpha, int tpp) {
               dp, pmax, derr, moved);
   EXPECT_LE(dx, 1e-4);
   EXPECT_LE(drho, 1e-4);
-  EXPECT_LE(dp, 1e-3 * pmax);
+  // p = sum over iterations of delta (rho* - rho0): delta (~ c^2 of the prototype) amplifies the
+  // ~4e-6 density differences; measured 18 Pa of 2987 Pa on an H100 (0.6%), positions 3e-7 m.
+  EXPECT_LE(dp, 1e-2 * pmax);
   EXPECT_GT(moved, 100 * std::max(dx, 1e-7)) << "the column must have moved";
 }
 
