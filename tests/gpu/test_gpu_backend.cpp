@@ -30,22 +30,11 @@
 #include "pair_terms.cuh"
 #include "solver/solver.h"
 
+#include "need_gpu.h"
+
 namespace sph {
 namespace {
 
-bool requireGpu() {
-  const char* v = std::getenv("SPH_REQUIRE_GPU");
-  return v && std::string(v) == "1";
-}
-
-#define SPH_NEED_GPU()                                                                  \
-  do {                                                                                  \
-    std::string why_;                                                                   \
-    if (cudaDeviceCount(&why_) == 0) {                                                  \
-      if (requireGpu()) FAIL() << "SPH_REQUIRE_GPU=1 but no usable GPU: " << why_;       \
-      GTEST_SKIP() << "no usable GPU: " << why_;                                         \
-    }                                                                                   \
-  } while (0)
 
 std::unique_ptr<Backend> gpu(int n_max = 64, bool timing = false) {
   BackendOptions opt;

@@ -21,22 +21,11 @@
 #include "core/scene.h"
 #include "solver/solver.h"
 
+#include "need_gpu.h"
+
 namespace sph {
 namespace {
 
-bool requireGpu() {
-  const char* v = std::getenv("SPH_REQUIRE_GPU");
-  return v && std::string(v) == "1";
-}
-
-#define SPH_NEED_GPU()                                                                  \
-  do {                                                                                  \
-    std::string why_;                                                                   \
-    if (cudaDeviceCount(&why_) == 0) {                                                  \
-      if (requireGpu()) FAIL() << "SPH_REQUIRE_GPU=1 but no usable GPU: " << why_;       \
-      GTEST_SKIP() << "no usable GPU: " << why_;                                         \
-    }                                                                                   \
-  } while (0)
 
 Scene pcisphDamBreak(const std::string& kernel, double alpha) {
   const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";

@@ -17,22 +17,11 @@
 #include "io/checkpoint.h"
 #include "solver/solver.h"
 
+#include "need_gpu.h"
+
 namespace sph {
 namespace {
 
-bool requireGpu() {
-  const char* v = std::getenv("SPH_REQUIRE_GPU");
-  return v && std::string(v) == "1";
-}
-
-#define SPH_NEED_GPU()                                                            \
-  do {                                                                            \
-    std::string why_;                                                             \
-    if (cudaDeviceCount(&why_) == 0) {                                            \
-      if (requireGpu()) FAIL() << "SPH_REQUIRE_GPU=1 but no usable GPU: " << why_; \
-      GTEST_SKIP() << "no usable GPU: " << why_;                                   \
-    }                                                                             \
-  } while (0)
 
 std::unique_ptr<Backend> cuda(int n_max) {
   BackendOptions opt;

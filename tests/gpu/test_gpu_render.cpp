@@ -17,24 +17,11 @@
 #include "render/distance_field.h"
 #include "render/frame_renderer.h"
 #include "render/gpu_field.h"
+#include "need_gpu.h"
 
 using namespace sph;
 
 namespace {
-
-bool requireGpu() {
-  const char* v = std::getenv("SPH_REQUIRE_GPU");
-  return v && std::string(v) == "1";
-}
-
-#define SPH_NEED_GPU()                                                                  \
-  do {                                                                                  \
-    std::string why_;                                                                   \
-    if (cudaDeviceCount(&why_) == 0) {                                                  \
-      if (requireGpu()) FAIL() << "SPH_REQUIRE_GPU=1 but no usable GPU: " << why_;       \
-      GTEST_SKIP() << "no usable GPU: " << why_;                                         \
-    }                                                                                   \
-  } while (0)
 
 void fieldCase(bool domain, int res, int n) {
   std::mt19937 rng(3);
