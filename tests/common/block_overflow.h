@@ -18,7 +18,8 @@
 
 namespace sph::test_support {
 
-inline PhysicsParams overflowParams(double h, Vec3d lo, Vec3d hi) {
+// Cubic-spline parameters for particles in [lo, hi] with smoothing length h (neighbour tests).
+inline PhysicsParams boxTestParams(double h, Vec3d lo, Vec3d hi) {
   PhysicsParams P{};
   P.h = float(h);
   P.support2 = float(4 * h * h);
@@ -55,7 +56,7 @@ inline ParticleStore overflowScene(std::size_t clump, std::size_t background, do
 inline void checkOverflowDensity(Backend& b, int N, std::size_t clump, double rel_tol) {
   const Vec3d lo{0, 0, 0}, hi{1, 1, 1};
   const double h = 0.05;
-  const PhysicsParams P = overflowParams(h, lo, hi);
+  const PhysicsParams P = boxTestParams(h, lo, hi);
   b.setParams(P, SurfaceParams{0.25f, 20});
   b.upload(overflowScene(clump, 4000, h, lo, hi, 1234u + unsigned(N)));
   b.buildNeighbours();

@@ -10,23 +10,11 @@
 #include "core/scene.h"
 #include "morton.cuh"
 
+#include "../common/block_overflow.h"
+
 using namespace sph;
 
 namespace {
-
-PhysicsParams params(double h, Vec3d lo, Vec3d hi) {
-  PhysicsParams P{};
-  P.h = float(h);
-  P.support2 = float(4 * h * h);
-  P.eos = TaitEos::make(1000.0f, 20.0f, 7, true);
-  P.c0 = 20.0f;
-  P.kernel = KernelType::kCubicSpline;
-  P.domain_min = Vec3{float(lo[0]), float(lo[1]), float(lo[2])};
-  P.domain_max = Vec3{float(hi[0]), float(hi[1]), float(hi[2])};
-  P.density_max = 1e30f;
-  P.grid = makeGrid(lo, hi, 2 * h);
-  return P;
-}
 
 ParticleStore randomParticles(std::size_t n, Vec3d lo, Vec3d hi, unsigned seed) {
   ParticleStore s;
@@ -103,7 +91,7 @@ struct Case {
 TEST(Neighbours, EmptyStore) {
   const Vec3d lo{0, 0, 0}, hi{1, 1, 1};
   auto b = makeCpuBackend(BackendOptions{});
-  b->setParams(params(0.05, lo, hi), SurfaceParams{0.25f, 20});
+  b->setParams(test_support::boxTestParams(0.05, lo, hi), SurfaceParams{0.25f, 20});
   b->upload(ParticleStore{});
   b->buildNeighbours();
   b->computeDensity();
@@ -115,7 +103,7 @@ TEST(Neighbours, EmptyStore) {
 
 TEST(Neighbours, SingleParticleSeesItself) {
   const Vec3d lo{0, 0, 0}, hi{1, 1, 1};
-  const auto P = params(0.05, lo, hi);
+  const auto P = test_support::boxTestParams(0.05, lo, hi);
   ParticleStore s;
   s.push(0.5f, 0.5f, 0.5f, 0, 0, 0, 1.0f, kFluid);
   auto b = makeCpuBackend(BackendOptions{});
@@ -136,7 +124,7 @@ TEST(Neighbours, RandomParticlesMatchBruteForce) {
   const Vec3d lo{-0.3, 0.1, 0.0}, hi{0.9, 0.6, 0.45};
   for (const Case c : {Case{2, 64}, Case{300, 8}, Case{3000, 64}, Case{3000, 17}}) {
     for (double h : {0.01, 0.03, 0.08}) {
-      const auto P = params(h, lo, hi);
+      const auto P = test_support::boxTestParams(h, lo, hi);
       ParticleStore s = randomParticles(c.n, lo, hi, unsigned(c.n * 31 + c.N));
       // Dense clump so blocks overflow N and get split into several pieces.
       for (int k = 0; k < 200; ++k)
@@ -161,7 +149,7 @@ TEST(Neighbours, RandomParticlesMatchBruteForce) {
 
 TEST(Neighbours, SortIsStableAndKeysMatchPositions) {
   const Vec3d lo{0, 0, 0}, hi{1, 1, 1};
-  const auto P = params(0.02, lo, hi);
+  const auto P = test_support::boxTestParams(0.02, lo, hi);
   ParticleStore s;
   // Many particles in one cell: equal keys must keep their input (id) order.
   for (int i = 0; i < 50; ++i) s.push(0.5f, 0.5f, 0.5f, 0, 0, 0, 1.0f, kFluid);

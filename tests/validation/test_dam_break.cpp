@@ -8,30 +8,15 @@
 #include "core/scene.h"
 #include "solver/solver.h"
 
+#include "../common/dam_break_run.h"
+
 using namespace sph;
 
 TEST(DamBreak, ThreeHundredStepsStayFiniteAndInside) {
-  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
-  SceneConfig cfg = loadScene(path, {"particles.spacing=0.04", "output.interval=0"});
-  Scene scene = buildScene(cfg);
-  const auto box = cfg.container;
-  const double front0 = cfg.fluids[0].box.max[0];
-  Simulation sim(std::move(scene), makeCpuBackend(BackendOptions{}));
-  sim.initialise();
-  for (int i = 0; i < 300; ++i) ASSERT_NO_THROW(sim.step()) << "step " << i;
-  const ParticleStore s = sim.snapshot();
-  double front = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != kFluid) continue;
-    for (float v : {s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i], s.rho[i], s.p[i]})
-      ASSERT_TRUE(std::isfinite(v)) << "particle id " << s.id[i];
-    ASSERT_GT(s.x[i], box.min[0]) << "id " << s.id[i];
-    ASSERT_LT(s.x[i], box.max[0]) << "id " << s.id[i];
-    ASSERT_GT(s.y[i], box.min[1]) << "id " << s.id[i];
-    ASSERT_LT(s.y[i], box.max[1]) << "id " << s.id[i];
-    ASSERT_GT(s.z[i], box.min[2]) << "id " << s.id[i];
-    front = std::max(front, double(s.x[i]));
-  }
+  test_support::DamBreakRun r;
+  ASSERT_NO_FATAL_FAILURE(test_support::runDamBreakChecked({}, 300, r));
+  Simulation& sim = *r.sim;
+  const double front = r.front, front0 = r.front0;
   EXPECT_GT(sim.time(), 0.05);
   EXPECT_GT(front, front0 + 0.05) << "the column must collapse and the front advance";
 }

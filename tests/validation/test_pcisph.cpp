@@ -11,6 +11,7 @@
 #include "core/config.h"
 #include "core/scene.h"
 #include "solver/solver.h"
+#include "../common/dam_break_run.h"
 
 using namespace sph;
 
@@ -130,28 +131,11 @@ TEST(Pcisph, IterationCapIsCountedWhenTheTargetIsOutOfReach) {
 }
 
 TEST(Pcisph, DamBreakStaysFiniteAndInside) {
-  SceneConfig cfg = loadScene(sourcePath("configs/dam_break.toml"),
-                              {"particles.spacing=0.04", "output.interval=0",
-                               "solver.method=\"pcisph\""});
-  Scene scene = buildScene(cfg);
-  const auto box = cfg.container;
-  const double front0 = cfg.fluids[0].box.max[0];
-  Simulation sim(std::move(scene), makeCpuBackend(BackendOptions{}));
-  sim.initialise();
-  for (int i = 0; i < 100; ++i) ASSERT_NO_THROW(sim.step()) << "step " << i;
-  const ParticleStore s = sim.snapshot();
-  double front = 0;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != kFluid) continue;
-    for (float v : {s.x[i], s.y[i], s.z[i], s.vx[i], s.vy[i], s.vz[i], s.rho[i], s.p[i]})
-      ASSERT_TRUE(std::isfinite(v)) << "particle id " << s.id[i];
-    ASSERT_GT(s.x[i], box.min[0]) << "id " << s.id[i];
-    ASSERT_LT(s.x[i], box.max[0]) << "id " << s.id[i];
-    ASSERT_GT(s.y[i], box.min[1]) << "id " << s.id[i];
-    ASSERT_LT(s.y[i], box.max[1]) << "id " << s.id[i];
-    ASSERT_GT(s.z[i], box.min[2]) << "id " << s.id[i];
-    front = std::max(front, double(s.x[i]));
-  }
+  test_support::DamBreakRun r;
+  ASSERT_NO_FATAL_FAILURE(test_support::runDamBreakChecked({"solver.method=\"pcisph\""}, 100, r));
+  Simulation& sim = *r.sim;
+  const SceneConfig& cfg = r.cfg;
+  const double front = r.front, front0 = r.front0;
   const PcisphStats& st = sim.pcisphStats();
   EXPECT_GT(sim.time(), 0.09);
   EXPECT_GT(front, front0 + 0.05) << "the column must collapse and the front advance";
