@@ -143,7 +143,7 @@ if(SPH_HAVE_CUDA)
     kernels/forces.cu
     kernels/pcisph.cu
     kernels/surface.cu
-    kernels/halo_fields.cu
+    kernels/distribution.cu
     src/backend/cuda/cuda_backend.cpp
     src/backend/cuda/cuda_device.cpp)
   set_target_properties(sph_backend_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
@@ -157,13 +157,12 @@ else()
 endif()
 
 # dist: MPI decomposition by Z-order key ranges, migration and halo plans
-add_library(sph_dist STATIC src/dist/comm_plan.cpp src/dist/decomposition.cpp
-  src/dist/migration.cpp src/dist/halo.cpp)
-target_link_libraries(sph_dist PUBLIC sph_core PRIVATE sph_warnings)
+add_library(sph_dist STATIC src/dist/comm_plan.cpp src/dist/decomposition.cpp src/dist/domain.cpp)
+target_link_libraries(sph_dist PUBLIC sph_backend PRIVATE sph_warnings)
 
 # solver: time stepping, WCSPH, guards, the distributed (MPI) driver
 add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp src/solver/probes.cpp
-  src/solver/distributed.cpp src/solver/diagnostics.cpp)
+  src/solver/diagnostics.cpp)
 target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_warnings)
 
 # render: headless EGL + OpenGL 4.5 raycaster of the partial distance field (paper section 4).
@@ -195,7 +194,7 @@ endif()
 
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
-  src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/run_control.cpp src/app/cmd_render.cpp
+  src/app/run_setup.cpp src/app/run_loop.cpp src/app/run_control.cpp src/app/cmd_render.cpp
   src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 add_dependencies(sph sph_build_info)

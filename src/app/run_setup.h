@@ -21,13 +21,13 @@ std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_p
 void prepareOutputDir(const std::string& dir, bool overwrite);
 void writeText(const std::string& path, const std::string& text);
 
-// `sph run` with more than one MPI rank (cmd_run_dist.cpp): the distributed CPU driver.
-struct DistributedRunOptions {
+// `sph run` on any number of MPI ranks (run_loop.cpp): the one run loop.
+struct RunOptions {
   std::string scene_path, out, backend = "auto";
-  bool overwrite = false;
+  bool overwrite = false, gpu_debug = false, quiet = false;
   std::string restart;  // --restart: "latest", a checkpoint file, or "" for a new run
 };
-int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& opt);
+int runScene(const SceneConfig& cfg, const RunOptions& opt);
 
 // Run metadata for the output files (version, git hash, hash of the resolved scene text).
 RunMetadata runMetadata(const SceneConfig& cfg, const std::string& resolved_toml,

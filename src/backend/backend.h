@@ -6,10 +6,12 @@
 //   integrate(dt):   6 symplectic Euler (v += a dt, x += v dt), guards, new keys
 // After buildNeighbours the particles are held in key order (ties by id); download() returns
 // that order.
-// Under MPI (src/solver/distributed.h) the store also holds ghost particles (kind has
-// kGhostFlag): neighbours only, never updated. computeDensity() is then run as its two passes,
-// computeFluidDensity() and computeWallPressure(), with a halo refresh of the ghosts' density
-// and pressure (readField/writeField) after each.
+// Under MPI (src/dist/domain.h gives the step order) the backend also holds ghost particles
+// (kind has kGhostFlag): neighbours only, never updated. The distribution stages below run on
+// the backend's own memory (the device for CUDA): owners, migrant packing, halo selection and
+// packing, the sort of owned + ghosts, and the ghost refreshes between the density passes
+// (computeFluidDensity, computeWallPressure). Only packed records and refresh words reach the
+// host, in buffers the backend owns (pinned for CUDA) and reuses.
 // PCISPH (Solenthaler & Pajarola 2009; solver.method = "pcisph") replaces computeForces by:
 //   predict(0) + predictedDensity (rho(t), pressure kept), computeNonPressureForces (gravity + viscosity at x(t)), then per
 //   iteration predict(dt) -> predictedDensity (rho* at x*, pressure correction) ->
@@ -27,6 +29,7 @@
 
 #include "core/particle_store.h"
 #include "params.cuh"
+#include "particle_record.cuh"
 #include "pcisph.cuh"
 
 namespace sph {
@@ -63,8 +66,11 @@ struct BackendOptions {
   int device = 0;
 };
 
-// Per-particle scalar arrays a backend can read and write by sorted index (halo refresh).
-enum class ScalarField { kX, kY, kZ, kVx, kVy, kVz, kDensity, kPressure, kMass };
+// What a ghost refresh moves: (rho, p) of the fluid or of the wall ghosts, or the PCISPH
+// predicted positions (x*, mass) of the fluid ghosts.
+enum class HaloField { kFluidRhoP, kWallRhoP, kFluidPredicted };
+// 4-byte words per particle of a refresh.
+inline int haloFieldWords(HaloField f) { return f == HaloField::kFluidPredicted ? 4 : 2; }
 
 class Backend {
  public:
@@ -80,20 +86,49 @@ class Backend {
   virtual void computeDensity() = 0;
   virtual StepStatus computeForces() = 0;
   // The two passes of computeDensity(): fluid density + Tait pressure, then the wall pressure of
-  // boundary particles from their fluid neighbours. Backends without the split run both in the
-  // first and report supportsGhosts() == false (the distributed driver then refuses them).
+  // boundary particles from their fluid neighbours (a ghost refresh runs between them under MPI).
   virtual void computeFluidDensity() { computeDensity(); }
   virtual void computeWallPressure() {}
-  // Ghost particles (kGhostFlag) are honoured and readField/writeField work.
-  virtual bool supportsGhosts() const { return false; }
-  // out[k] = field[idx[k]] / field[idx[k]] = in[k], indices in the current (sorted) order.
-  virtual void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) {
-    throw std::logic_error(name() + " backend: readField is not supported (no MPI halo)");
-  }
-  virtual void writeField(ScalarField f, const std::vector<uint32_t>& idx,
-                          const std::vector<float>& in) {
-    throw std::logic_error(name() + " backend: writeField is not supported (no MPI halo)");
-  }
+
+  // ---- distribution stages (src/dist/domain.h runs them, in this order, every step) ---------
+  // split: the P + 1 sort-key splitters (dist/decomposition.h); me: this rank.
+  // 1. Keys of the owned particles at their positions and their owner ranks; the ghosts of the
+  //    last step are dropped. Returns the number of migrants (owned here, owner elsewhere).
+  virtual std::size_t assignOwners(const std::vector<uint64_t>& split, int me) = 0;
+  // 2. The migrants as records (aux = destination rank), in index order; they leave this rank.
+  //    The pointer is valid until the next stage call.
+  virtual const ParticleRecord* packMigrants() = 0;
+  // 3. Appends records as owned particles (migrants received).
+  virtual void appendOwned(const ParticleRecord* r, std::size_t n) = 0;
+  //    Sort keys (key, id) of the owned particles (after appendOwned; for a rebalance only).
+  virtual void ownedSortKeys(std::vector<uint64_t>& out) = 0;
+  virtual std::size_t ownedCount() const = 0;
+  // 4. Halo candidates: owned particles whose block has a neighbour block in another rank's
+  //    range. Returns their number; *lo / *hi the lowest / highest such rank (-1 when none).
+  virtual std::size_t haloCandidates(int* lo, int* hi) = 0;
+  // 5. Sorted distinct block keys of the candidates whose blocks face rank `peer`.
+  virtual void facingBlocks(int peer, std::vector<uint32_t>& blocks) = 0;
+  // 6. Ghost exports to one peer, given the sorted blocks that peer occupies facing this rank:
+  //    the candidates whose block touches one of them. Peers are given in ascending order; the
+  //    fluid and wall exports are kept in two lists. Returns {fluid, wall} counts for this peer.
+  //    clearExports() starts the lists of a step.
+  virtual void clearExports() = 0;
+  virtual std::pair<std::size_t, std::size_t> selectExports(const std::vector<uint32_t>& peer_blocks) = 0;
+  // 7. Records of every export: the fluid list, then the wall list. Valid until the next stage.
+  virtual const ParticleRecord* packExports() = 0;
+  // 8. Appends the ghosts received: n_fluid fluid records, then n_wall wall records.
+  virtual void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) = 0;
+  // 9. Sort of owned + ghosts by (key, id) and the block list (as buildNeighbours); the export
+  //    and ghost lists follow the particles to their sorted indices.
+  virtual void sortParticles() = 0;
+  // 10. Ghost refresh: the words of `f` of the exports of its kind, in export order (pointer
+  //     valid until the next stage call), and their import into the ghosts of that kind.
+  virtual const uint32_t* packRefresh(HaloField f, std::size_t* words) = 0;
+  virtual void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) = 0;
+  // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",
+  // "refresh", "control" (counts and block lists), "state" (upload/download of everything).
+  virtual std::map<std::string, std::uint64_t> transferBytes() const { return {}; }
+
   virtual StepStatus integrate(float dt) = 0;
 
   // ---- PCISPH stages (kernels/pcisph.cuh); a backend without them throws ------------------

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "particle_record.cuh"
+
 namespace sph {
 
 struct ParticleStore {
@@ -36,6 +38,20 @@ struct ParticleStore {
 
   // Applies a gather permutation: new[i] = old[perm[i]] for every array.
   void permute(const std::vector<uint32_t>& perm);
+
+  // The wire record of particle i (kernels/particle_record.cuh: the one list of particle fields
+  // that migration, the halo and the CUDA layout share), and its inverse.
+  ParticleRecord record(std::size_t i, uint32_t aux = 0) const {
+    return ParticleRecord{x[i], y[i], z[i], mass[i], vx[i], vy[i], vz[i], kind[i], rho[i], p[i],
+                          id[i], aux};
+  }
+  void pushRecord(const ParticleRecord& r, uint32_t kind_or = 0) {
+    x.push_back(r.x); y.push_back(r.y); z.push_back(r.z);
+    vx.push_back(r.vx); vy.push_back(r.vy); vz.push_back(r.vz);
+    rho.push_back(r.rho); p.push_back(r.p); mass.push_back(r.mass);
+    id.push_back(r.id);
+    kind.push_back(r.kind | kind_or);
+  }
 
   std::size_t countKind(uint32_t k) const {
     std::size_t c = 0;

@@ -47,7 +47,25 @@ void CommPlan::build(MPI_Comm comm, const std::vector<std::uint32_t>& export_ind
   std::vector<std::int64_t> pos(m_send_offsets.begin(), m_send_offsets.end() - 1);
   for (std::size_t k = 0; k < export_index.size(); ++k)
     m_export_index[pos[export_rank[k]]++] = export_index[k];
+  m_num_export = m_export_index.size();
   m_recv_counts.assign(size, 0);
+  MPI_CHECK(MPI_Alltoall(m_send_counts.data(), 1, MPI_INT64_T, m_recv_counts.data(), 1,
+                         MPI_INT64_T, comm));
+  offsetsOf(m_recv_counts, m_recv_offsets);
+  m_num_import = std::size_t(m_recv_offsets.back());
+  if (m_stats) m_stats->seconds += commClock() - t0;
+}
+
+void CommPlan::buildFromCounts(MPI_Comm comm, const std::vector<std::int64_t>& send_counts,
+                               CommStats* stats) {
+  const double t0 = commClock();
+  m_comm = comm;
+  m_stats = stats;
+  m_send_counts = send_counts;
+  offsetsOf(m_send_counts, m_send_offsets);
+  m_export_index.clear();
+  m_num_export = std::size_t(m_send_offsets.back());
+  m_recv_counts.assign(send_counts.size(), 0);
   MPI_CHECK(MPI_Alltoall(m_send_counts.data(), 1, MPI_INT64_T, m_recv_counts.data(), 1,
                          MPI_INT64_T, comm));
   offsetsOf(m_recv_counts, m_recv_offsets);
@@ -74,6 +92,7 @@ CommPlan CommPlan::filtered(const std::vector<char>& keep_export,
   }
   offsetsOf(p.m_send_counts, p.m_send_offsets);
   offsetsOf(p.m_recv_counts, p.m_recv_offsets);
+  p.m_num_export = p.m_export_index.size();
   p.m_num_import = std::size_t(p.m_recv_offsets.back());
   return p;
 }
@@ -85,21 +104,25 @@ int CommPlan::importRank(std::size_t k) const {
 
 void CommPlan::exchangePacked(const std::vector<std::uint32_t>& send, int words,
                               std::vector<std::uint32_t>& recv) const {
-  const double t0 = commClock();
   recv.resize(m_num_import * std::size_t(words));
+  exchangeRaw(send.data(), words, recv.data());
+}
+
+void CommPlan::exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* recv) const {
+  const double t0 = commClock();
   std::vector<MPI_Request> req;
   const int size = int(m_send_counts.size());
   for (int r = 0; r < size; ++r) {
     if (m_recv_counts[r] == 0) continue;
     req.emplace_back();
-    MPI_CHECK(MPI_Irecv(recv.data() + m_recv_offsets[r] * words,
+    MPI_CHECK(MPI_Irecv(recv + m_recv_offsets[r] * words,
                         mpiCount(m_recv_counts[r] * words), MPI_UINT32_T, r, kPlanTag, m_comm,
                         &req.back()));
   }
   for (int r = 0; r < size; ++r) {
     if (m_send_counts[r] == 0) continue;
     req.emplace_back();
-    MPI_CHECK(MPI_Isend(send.data() + m_send_offsets[r] * words,
+    MPI_CHECK(MPI_Isend(send + m_send_offsets[r] * words,
                         mpiCount(m_send_counts[r] * words), MPI_UINT32_T, r, kPlanTag, m_comm,
                         &req.back()));
     if (m_stats) {

@@ -51,11 +51,15 @@ class CommPlan {
   // input order when ranks are not ascending.
   void build(MPI_Comm comm, const std::vector<std::uint32_t>& export_index,
              const std::vector<int>& export_rank, CommStats* stats = nullptr);
+  // A plan from counts alone: the caller's export buffer is already grouped by destination rank
+  // (ascending), send_counts[r] elements for rank r. Collective: one MPI_Alltoall.
+  void buildFromCounts(MPI_Comm comm, const std::vector<std::int64_t>& send_counts,
+                       CommStats* stats = nullptr);
   // A sub-plan of this one without communication: keeps export k where keep_export[k] and
   // import k where keep_import[k]; both sides must apply the same rule to the same elements.
   CommPlan filtered(const std::vector<char>& keep_export, const std::vector<char>& keep_import) const;
 
-  std::size_t numExport() const { return m_export_index.size(); }
+  std::size_t numExport() const { return m_num_export; }
   std::size_t numImport() const { return m_num_import; }
   const std::vector<std::uint32_t>& exportIndex() const { return m_export_index; }
   const std::vector<std::int64_t>& sendCounts() const { return m_send_counts; }
@@ -70,6 +74,9 @@ class CommPlan {
   // Same with values already packed in export order, `words` 4-byte words per element.
   void exchangePacked(const std::vector<std::uint32_t>& send, int words,
                       std::vector<std::uint32_t>& recv) const;
+  // The same over raw buffers (e.g. a backend's pinned staging): send holds numExport() x words
+  // grouped by destination rank, recv has room for numImport() x words.
+  void exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* recv) const;
 
  private:
   MPI_Comm m_comm = MPI_COMM_NULL;
@@ -77,7 +84,7 @@ class CommPlan {
   std::vector<std::uint32_t> m_export_index;
   std::vector<std::int64_t> m_send_counts, m_send_offsets;  // per rank, in elements
   std::vector<std::int64_t> m_recv_counts, m_recv_offsets;
-  std::size_t m_num_import = 0;
+  std::size_t m_num_export = 0, m_num_import = 0;
 };
 
 // Seconds on a steady clock (for CommStats).

@@ -2,11 +2,15 @@
 
 #include <fmt/format.h>
 
+#include "backend/cpu/cpu_neighbours.h"
 #include "core/log.h"
+#include "core/mpi_check.h"
 #include "pcisph.cuh"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 
 namespace sph {
 
@@ -54,9 +58,16 @@ double pcisphTimeStep(const PhysicsParams& P, double cfl, double dt_max, float m
 }
 
 Simulation::Simulation(Scene scene, std::unique_ptr<Backend> backend, int)
-    : m_scene(std::move(scene)), m_backend(std::move(backend)) {
+    : Simulation(MPI_COMM_NULL, std::move(scene), std::move(backend)) {}
+
+Simulation::Simulation(MPI_Comm comm, Scene scene, std::unique_ptr<Backend> backend)
+    : m_scene(std::move(scene)),
+      m_backend(std::move(backend)),
+      m_domain(std::make_unique<Domain>(comm)) {
   m_pcisph = m_scene.cfg.solver == "pcisph";
 }
+
+Simulation::~Simulation() = default;
 
 void Simulation::restore(ParticleStore particles, double time, long long step, double last_dt,
                          double dt_limit) {
@@ -70,6 +81,7 @@ void Simulation::restore(ParticleStore particles, double time, long long step, d
 }
 
 void Simulation::initialise() {
+  // Every rank holds the same whole scene; boundary masses come out identical everywhere.
   if (!m_restored)
     computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
   m_backend->setParams(m_scene.phys, m_scene.surf);
@@ -81,25 +93,64 @@ void Simulation::initialise() {
                             ? latticeGradSquareSum(WendlandC2::make(P.h), P.h, dx)
                             : latticeGradSquareSum(CubicSpline::make(P.h), P.h, dx);
   }
-  m_backend->upload(m_scene.particles);
+  if (m_domain->distributed()) {
+    // A slice of the scene per rank, then key ranges balanced over all of them; the first
+    // redistribute moves every particle to its owner.
+    const ParticleStore& all = m_scene.particles;
+    const std::size_t n = all.size(), r = std::size_t(rank()), p = std::size_t(ranks());
+    std::vector<uint32_t> mine;
+    for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) mine.push_back(uint32_t(i));
+    ParticleStore part = all;
+    part.permute(mine);
+    MortonTables tables;
+    fillMortonTables(tables);
+    std::vector<uint32_t> keys;
+    computeKeys(tables, m_scene.phys.grid, part, keys);
+    std::vector<SortKey> sk(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], part.id[i]);
+    m_domain->balance(sk);
+    m_backend->upload(part);
+  } else {
+    m_backend->upload(m_scene.particles);
+  }
+  m_scene.particles = ParticleStore{};  // the particles live in the backend from now on
   prepareForces();
   m_initialised = true;
   m_forces_ready = true;
 }
 
+StepStatus Simulation::globalMotion(StepStatus st) const {
+  float m[2] = {st.max_speed, st.max_accel};
+  m_domain->maxAll(m, 2);
+  st.max_speed = m[0];
+  st.max_accel = m[1];
+  return st;
+}
+
 void Simulation::prepareForces() {
-  m_backend->buildNeighbours();
+  Domain& d = *m_domain;
+  d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step);
   if (m_pcisph) {
     // rho(t) for the viscosity term, keeping the pressure (warm start): the predicted-density
-    // pass at x* = x with no correction.
+    // pass at x* = x with no correction (x* of a ghost is its x too: no refresh needed).
     m_backend->predict(0.0f);
     PcisphParams none{0.0f, m_scene.phys.eos.rho0, m_scene.phys.eos.inv_rho0, 1.0f};
     m_backend->predictedDensity(none);
-    m_status = m_backend->computeNonPressureForces();
+    d.refresh(*m_backend, HaloField::kFluidRhoP);
+    m_status = globalMotion(m_backend->computeNonPressureForces());
   } else {
-    m_backend->computeDensity();
-    m_status = m_backend->computeForces();
+    m_backend->computeFluidDensity();
+    d.refresh(*m_backend, HaloField::kFluidRhoP);
+    m_backend->computeWallPressure();
+    d.refresh(*m_backend, HaloField::kWallRhoP);
+    m_status = globalMotion(m_backend->computeForces());
   }
+}
+
+void Simulation::prepareStep() {
+  if (!m_initialised) initialise();
+  if (!m_forces_ready) prepareForces();
+  m_forces_ready = true;
 }
 
 void Simulation::step() {
@@ -137,6 +188,7 @@ void Simulation::stepPcisph() {
   int it = 0, retries = 0;
   StepStatus st = m_status;
   PcisphStats& S = m_pcisph_stats;
+  Domain& d = *m_domain;
   while (true) {
     q.delta = pcisphDelta(m_grad_square_sum, m_scene.fluid_mass, m_dt, c.rest_density);
     it = 0;
@@ -145,9 +197,13 @@ void Simulation::stepPcisph() {
       // of the failed attempt was made for a larger dt.
       q.carry = (it == 0 && (!c.warm_start || retries > 0)) ? 0.0f : 1.0f;
       m_backend->predict(float(m_dt));
+      d.refresh(*m_backend, HaloField::kFluidPredicted);
       err = m_backend->predictedDensity(q);
+      m_domain->maxAll(&err, 1);
+      d.refresh(*m_backend, HaloField::kFluidRhoP);
       m_backend->computeWallPressure();
-      st = m_backend->pressureForces();
+      d.refresh(*m_backend, HaloField::kWallRhoP);
+      st = globalMotion(m_backend->pressureForces());
       ++it;
       if (it >= c.max_iterations) break;
       if (it >= c.min_iterations && err <= float(c.density_error)) break;
@@ -163,7 +219,7 @@ void Simulation::stepPcisph() {
     m_dt = std::max(dt_floor, m_dt * shrink);
     ++retries;
     ++S.retries;
-    st = m_backend->computeNonPressureForces();
+    st = globalMotion(m_backend->computeNonPressureForces());
   }
   S.last_iterations = it;
   S.last_density_error = err;
@@ -215,19 +271,121 @@ void Simulation::stepPcisph() {
 void Simulation::finishStep(const StepStatus& g) {
   m_time += m_dt;
   ++m_step;
-  if (g.flags != 0) {
-    m_status.flags = g.flags;
-    m_status.particle_index = g.particle_index;
-    m_status.particle_id = g.particle_id;
-    m_status.value = g.value;
-    throw SimulationError(describeStatus(g, m_step, m_time), m_step, g.particle_id);
+  const Domain& d = *m_domain;
+  const int first = d.firstFlagged(g.flags != 0);
+  if (first >= d.size()) return;
+  // The lowest flagged rank holds the lowest flagged particle in the global (key, id) order; its
+  // index among the owned particles plus the lower ranks' counts is the one-rank index.
+  StepStatus st = g;
+  if (d.distributed()) {
+    ParticleStore local;
+    m_backend->download(local);
+    unsigned long long before = 0, mine = 0, offset = 0;
+    for (std::size_t i = 0; i < local.size(); ++i) {
+      if (isGhost(local.kind[i])) continue;
+      ++mine;
+      if (d.rank() == first && i < g.particle_index) ++before;
+    }
+    MPI_CHECK(MPI_Exscan(&mine, &offset, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, d.comm()));
+    if (d.rank() == 0) offset = 0;
+    uint32_t words[4] = {g.flags, uint32_t(offset + before), g.particle_id, 0};
+    std::memcpy(&words[3], &g.value, 4);
+    MPI_CHECK(MPI_Bcast(words, 4, MPI_UINT32_T, first, d.comm()));
+    st.flags = words[0];
+    st.particle_index = words[1];
+    st.particle_id = words[2];
+    std::memcpy(&st.value, &words[3], 4);
   }
+  m_status.flags = st.flags;
+  m_status.particle_index = st.particle_index;
+  m_status.particle_id = st.particle_id;
+  m_status.value = st.value;
+  const std::string where =
+      d.distributed() ? fmt::format(" [rank {} of {}]", first, d.size()) : std::string();
+  throw SimulationError(describeStatus(st, m_step, m_time) + where, m_step, st.particle_id);
 }
+
+namespace {
+ParticleStore ofKind(ParticleStore s, bool ghosts) {
+  std::vector<uint32_t> keep;
+  keep.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (isGhost(s.kind[i]) == ghosts) keep.push_back(uint32_t(i));
+  if (keep.size() != s.size()) s.permute(keep);
+  return s;
+}
+}  // namespace
 
 ParticleStore Simulation::snapshot() {
   ParticleStore s;
   m_backend->download(s);
-  return s;
+  return m_domain->distributed() ? ofKind(std::move(s), false) : s;
+}
+
+ParticleStore Simulation::ghosts() {
+  ParticleStore s;
+  m_backend->download(s);
+  return ofKind(std::move(s), true);
+}
+
+ParticleStore Simulation::gather(int root) {
+  ParticleStore mine = snapshot();
+  const Domain& d = *m_domain;
+  if (!d.distributed()) return mine;
+  const int size = d.size();
+  int n = int(mine.size());
+  std::vector<int> counts(size), displs(size + 1, 0);
+  MPI_CHECK(MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, d.comm()));
+  for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
+  ParticleStore all;
+  if (d.rank() == root) all.resize(std::size_t(displs[size]));
+  auto one = [&](const auto& src, auto& dst) {
+    MPI_CHECK(MPI_Gatherv(src.data(), n, MPI_UINT32_T, dst.data(), counts.data(), displs.data(),
+                          MPI_UINT32_T, root, d.comm()));
+  };
+  one(mine.x, all.x), one(mine.y, all.y), one(mine.z, all.z);
+  one(mine.vx, all.vx), one(mine.vy, all.vy), one(mine.vz, all.vz);
+  one(mine.rho, all.rho), one(mine.p, all.p), one(mine.mass, all.mass);
+  one(mine.id, all.id), one(mine.kind, all.kind);
+  return all;
+}
+
+std::size_t Simulation::globalCount() {
+  return std::size_t(m_domain->sumAll((long long)m_backend->ownedCount()));
+}
+
+std::string rankMap(MPI_Comm comm, const std::string& device, std::size_t particles,
+                    std::size_t fluid) {
+  int rank = 0, size = 1, len = 0;
+  MPI_CHECK(MPI_Comm_rank(comm, &rank));
+  MPI_CHECK(MPI_Comm_size(comm, &size));
+  char host[MPI_MAX_PROCESSOR_NAME] = {0};
+  MPI_CHECK(MPI_Get_processor_name(host, &len));
+  constexpr int kLine = 256;
+  char line[kLine] = {0};
+  const std::string s = fmt::format("rank {} -> {} -> {}: {} particles ({} fluid)", rank, host,
+                                    device, particles, fluid);
+  std::strncpy(line, s.c_str(), kLine - 1);
+  std::vector<char> all(rank == 0 ? std::size_t(kLine) * size : 1);
+  MPI_CHECK(MPI_Gather(line, kLine, MPI_CHAR, all.data(), kLine, MPI_CHAR, 0, comm));
+  std::string out;
+  if (rank == 0)
+    for (int r = 0; r < size; ++r) out += std::string(&all[std::size_t(r) * kLine]) + "\n";
+  return out;
+}
+
+int runOrAbort(MPI_Comm comm, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    std::fprintf(stderr, "error: rank %d of %d: %s\n(aborting all ranks)\n", rank, size, e.what());
+    std::fflush(stderr);
+    MPI_Abort(comm, 1);
+    return 1;
+  }
 }
 
 }  // namespace sph

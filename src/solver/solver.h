@@ -9,14 +9,24 @@
 //   most solver.max_iterations) -> integrate -> guards
 // Boundary particle masses psi_b = rho0 / sum_k W_bk (Akinci et al. 2012) are computed once at
 // initialisation on the CPU backend.
+// The same Simulation runs on 1..P MPI ranks: every step starts with the domain's redistribute
+// (src/dist/domain.h: owners, migration, halo, sort; on one rank just the sort and block list),
+// ghost refreshes follow each pass that changes what neighbours read (rho and p after the
+// density passes; x* after each PCISPH predict, then rho and p), and every decision (dt, the
+// PCISPH iteration count and retries, the guards) is taken from all-reduced values, so the
+// result is bitwise the same at every rank count.
 #pragma once
 
+#include <mpi.h>
+
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
 #include "backend/backend.h"
 #include "core/scene.h"
+#include "dist/domain.h"
 
 namespace sph {
 
@@ -73,20 +83,30 @@ struct PcisphStats {
 
 class Simulation {
  public:
+  // One rank, no MPI (tests and tools that never call MPI_Init).
   Simulation(Scene scene, std::unique_ptr<Backend> backend, int max_block_particles = 64);
+  // Spread over the ranks of comm (MPI_COMM_NULL = one rank without MPI). `scene` must be the
+  // same on every rank; each rank keeps its share of the particles.
+  Simulation(MPI_Comm comm, Scene scene, std::unique_ptr<Backend> backend);
+  ~Simulation();
 
   // Restart: replaces the scene's initial particles by a saved state (e.g. a CheckpointState's
-  // particles, in any order, masses included) at the given time and step count. Call before
-  // initialise(), which then uploads these particles as they are (no boundary masses computed).
+  // particles, in any order, masses included; under MPI every rank passes the same global state)
+  // at the given time and step count. Call before initialise(), which then uses these particles
+  // as they are (no boundary masses computed).
   // dt_limit: the PCISPH adaptive time-step limit of the saved run (dtLimit(); 0 = none).
   void restore(ParticleStore particles, double time, long long step, double last_dt = 0,
                double dt_limit = 0);
 
-  // Boundary masses (not after restore()), upload, and the first neighbour/density/force passes.
+  // Boundary masses (not after restore()), the initial split over the ranks, upload, and the
+  // first neighbour/density/force passes. Collective.
   void initialise();
-  // One full step. Throws SimulationError when a guard trips (the state is kept, so the caller
-  // can still write it out).
+  // One full step. Collective. Throws SimulationError (on every rank) when a guard trips on any
+  // rank (the state is kept, so the caller can still write it out).
   void step();
+  // The passes of the next step before dt (redistribute, density, forces) now: step() then goes
+  // straight to the time step. For tests that look at the halo of a state. Collective.
+  void prepareStep();
 
   double time() const { return m_time; }
   long long stepCount() const { return m_step; }
@@ -99,17 +119,30 @@ class Simulation {
   const PcisphStats& pcisphStats() const { return m_pcisph_stats; }
   Backend& backend() { return *m_backend; }
   const Scene& scene() const { return m_scene; }
-  // Current particle state (sorted order) copied to the host.
+  Domain& domain() { return *m_domain; }
+  const Domain& domain() const { return *m_domain; }
+  int rank() const { return m_domain->rank(); }
+  int ranks() const { return m_domain->size(); }
+
+  // This rank's owned particles (no ghosts) in sorted order, copied to the host.
   ParticleStore snapshot();
+  // This rank's ghosts as last imported (kind with kGhostFlag), copied to the host. For tests.
+  ParticleStore ghosts();
+  // Collective: every rank's owned particles on `root` (concatenated by rank), empty elsewhere.
+  // On one rank the snapshot.
+  ParticleStore gather(int root = 0);
+  std::size_t globalCount();  // collective: owned particles over all ranks
 
  private:
   void stepWcsph();
   void stepPcisph();
-  void prepareForces();  // the passes before dt: neighbours, density, forces of the state
+  void prepareForces();  // the passes before dt: redistribute, density, forces of the state
   void finishStep(const StepStatus& guards);  // advance time and step; throw on a guard
+  StepStatus globalMotion(StepStatus st) const;  // max |v|, max |a| over the ranks
 
   Scene m_scene;
   std::unique_ptr<Backend> m_backend;
+  std::unique_ptr<Domain> m_domain;
   StepStatus m_status;
   double m_time = 0, m_dt = 0;
   long long m_step = 0;
@@ -121,6 +154,16 @@ class Simulation {
   double m_dt_limit = 0;        // PCISPH adaptive dt: limit for the next step (0 = none yet)
   PcisphStats m_pcisph_stats;
 };
+
+// "rank 0 -> host -> cpu: 1234 particles (1000 fluid)" for every rank, gathered on rank 0
+// (one line per rank, empty string elsewhere). Collective.
+std::string rankMap(MPI_Comm comm, const std::string& device, std::size_t particles,
+                    std::size_t fluid);
+
+// Runs body(); an exception escaping it on any rank is printed with that rank and ends every
+// rank of the job with MPI_Abort (exit code 1), so one failing rank never leaves the others
+// hanging in a collective.
+int runOrAbort(MPI_Comm comm, const std::function<int()>& body);
 
 std::string describeStatus(const StepStatus& st, long long step, double time);
 

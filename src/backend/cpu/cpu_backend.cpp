@@ -8,10 +8,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "backend/backend.h"
 #include "backend/cpu/cpu_neighbours.h"
+#include "halo_select.cuh"
 #include "pair_terms.cuh"
 #include "pcisph.cuh"
 
@@ -31,6 +33,10 @@ class CpuBackend final : public Backend {
   }
   void upload(const ParticleStore& s) override {
     m_s = s;
+    m_n_owned = s.size();
+    m_n_imp_fluid = m_n_imp_wall = 0;
+    m_exp_fluid.clear();
+    m_exp_wall.clear();
     const std::size_t n = s.size();
     m_ax.assign(n, 0.0f);
     m_ay.assign(n, 0.0f);
@@ -67,16 +73,174 @@ class CpuBackend final : public Backend {
     else wallPressureImpl(CubicSpline::make(m_phys.h));
   }
 
-  bool supportsGhosts() const override { return true; }
-  void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
-    const std::vector<float>& v = field(f);
-    out.resize(idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k) out[k] = v[idx[k]];
+  // ---- distribution stages (backend.h; the same decisions as kernels/distribution.cu) -------
+  std::size_t assignOwners(const std::vector<uint64_t>& split, int me) override {
+    Timer t(this, "distribution");
+    m_split = split;
+    m_me = me;
+    const std::size_t n = m_s.size(), ghosts = m_n_imp_fluid + m_n_imp_wall;
+    computeKeys(m_tables, m_phys.grid, m_s, m_dkeys);
+    m_live.assign(n, 0);
+    m_mig.clear();
+    const int P = int(split.size()) - 1;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (isGhost(m_s.kind[i])) continue;
+      const int r = ownerOfSortKey(split.data(), P, sortKeyHD(m_dkeys[i], m_s.id[i]));
+      if (r == me) m_live[i] = 1;
+      else m_mig.push_back(uint32_t(i));
+    }
+    m_n_owned = n - ghosts - m_mig.size();
+    m_n_imp_fluid = m_n_imp_wall = 0;
+    m_exp_fluid.clear();
+    m_exp_wall.clear();
+    m_cand.clear();
+    return m_mig.size();
   }
-  void writeField(ScalarField f, const std::vector<uint32_t>& idx,
-                  const std::vector<float>& in) override {
-    std::vector<float>& v = field(f);
-    for (std::size_t k = 0; k < idx.size(); ++k) v[idx[k]] = in[k];
+  const ParticleRecord* packMigrants() override {
+    const int P = int(m_split.size()) - 1;
+    m_rec.resize(m_mig.size());
+    for (std::size_t k = 0; k < m_mig.size(); ++k) {
+      const uint32_t i = m_mig[k];
+      m_rec[k] = m_s.record(
+          i, uint32_t(ownerOfSortKey(m_split.data(), P, sortKeyHD(m_dkeys[i], m_s.id[i]))));
+    }
+    return m_rec.data();
+  }
+  void appendOwned(const ParticleRecord* r, std::size_t n) override {
+    appendRecords(r, n, 0u);
+    m_n_owned += n;
+  }
+  void ownedSortKeys(std::vector<uint64_t>& out) override {
+    out.clear();
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (m_live[i]) out.push_back(sortKeyHD(m_dkeys[i], m_s.id[i]));
+  }
+  std::size_t ownedCount() const override { return m_n_owned; }
+  std::size_t haloCandidates(int* lo, int* hi) override {
+    Timer t(this, "distribution");
+    const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
+    int l = P, h = -1;
+    m_cand.clear();
+    for (std::size_t i = 0; i < m_s.size(); ++i) {
+      int a = 0, b = 0;
+      if (!m_live[i] ||
+          !neighbourRankSpan(m_split.data(), P, blockKeyOf(m_dkeys[i], shift), shift, m_me, &a, &b))
+        continue;
+      m_cand.push_back(uint32_t(i));
+      l = std::min(l, a);
+      h = std::max(h, b);
+    }
+    *lo = m_cand.empty() ? -1 : l;
+    *hi = m_cand.empty() ? -1 : h;
+    return m_cand.size();
+  }
+  void facingBlocks(int peer, std::vector<uint32_t>& blocks) override {
+    const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
+    blocks.clear();
+    for (uint32_t i : m_cand) {
+      const uint32_t bk = blockKeyOf(m_dkeys[i], shift);
+      if (blockFacesRank(m_split.data(), P, bk, shift, peer)) blocks.push_back(bk);
+    }
+    std::sort(blocks.begin(), blocks.end());
+    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+  }
+  void clearExports() override {
+    m_exp_fluid.clear();
+    m_exp_wall.clear();
+  }
+  std::pair<std::size_t, std::size_t> selectExports(
+      const std::vector<uint32_t>& peer_blocks) override {
+    const int shift = m_phys.grid.block_shift;
+    std::size_t f = 0, w = 0;
+    if (peer_blocks.empty()) return {0, 0};
+    for (uint32_t i : m_cand) {
+      if (!blockTouchesAny(peer_blocks.data(), int(peer_blocks.size()),
+                           blockKeyOf(m_dkeys[i], shift), shift))
+        continue;
+      if (baseKind(m_s.kind[i]) == kFluid) m_exp_fluid.push_back(i), ++f;
+      else m_exp_wall.push_back(i), ++w;
+    }
+    return {f, w};
+  }
+  const ParticleRecord* packExports() override {
+    m_rec.clear();
+    for (uint32_t i : m_exp_fluid) m_rec.push_back(m_s.record(i));
+    for (uint32_t i : m_exp_wall) m_rec.push_back(m_s.record(i));
+    return m_rec.data();
+  }
+  void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) override {
+    m_ghost_base = m_s.size();
+    appendRecords(r, n_fluid + n_wall, kGhostFlag);
+    m_n_imp_fluid = n_fluid;
+    m_n_imp_wall = n_wall;
+  }
+  void sortParticles() override {
+    Timer t(this, "keys+sort");
+    std::vector<uint32_t> live, keys;
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (m_live[i]) live.push_back(uint32_t(i)), keys.push_back(m_dkeys[i]);
+    std::vector<uint32_t> ids(live.size());
+    for (std::size_t k = 0; k < live.size(); ++k) ids[k] = m_s.id[live[k]];
+    const auto order = sortOrder(keys, ids);
+    std::vector<uint32_t> perm(order.size()), inv(m_s.size(), 0);
+    m_keys.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      perm[k] = live[order[k]];
+      m_keys[k] = keys[order[k]];
+      inv[perm[k]] = uint32_t(k);
+    }
+    m_s.permute(perm);
+    for (auto& e : m_exp_fluid) e = inv[e];
+    for (auto& e : m_exp_wall) e = inv[e];
+    m_imp.resize(m_n_imp_fluid + m_n_imp_wall);
+    for (std::size_t k = 0; k < m_imp.size(); ++k) m_imp[k] = inv[m_ghost_base + k];
+    const std::size_t n = m_s.size();
+    m_ax.assign(n, 0.0f);
+    m_ay.assign(n, 0.0f);
+    m_az.assign(n, 0.0f);
+    allocatePredictor();
+    t.next("blocks");
+    buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
+  }
+  const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
+    const bool wall = f == HaloField::kWallRhoP;
+    const std::vector<uint32_t>& list = wall ? m_exp_wall : m_exp_fluid;
+    const int w = haloFieldWords(f);
+    m_words.resize(list.size() * std::size_t(w));
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const float* v = nullptr;
+      float buf[4];
+      const uint32_t i = list[k];
+      if (f == HaloField::kFluidPredicted) {
+        requirePredictor("the predicted-position refresh");
+        buf[0] = m_xp[i], buf[1] = m_yp[i], buf[2] = m_zp[i], buf[3] = m_s.mass[i];
+      } else {
+        buf[0] = m_s.rho[i], buf[1] = m_s.p[i];
+      }
+      v = buf;
+      std::memcpy(&m_words[k * std::size_t(w)], v, std::size_t(w) * 4);
+    }
+    *words = m_words.size();
+    return m_words.data();
+  }
+  void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override {
+    const bool wall = f == HaloField::kWallRhoP;
+    const std::size_t n = wall ? m_n_imp_wall : m_n_imp_fluid, first = wall ? m_n_imp_fluid : 0;
+    const int w = haloFieldWords(f);
+    if (words != n * std::size_t(w))
+      throw std::logic_error("cpu backend: refresh of " + std::to_string(words) + " words for " +
+                             std::to_string(n) + " ghosts");
+    for (std::size_t k = 0; k < n; ++k) {
+      float v[4];
+      std::memcpy(v, in + k * std::size_t(w), std::size_t(w) * 4);
+      const uint32_t i = m_imp[first + k];
+      if (f == HaloField::kFluidPredicted) {
+        requirePredictor("the predicted-position refresh");
+        m_xp[i] = v[0], m_yp[i] = v[1], m_zp[i] = v[2];
+      } else {
+        m_s.rho[i] = v[0], m_s.p[i] = v[1];
+      }
+    }
   }
 
   StepStatus computeForces() override {
@@ -233,19 +397,14 @@ class CpuBackend final : public Backend {
     ~Timer() { stop(); }
   };
 
-  std::vector<float>& field(ScalarField f) {
-    switch (f) {
-      case ScalarField::kX: return m_s.x;
-      case ScalarField::kY: return m_s.y;
-      case ScalarField::kZ: return m_s.z;
-      case ScalarField::kVx: return m_s.vx;
-      case ScalarField::kVy: return m_s.vy;
-      case ScalarField::kVz: return m_s.vz;
-      case ScalarField::kDensity: return m_s.rho;
-      case ScalarField::kPressure: return m_s.p;
-      case ScalarField::kMass: return m_s.mass;
+  // Records appended to the store (kind | kind_or), live, with their keys.
+  void appendRecords(const ParticleRecord* r, std::size_t n, uint32_t kind_or) {
+    for (std::size_t k = 0; k < n; ++k) {
+      m_s.pushRecord(r[k], kind_or);
+      const std::size_t i = m_s.size() - 1;
+      m_dkeys.push_back(particleKey(m_tables, m_phys.grid, Vec3{m_s.x[i], m_s.y[i], m_s.z[i]}));
+      m_live.push_back(1);
     }
-    return m_s.x;
   }
 
   void ranges(int piece, uint32_t* rb, uint32_t* re) const {
@@ -458,6 +617,16 @@ class CpuBackend final : public Backend {
   std::vector<float> m_axn, m_ayn, m_azn;   // non-pressure accelerations of the step
   std::vector<uint32_t> m_keys;
   BlockList m_blocks;
+  // Distribution stages: splitters, keys and live flags before the sort, migrant, candidate,
+  // export and ghost (import) lists, and the host buffers handed out.
+  std::vector<uint64_t> m_split;
+  int m_me = 0;
+  std::vector<uint32_t> m_dkeys;
+  std::vector<uint8_t> m_live;
+  std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
+  std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
+  std::vector<ParticleRecord> m_rec;
+  std::vector<uint32_t> m_words;
   std::map<std::string, double> m_times;
 };
 

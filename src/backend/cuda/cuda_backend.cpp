@@ -12,7 +12,10 @@
 //   accelerations -> the alternate vel buffer      surface flags/output -> alternate rhop
 // so after buildNeighbours nothing else is allocated per step. Density runs as the CPU's two
 // passes: fluid density + Tait pressure, then the wall pressure of boundary particles.
-// Ghost particles (MPI halo) are neighbours only; readField/writeField move rho and p.
+// Ghost particles (MPI halo) are neighbours only. The distribution stages (backend.h) run on the
+// device over buffers allocated only when used (m_dist: keys, flags, candidate, export and import
+// lists, records); only packed records, refresh words, block lists and counts cross PCIe, through
+// the pinned staging buffers, and every such copy is counted by part (transferBytes()).
 // PCISPH (setPredictorEnabled) adds two float4 arrays, 32 B per particle: the predicted
 // positions (x*, mass) and the non-pressure accelerations of the step.
 #include <cuda_runtime.h>
@@ -30,7 +33,8 @@
 #include "cuda_check.cuh"
 #include "density.cuh"
 #include "forces.cuh"
-#include "halo_fields.cuh"
+#include "distribution.cuh"
+#include "halo_select.cuh"
 #include "pcisph_launch.cuh"
 #include "sort_keys.cuh"
 #include "surface.cuh"
@@ -115,6 +119,9 @@ class CudaBackend final : public Backend {
     m_blocks_valid = false;
     m_num_blocks = m_num_pieces = 0;
     m_n_fluid = 0;
+    m_dist.n_owned = n;
+    m_dist.n_mig = m_dist.n_cand = 0;
+    m_dist.n_exp_fluid = m_dist.n_exp_wall = m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
     if (n == 0) return;
     float4* pos = staging<float4>(0, n);
     float4* vel = staging<float4>(1, n);
@@ -133,6 +140,7 @@ class CudaBackend final : public Backend {
                                m_stream));
     CUDA_CHECK(cudaMemcpyAsync(m_id[0], s.id.data(), n * sizeof(uint32_t), cudaMemcpyHostToDevice,
                                m_stream));
+    m_xfer["state"] += n * (2 * sizeof(float4) + sizeof(float2) + sizeof(uint32_t));
     // Accelerations start at zero (as in the CPU backend) until the first force pass.
     CUDA_CHECK(cudaMemsetAsync(m_vel[1], 0, n * sizeof(float4), m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
@@ -154,6 +162,7 @@ class CudaBackend final : public Backend {
     CUDA_CHECK(cudaMemcpyAsync(s.id.data(), m_id[m_cur], n * sizeof(uint32_t),
                                cudaMemcpyDeviceToHost, m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_xfer["state"] += n * (2 * sizeof(float4) + sizeof(float2) + sizeof(uint32_t));
     for (std::size_t i = 0; i < n; ++i) {
       s.x[i] = pos[i].x;
       s.y[i] = pos[i].y;
@@ -170,13 +179,25 @@ class CudaBackend final : public Backend {
 
   std::size_t size() const override { return m_n; }
 
-  void buildNeighbours() override {
-    const uint32_t n = uint32_t(m_n);
+  void buildNeighbours() override { sortAndBlocks(false); }
+
+  // Keys, the (key, id) sort and the gather, then the block list. With compact, only the live
+  // particles (distribution stages: owned + received, keys already in m_dist.keys) are sorted,
+  // and the export and ghost lists are moved to the sorted indices.
+  void sortAndBlocks(bool compact) {
+    uint32_t n = uint32_t(m_n);
+    const uint32_t n_all = n;
     beginStage("keys+sort");
-    if (n > 0) {
+    if (compact && n_all > 0) {
+      n = uint32_t(selectCount(nullptr, m_dist.live, n_all, m_vals[m_val_sel]));
+      launchGatherKeys(m_dist.keys, m_vals[m_val_sel], n, m_keys[m_key_sel], m_stream);
+      debugSync();
+    } else if (n > 0) {
       launchComputeKeys(m_pos[m_cur], m_keys[m_key_sel], m_vals[m_val_sel], n, m_phys.grid,
                         m_stream);
       debugSync();
+    }
+    if (n > 0) {
       ensureTemp(sortTempBytes(n, m_end_bit));
       launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n, m_end_bit,
                       m_stream);
@@ -187,6 +208,17 @@ class CudaBackend final : public Backend {
       launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
       debugSync();
       m_cur = 1 - m_cur;
+    }
+    m_n = n;
+    if (compact && n > 0) {
+      // Export and ghost lists to the sorted indices: inv[old index] = new index.
+      launchInvert(m_vals[m_val_sel], n, m_dist.inv, m_stream);
+      launchRemap(m_dist.exp_fluid, uint32_t(m_dist.n_exp_fluid), m_dist.inv, m_stream);
+      launchRemap(m_dist.exp_wall, uint32_t(m_dist.n_exp_wall), m_dist.inv, m_stream);
+      launchRemapRange(uint32_t(m_dist.ghost_base),
+                       uint32_t(m_dist.n_imp_fluid + m_dist.n_imp_wall), m_dist.inv, m_dist.imp,
+                       m_stream);
+      debugSync();
     }
     endStage();
 
@@ -490,64 +522,365 @@ class CudaBackend final : public Backend {
     return DeviceNeighbours{blockKeys(), blockStart(), pieceStart(), pieceCount(),
                             pieceBlock(), m_num_blocks, m_phys.grid.block_shift};
   }
-  // MPI halo refresh: the kernels honour kGhostFlag already (ghosts are neighbours only). The
-  // fields go through a host copy of the whole (rho, p) array: simple and correct; the halo is a
-  // small part of a rank's particles but the copy is O(n) (see the MPI issue's note).
+  // ---- distribution stages (backend.h; the order is src/dist/domain.h's) --------------------
  public:
-  bool supportsGhosts() const override { return true; }
-  // Halo refresh: the indices go up and the values come back through pinned staging, and the
-  // gather/scatter runs on the device, so only the exported/imported values cross PCIe.
-  void readField(ScalarField f, const std::vector<uint32_t>& idx, std::vector<float>& out) override {
-    const int c = rhoPComponent(f);
-    const std::size_t n = idx.size();
-    out.resize(n);
-    if (n == 0) return;
-    uploadHaloIndices(idx);
-    float* h = staging<float>(4, n);
-    launchGatherRhoP(m_rhop[m_cur], c, m_halo_idx, uint32_t(n), m_halo_val, m_stream);
+  std::size_t assignOwners(const std::vector<uint64_t>& split, int me) override {
+    ensureDist();
+    beginStage("distribution");
+    const int P = int(split.size()) - 1;
+    m_dist.num_ranks = P;
+    m_dist.me = me;
+    growDevice(m_dist.split, m_dist.split_cap, split.size(), false, 0);
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.split, split.data(), split.size() * sizeof(split[0]),
+                               cudaMemcpyHostToDevice, m_stream));
+    m_xfer["control"] += split.size() * sizeof(split[0]);
+    const uint32_t n = uint32_t(m_n);
+    const std::size_t ghosts = m_dist.n_imp_fluid + m_dist.n_imp_wall;
+    launchComputeKeys(m_pos[m_cur], m_dist.keys, m_dist.scratch, n, m_phys.grid, m_stream);
+    launchAssignOwners(m_vel[m_cur], m_id[m_cur], m_dist.keys, n, m_dist.split, P, me,
+                       m_dist.live, m_dist.flag, m_stream);
     debugSync();
-    CUDA_CHECK(cudaMemcpyAsync(h, m_halo_val, n * sizeof(float), cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
-    std::memcpy(out.data(), h, n * sizeof(float));
-  }
-  void writeField(ScalarField f, const std::vector<uint32_t>& idx,
-                  const std::vector<float>& in) override {
-    const int c = rhoPComponent(f);
-    const std::size_t n = idx.size();
-    if (in.size() != n) throw std::logic_error("cuda backend: writeField sizes differ");
-    if (n == 0) return;
-    uploadHaloIndices(idx);
-    float* h = staging<float>(4, n);
-    std::memcpy(h, in.data(), n * sizeof(float));
-    CUDA_CHECK(cudaMemcpyAsync(m_halo_val, h, n * sizeof(float), cudaMemcpyHostToDevice, m_stream));
-    launchScatterRhoP(m_rhop[m_cur], c, m_halo_idx, uint32_t(n), m_halo_val, m_stream);
-    debugSync();
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_dist.n_mig = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.idx) : 0;
+    m_dist.n_owned = m_n - ghosts - m_dist.n_mig;
+    m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
+    m_dist.n_exp_fluid = m_dist.n_exp_wall = 0;
+    m_dist.n_cand = 0;
+    endStage();
+    return m_dist.n_mig;
   }
 
- private:
-  static int rhoPComponent(ScalarField f) {
-    if (f == ScalarField::kDensity) return 0;
-    if (f == ScalarField::kPressure) return 1;
-    throw std::logic_error("cuda backend: readField/writeField support density and pressure");
+  const ParticleRecord* packMigrants() override {
+    beginStage("distribution");
+    const ParticleRecord* h =
+        packRecords(m_dist.idx, m_dist.n_mig, m_dist.split, m_dist.num_ranks, "migrants");
+    endStage();
+    return h;
   }
-  // Copies idx (bounds-checked) to the device index buffer; both halo buffers grow only.
-  void uploadHaloIndices(const std::vector<uint32_t>& idx) {
-    const std::size_t n = idx.size();
-    for (uint32_t i : idx)
-      if (i >= m_n) throw std::logic_error("cuda backend: halo index out of range");
-    if (n > m_halo_cap) {
+
+  void appendOwned(const ParticleRecord* r, std::size_t n) override {
+    beginStage("distribution");
+    appendRecords(r, n, 0u, "migrants");
+    m_dist.n_owned += n;
+    endStage();
+  }
+
+  void ownedSortKeys(std::vector<uint64_t>& out) override {
+    const std::vector<uint32_t> keys = fetch(m_dist.keys, m_n), ids = fetch(m_id[m_cur], m_n);
+    std::vector<uint8_t> live(m_n);
+    if (m_n > 0) {
+      CUDA_CHECK(cudaMemcpyAsync(live.data(), m_dist.live, m_n, cudaMemcpyDeviceToHost, m_stream));
       CUDA_CHECK(cudaStreamSynchronize(m_stream));
-      release(m_halo_idx, m_halo_cap * sizeof(uint32_t));
-      release(m_halo_val, m_halo_cap * sizeof(float));
-      m_halo_cap = std::max(n, m_halo_cap * 3 / 2);
-      m_halo_idx = alloc<uint32_t>(m_halo_cap);
-      m_halo_val = alloc<float>(m_halo_cap);
     }
-    uint32_t* h = staging<uint32_t>(3, n);
-    std::memcpy(h, idx.data(), n * sizeof(uint32_t));
-    CUDA_CHECK(cudaMemcpyAsync(m_halo_idx, h, n * sizeof(uint32_t), cudaMemcpyHostToDevice,
+    m_xfer["control"] += m_n * 9;
+    out.clear();
+    for (std::size_t i = 0; i < m_n; ++i)
+      if (live[i]) out.push_back(sortKeyHD(keys[i], ids[i]));
+  }
+  std::size_t ownedCount() const override { return m_dist.n_owned; }
+
+  std::size_t haloCandidates(int* lo, int* hi) override {
+    beginStage("distribution");
+    const uint32_t n = uint32_t(m_n);
+    const int init[2] = {m_dist.num_ranks, -1};
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.ints, init, sizeof init, cudaMemcpyHostToDevice, m_stream));
+    launchHaloCandidates(m_dist.keys, m_dist.live, n, m_phys.grid.block_shift, m_dist.split,
+                         m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.ints, m_stream);
+    debugSync();
+    m_dist.n_cand = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.cand) : 0;
+    int span[2];
+    CUDA_CHECK(cudaMemcpyAsync(span, m_dist.ints, sizeof span, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_xfer["control"] += 2 * sizeof span;
+    *lo = m_dist.n_cand > 0 ? span[0] : -1;
+    *hi = m_dist.n_cand > 0 ? span[1] : -1;
+    endStage();
+    return m_dist.n_cand;
+  }
+
+  void facingBlocks(int peer, std::vector<uint32_t>& blocks) override {
+    blocks.clear();
+    const uint32_t nc = uint32_t(m_dist.n_cand);
+    if (nc == 0) return;
+    beginStage("distribution");
+    launchFacingFlags(m_dist.cand, nc, m_dist.keys, m_phys.grid.block_shift, m_dist.split,
+                      m_dist.num_ranks, peer, m_dist.cand_block, m_dist.flag2, m_stream);
+    debugSync();
+    const uint32_t m = uint32_t(selectCount(m_dist.cand_block, m_dist.flag2, nc, m_dist.sel));
+    if (m > 0) {
+      ensureTemp(uniqueTempBytes(m));
+      launchSortUnique(m_temp, m_temp_bytes, m_dist.sel, m_dist.scratch, m, m_dist.cand_block,
+                       &m_scalars->num_selected, m_stream);
+      debugSync();
+      const int u = readScalar(&m_scalars->num_selected);
+      uint32_t* h = staging<uint32_t>(6, std::size_t(u));
+      CUDA_CHECK(cudaMemcpyAsync(h, m_dist.cand_block, std::size_t(u) * sizeof(uint32_t),
+                                 cudaMemcpyDeviceToHost, m_stream));
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      m_xfer["control"] += std::size_t(u) * sizeof(uint32_t);
+      blocks.assign(h, h + u);
+    }
+    endStage();
+  }
+
+  void clearExports() override { m_dist.n_exp_fluid = m_dist.n_exp_wall = 0; }
+
+  std::pair<std::size_t, std::size_t> selectExports(
+      const std::vector<uint32_t>& peer_blocks) override {
+    const uint32_t nc = uint32_t(m_dist.n_cand);
+    const std::size_t nb = peer_blocks.size();
+    if (nc == 0 || nb == 0) return {0, 0};
+    beginStage("distribution");
+    growDevice(m_dist.blocks, m_dist.blocks_cap, nb, false, 0);
+    uint32_t* h = staging<uint32_t>(6, nb);
+    std::memcpy(h, peer_blocks.data(), nb * sizeof(uint32_t));
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.blocks, h, nb * sizeof(uint32_t), cudaMemcpyHostToDevice,
                                m_stream));
+    m_xfer["control"] += nb * sizeof(uint32_t);
+    launchTouchFlags(m_dist.cand, nc, m_dist.keys, m_vel[m_cur], m_phys.grid.block_shift,
+                     m_dist.blocks, int(nb), m_dist.flag, m_dist.flag2, m_stream);
+    debugSync();
+    growDevice(m_dist.exp_fluid, m_dist.exp_fluid_cap, m_dist.n_exp_fluid + nc, true,
+               m_dist.n_exp_fluid);
+    growDevice(m_dist.exp_wall, m_dist.exp_wall_cap, m_dist.n_exp_wall + nc, true,
+               m_dist.n_exp_wall);
+    const std::size_t f =
+        selectCount(m_dist.cand, m_dist.flag, nc, m_dist.exp_fluid + m_dist.n_exp_fluid);
+    const std::size_t w =
+        selectCount(m_dist.cand, m_dist.flag2, nc, m_dist.exp_wall + m_dist.n_exp_wall);
+    m_dist.n_exp_fluid += f;
+    m_dist.n_exp_wall += w;
+    endStage();
+    return {f, w};
+  }
+
+  const ParticleRecord* packExports() override {
+    beginStage("distribution");
+    const std::size_t nf = m_dist.n_exp_fluid, nw = m_dist.n_exp_wall;
+    growDevice(m_dist.rec, m_dist.rec_cap, nf + nw, false, 0);
+    launchPackRecords(particles(m_cur), m_dist.keys, m_dist.exp_fluid, uint32_t(nf), nullptr, 0,
+                      m_dist.rec, m_stream);
+    launchPackRecords(particles(m_cur), m_dist.keys, m_dist.exp_wall, uint32_t(nw), nullptr, 0,
+                      m_dist.rec + nf, m_stream);
+    debugSync();
+    const ParticleRecord* out = downloadRecords(nf + nw, "ghosts");
+    endStage();
+    return out;
+  }
+
+  void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) override {
+    beginStage("distribution");
+    m_dist.ghost_base = m_n;
+    appendRecords(r, n_fluid + n_wall, kGhostFlag, "ghosts");
+    m_dist.n_imp_fluid = n_fluid;
+    m_dist.n_imp_wall = n_wall;
+    growDevice(m_dist.imp, m_dist.imp_cap, n_fluid + n_wall, false, 0);
+    endStage();
+  }
+
+  void sortParticles() override { sortAndBlocks(true); }
+
+  const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
+    beginStage("halo refresh");
+    const bool wall = f == HaloField::kWallRhoP;
+    const std::size_t n = wall ? m_dist.n_exp_wall : m_dist.n_exp_fluid;
+    const int w = haloFieldWords(f);
+    *words = n * std::size_t(w);
+    uint32_t* h = staging<uint32_t>(5, *words);
+    if (n > 0) {
+      growDevice(m_dist.words, m_dist.words_cap, *words, false, 0);
+      launchGatherWords(refreshBase(f), w, wall ? m_dist.exp_wall : m_dist.exp_fluid,
+                        uint32_t(n), m_dist.words, m_stream);
+      debugSync();
+      CUDA_CHECK(cudaMemcpyAsync(h, m_dist.words, *words * 4, cudaMemcpyDeviceToHost, m_stream));
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      m_xfer["refresh"] += *words * 4;
+    }
+    endStage();
+    return h;
+  }
+
+  void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override {
+    const bool wall = f == HaloField::kWallRhoP;
+    const std::size_t n = wall ? m_dist.n_imp_wall : m_dist.n_imp_fluid;
+    const int w = haloFieldWords(f);
+    if (words != n * std::size_t(w))
+      throw std::logic_error("cuda backend: refresh of " + std::to_string(words) + " words for " +
+                             std::to_string(n) + " ghosts");
+    if (n == 0) return;
+    beginStage("halo refresh");
+    uint32_t* h = staging<uint32_t>(5, words);
+    if (h != in) std::memcpy(h, in, words * 4);
+    growDevice(m_dist.words, m_dist.words_cap, words, false, 0);
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.words, h, words * 4, cudaMemcpyHostToDevice, m_stream));
+    m_xfer["refresh"] += words * 4;
+    launchScatterWords(refreshBase(f), w, m_dist.imp + (wall ? m_dist.n_imp_fluid : 0),
+                       uint32_t(n), m_dist.words, m_stream);
+    debugSync();
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+    endStage();
+  }
+
+  std::map<std::string, std::uint64_t> transferBytes() const override { return m_xfer; }
+
+ private:
+  // Device buffers of the distribution stages; per-particle ones at m_dist.cap (= m_cap).
+  struct DistBuffers {
+    std::size_t cap = 0;
+    uint32_t* keys = nullptr;        // Morton keys of particles [0, n) before the sort
+    uint8_t* live = nullptr;         // owned here after migration, or a ghost received
+    uint8_t* flag = nullptr;         // scratch flags (migrants, candidates, fluid exports)
+    uint8_t* flag2 = nullptr;        // scratch flags (facing, wall exports)
+    uint32_t* idx = nullptr;         // migrant indices
+    uint32_t* cand = nullptr;        // halo candidate indices
+    uint32_t* cand_block = nullptr;  // their block keys / the facing blocks, sorted, distinct
+    uint32_t* sel = nullptr;         // scratch list
+    uint32_t* scratch = nullptr;     // scratch list
+    uint32_t* inv = nullptr;         // inverse sort permutation
+    int* ints = nullptr;             // 4 device ints (rank span)
+    uint64_t* split = nullptr;
+    std::size_t split_cap = 0;
+    int num_ranks = 1, me = 0;
+    std::size_t n_mig = 0, n_cand = 0, n_owned = 0;
+    uint32_t *exp_fluid = nullptr, *exp_wall = nullptr, *imp = nullptr, *blocks = nullptr;
+    std::size_t exp_fluid_cap = 0, exp_wall_cap = 0, imp_cap = 0, blocks_cap = 0;
+    std::size_t n_exp_fluid = 0, n_exp_wall = 0;
+    std::size_t ghost_base = 0, n_imp_fluid = 0, n_imp_wall = 0;
+    ParticleRecord* rec = nullptr;
+    std::size_t rec_cap = 0;
+    uint32_t* words = nullptr;
+    std::size_t words_cap = 0;
+  };
+
+  // A device array that only grows; preserve keeps its first `keep` elements.
+  template <class T>
+  void growDevice(T*& p, std::size_t& cap, std::size_t need, bool preserve, std::size_t keep) {
+    if (need <= cap && p) return;
+    const std::size_t c = std::max({need, cap * 3 / 2, std::size_t(64)});
+    T* q = alloc<T>(c);
+    if (preserve && keep > 0)
+      CUDA_CHECK(cudaMemcpyAsync(q, p, keep * sizeof(T), cudaMemcpyDeviceToDevice, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    release(p, cap * sizeof(T));
+    p = q;
+    cap = c;
+  }
+
+  // Per-particle distribution buffers at the particle capacity (first use, and after growth).
+  void ensureDist() {
+    if (m_dist.keys && m_dist.cap >= m_cap) return;
+    const std::size_t keep = m_dist.keys ? m_n : 0;
+    std::size_t c = m_dist.cap;
+    growDevice(m_dist.keys, c, m_cap, true, keep);
+    c = m_dist.cap;
+    growDevice(m_dist.live, c, m_cap, true, keep);
+    for (uint8_t** f : {&m_dist.flag, &m_dist.flag2}) {
+      c = m_dist.cap;
+      growDevice(*f, c, m_cap, false, 0);
+    }
+    for (uint32_t** l : {&m_dist.idx, &m_dist.cand, &m_dist.cand_block, &m_dist.sel,
+                         &m_dist.scratch, &m_dist.inv}) {
+      c = m_dist.cap;
+      growDevice(*l, c, m_cap, false, 0);
+    }
+    m_dist.cap = c;
+    if (!m_dist.ints) m_dist.ints = alloc<int>(4);
+  }
+
+  // Particle arrays for `need` particles, keeping particles [0, m_n) and their keys and flags.
+  void reserveParticles(std::size_t need) {
+    if (need <= m_cap) return;
+    if (need >= (std::size_t(1) << 31))
+      throw std::runtime_error("CUDA backend: " + std::to_string(need) +
+                               " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    const std::size_t c = std::max(need, m_cap * 3 / 2);
+    float4 *pos = alloc<float4>(c), *vel = alloc<float4>(c);
+    float2* rhop = alloc<float2>(c);
+    uint32_t* id = alloc<uint32_t>(c);
+    CUDA_CHECK(cudaMemcpyAsync(pos, m_pos[m_cur], m_n * sizeof(float4), cudaMemcpyDeviceToDevice, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(vel, m_vel[m_cur], m_n * sizeof(float4), cudaMemcpyDeviceToDevice, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(rhop, m_rhop[m_cur], m_n * sizeof(float2), cudaMemcpyDeviceToDevice, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(id, m_id[m_cur], m_n * sizeof(uint32_t), cudaMemcpyDeviceToDevice, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    const std::size_t old = m_cap;
+    for (int b = 0; b < 2; ++b) {
+      release(m_pos[b], old * sizeof(float4));
+      release(m_vel[b], old * sizeof(float4));
+      release(m_rhop[b], old * sizeof(float2));
+      release(m_id[b], old * sizeof(uint32_t));
+      release(m_keys[b], (old + 1) * sizeof(uint32_t));
+      release(m_vals[b], (old + 1) * sizeof(uint32_t));
+    }
+    m_cap = c;
+    m_pos[0] = pos, m_vel[0] = vel, m_rhop[0] = rhop, m_id[0] = id;
+    m_pos[1] = alloc<float4>(c), m_vel[1] = alloc<float4>(c);
+    m_rhop[1] = alloc<float2>(c), m_id[1] = alloc<uint32_t>(c);
+    for (int b = 0; b < 2; ++b) {
+      m_keys[b] = alloc<uint32_t>(c + 1);
+      m_vals[b] = alloc<uint32_t>(c + 1);
+    }
+    m_cur = 0;
+    m_key_sel = m_val_sel = 0;
+    m_blocks_valid = false;
+    ensureTemp(std::max({sortTempBytes(uint32_t(c), kKeyBits), blocksTempBytes(uint32_t(c)),
+                         compactTempBytes(uint32_t(c))}));
+    ensurePredictor();
+    ensureDist();
+  }
+
+  // Stable compaction of in[k] (or k) where flags[k]; returns the count (one 4-byte read).
+  std::size_t selectCount(const uint32_t* in, const uint8_t* flags, uint32_t n, uint32_t* out) {
+    ensureTemp(selectTempBytes(n));
+    launchSelectFlagged(m_temp, m_temp_bytes, in, flags, n, out, &m_scalars->num_selected,
+                        m_stream);
+    debugSync();
+    return std::size_t(readScalar(&m_scalars->num_selected));
+  }
+
+  const ParticleRecord* packRecords(const uint32_t* idx, std::size_t n,
+                                    const uint64_t* split, int num_ranks,
+                                    const char* part) {
+    growDevice(m_dist.rec, m_dist.rec_cap, n, false, 0);
+    launchPackRecords(particles(m_cur), m_dist.keys, idx, uint32_t(n), split, num_ranks,
+                      m_dist.rec, m_stream);
+    debugSync();
+    return downloadRecords(n, part);
+  }
+  const ParticleRecord* downloadRecords(std::size_t n, const char* part) {
+    ParticleRecord* h = staging<ParticleRecord>(3, n);
+    if (n > 0) {
+      CUDA_CHECK(cudaMemcpyAsync(h, m_dist.rec, n * sizeof(ParticleRecord),
+                                 cudaMemcpyDeviceToHost, m_stream));
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      m_xfer[part] += n * sizeof(ParticleRecord);
+    }
+    return h;
+  }
+  // Records appended at m_n (kind | kind_or), live, with their keys.
+  void appendRecords(const ParticleRecord* r, std::size_t n, uint32_t kind_or, const char* part) {
+    if (n == 0) return;
+    reserveParticles(m_n + n);
+    ParticleRecord* h = staging<ParticleRecord>(4, n);
+    std::memcpy(h, r, n * sizeof(ParticleRecord));
+    growDevice(m_dist.rec, m_dist.rec_cap, n, false, 0);
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.rec, h, n * sizeof(ParticleRecord), cudaMemcpyHostToDevice,
+                               m_stream));
+    m_xfer[part] += n * sizeof(ParticleRecord);
+    launchUnpackRecords(m_dist.rec, uint32_t(n), particles(m_cur), uint32_t(m_n), kind_or,
+                        m_dist.live, m_stream);
+    launchComputeKeys(m_pos[m_cur] + m_n, m_dist.keys + m_n, m_dist.scratch, uint32_t(n),
+                      m_phys.grid, m_stream);
+    debugSync();
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+    m_n += n;
+  }
+
+  uint32_t* refreshBase(HaloField f) {
+    if (f == HaloField::kFluidPredicted) {
+      requirePredictor("the predicted-position refresh");
+      return reinterpret_cast<uint32_t*>(m_xstar);
+    }
+    return reinterpret_cast<uint32_t*>(m_rhop[m_cur]);
   }
 
   int threads() const { return m_opt.max_block_particles; }
@@ -668,12 +1001,13 @@ class CudaBackend final : public Backend {
   float4* m_pos[2] = {nullptr, nullptr};
   float4* m_vel[2] = {nullptr, nullptr};
   float2* m_rhop[2] = {nullptr, nullptr};
-  // Pinned host staging: pos, vel, rho/p (upload/download), halo indices, halo values.
-  void* m_stage[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
-  std::size_t m_stage_bytes[5] = {0, 0, 0, 0, 0};
-  uint32_t* m_halo_idx = nullptr;  // device: sorted indices of a halo refresh
-  float* m_halo_val = nullptr;     // device: their values
-  std::size_t m_halo_cap = 0;
+  // Pinned host staging: pos, vel, rho/p (upload/download), records out, records in, refresh
+  // words, block lists.
+  static constexpr int kStageSlots = 8;
+  void* m_stage[kStageSlots] = {};
+  std::size_t m_stage_bytes[kStageSlots] = {};
+  DistBuffers m_dist;
+  std::map<std::string, std::uint64_t> m_xfer;
   uint32_t* m_id[2] = {nullptr, nullptr};
   uint32_t* m_keys[2] = {nullptr, nullptr};
   uint32_t* m_vals[2] = {nullptr, nullptr};

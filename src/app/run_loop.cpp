@@ -1,9 +1,10 @@
-// sph run under mpirun with more than one rank: the distributed driver (solver/distributed.h).
-// Every rank loads the scene and builds it identically; rank 0 prepares the output folder and
-// writes every file (the ranks' particles are gathered to it, or written collectively with
-// parallel HDF5), so the output is the same as a one-rank run's. Checkpoints are global (gathered
-// on rank 0) and restart at any rank count; SIGTERM / SIGUSR1 / the wall limit stop all ranks in
-// the same step. Any exception on one rank ends the whole job with that rank's message.
+// The one run loop of `sph run`, for any number of MPI ranks (one rank is the case with nothing
+// to exchange). Every rank loads the scene and builds it identically; rank 0 prepares the output
+// folder and writes every file (the ranks' particles are gathered to it, or written collectively
+// with parallel HDF5 on more than one rank), so the output does not depend on the rank count.
+// Checkpoints are global (gathered on rank 0) and restart at any rank count; SIGTERM / SIGUSR1 /
+// the wall limit stop all ranks in the same step. Any exception on one rank ends the whole job
+// with that rank's message.
 #include <mpi.h>
 #if __has_include(<mpi-ext.h>)
 #include <mpi-ext.h>  // Open MPI: MPIX_Query_cuda_support
@@ -26,8 +27,9 @@
 #include "core/mpi_check.h"
 #include "io/hdf5_writer.h"
 #include "solver/diagnostics.h"
-#include "solver/distributed.h"
+#include "app/frames.h"
 #include "solver/probes.h"
+#include "solver/solver.h"
 
 namespace sph::app {
 
@@ -60,9 +62,53 @@ bool mpiCudaAware() {
 #endif
 }
 
-int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
+// Per step, the slowest rank's wall time by part of the exchange and the bytes each part moved
+// (PCIe: host <-> device, summed over the ranks; MPI: sent, summed over the ranks), with the
+// model bytes-per-particle x particles beside them.
+void logCommunication(Simulation& sim, const Domain::Stats& s0,
+                      const std::map<std::string, std::uint64_t>& x0) {
+  MPI_Comm comm = sim.domain().comm();
+  const Domain::Stats& s = sim.domain().stats();
+  const double steps = double(std::max<std::uint64_t>(s.steps - s0.steps, 1));
+  double t[4] = {s.t_migrate - s0.t_migrate, s.t_halo - s0.t_halo, s.t_sort - s0.t_sort,
+                 s.t_refresh - s0.t_refresh};
+  double tm[4] = {0, 0, 0, 0};
+  MPI_CHECK(MPI_Allreduce(t, tm, 4, MPI_DOUBLE, MPI_MAX, comm));
+  const auto x = sim.backend().transferBytes();
+  auto delta = [&](const char* part) {
+    const auto a = x.find(part), b = x0.find(part);
+    return double((a == x.end() ? 0 : a->second) - (b == x0.end() ? 0 : b->second));
+  };
+  double loc[10] = {delta("migrants"), delta("ghosts"), delta("refresh"), delta("control"),
+                    double(s.mpi_migrants - s0.mpi_migrants), double(s.mpi_ghosts - s0.mpi_ghosts),
+                    double(s.mpi_refresh - s0.mpi_refresh), double(s.mpi_control - s0.mpi_control),
+                    double(s.migrants - s0.migrants), double(s.ghosts - s0.ghosts)};
+  double sum[10] = {};
+  MPI_CHECK(MPI_Allreduce(loc, sum, 10, MPI_DOUBLE, MPI_SUM, comm));
+  for (double& v : sum) v /= steps;
+  const int refreshes = sim.pcisph() ? 0 : 2;  // WCSPH: rho/p after each density pass
+  logInfo(fmt::format(
+      "exchange per step (all ranks): {:.0f} migrants, {:.0f} ghosts; PCIe bytes: migrants {:.0f} "
+      "(model {} B x 2 x migrants = {:.0f}), ghosts {:.0f} (model {} B x 2 x ghosts = {:.0f}), "
+      "refresh {:.0f}{}, control {:.0f}; MPI bytes: migrants {:.0f}, ghosts {:.0f}, refresh "
+      "{:.0f}, control {:.0f}",
+      sum[8], sum[9], sum[0], kMigrantBytes, 2.0 * kMigrantBytes * sum[8], sum[1], kGhostBytes,
+      2.0 * kGhostBytes * sum[9], sum[2],
+      refreshes ? fmt::format(" (model {} B x 2 x ghosts = {:.0f})", kRefreshRhoPBytes,
+                              2.0 * kRefreshRhoPBytes * sum[9])
+                : std::string(),
+      sum[3], sum[4], sum[5], sum[6], sum[7]));
+  // One machine-readable line for jobs/scaling.sh (each part the slowest rank's).
+  logInfo(fmt::format("exchange ms per step (slowest rank): migrate {:.3f} halo {:.3f} sort "
+                      "{:.3f} refresh {:.3f}; {} rebalances",
+                      1e3 * tm[0] / steps, 1e3 * tm[1] / steps, 1e3 * tm[2] / steps,
+                      1e3 * tm[3] / steps, s.rebalances));
+}
+
+int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   MPI_Comm comm = MPI_COMM_WORLD;
   const int rank = mpiRank(comm), size = mpiSize(comm);
+  if (o.quiet) setLogLevel(LogLevel::kQuiet);
   if (rank != 0) setLogLevel(LogLevel::kQuiet);  // errors still print, with the rank
   Scene scene;
   try {
@@ -110,6 +156,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     return 2;
   BackendOptions bopt;
   bopt.max_block_particles = cfg.max_block_particles;
+  bopt.gpu_debug = o.gpu_debug;
   // One rank per GPU, chosen from the node-local rank (CUDA_VISIBLE_DEVICES is honoured by the
   // runtime); ranks beyond the GPU count share them round-robin.
   std::unique_ptr<Backend> backend;
@@ -132,6 +179,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     return 2;
   }
   if (!all_cuda) {  // every rank runs the same backend
+    if (o.backend != "cpu" && rank == 0)
+      logInfo(fmt::format("no usable GPU ({}); using the CPU backend", why.empty() ? "not on every rank" : why));
     backend = makeCpuBackend(bopt);
     device_name = "cpu";
   }
@@ -141,7 +190,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
                         "(device pointers are not passed to MPI)",
                         mpiCudaAware() ? "yes" : "no"));
 
-  const RunMetadata meta = runMetadata(cfg, resolved, fmt::format("{} x {} MPI ranks", device, size));
+  const RunMetadata meta = runMetadata(
+      cfg, resolved, size == 1 ? device : fmt::format("{} x {} MPI ranks", device, size));
   const OutputFields fields = outputFields(cfg);
   logInfo(fmt::format("scene '{}' ({}): {} fluid + {} boundary particles, spacing {} m, h = {:.4g} "
                       "m, c0 = {:.4g} m/s, backend {} on {} MPI ranks; output to {}",
@@ -150,16 +200,16 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
 
   // Parallel HDF5: every rank writes its own rows collectively; serial HDF5: rank 0 writes the
   // gathered particles. Either way one file per output step, ordered by id.
-  const bool collective = OutputWriter::parallelAvailable();
+  const bool collective = size > 1 && OutputWriter::parallelAvailable();
   std::unique_ptr<OutputWriter> writer;
   if (rank == 0 || collective) writer = std::make_unique<OutputWriter>(o.out, meta, fields);
   ProbeRecorder probes(cfg, scene.phys, o.out, rank == 0, restart ? ckpt.step : -1);
   const double h = scene.phys.h;
-  DistributedSimulation sim(comm, std::move(scene), std::move(backend));
+  Simulation sim(comm, std::move(scene), std::move(backend));
   auto writeStep = [&](bool boundary) {
     std::string f;
     if (collective && !boundary)
-      return writer->writeStepCollective(comm, sim.stepCount(), sim.time(), sim.owned());
+      return writer->writeStepCollective(comm, sim.stepCount(), sim.time(), sim.snapshot());
     ParticleStore all = sim.gather(0);
     if (rank == 0) {
       if (boundary && all.countKind(kBoundary) > 0) writer->writeBoundary(all);
@@ -169,8 +219,13 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   };
   // Probes: each rank evaluates its owned particles, rank 0 combines (probes.h).
   auto sampleProbes = [&](bool last) {
-    probes.sampleDistributed(comm, sim.stepCount(), sim.time(), sim.owned(), last);
+    if (!probes.due(sim.stepCount(), last)) return;  // the same answer on every rank
+    if (size == 1)
+      probes.sample(sim.stepCount(), sim.time(), [&] { return sim.snapshot(); }, last);
+    else
+      probes.sampleDistributed(comm, sim.stepCount(), sim.time(), sim.snapshot(), last);
   };
+
   const double interval = cfg.output_interval;
   double next_out = interval;
   long long outputs = 1;
@@ -183,7 +238,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     }
     MPI_CHECK(MPI_Bcast(&outputs, 1, MPI_LONG_LONG, 0, comm));
     next_out = ckpt.next_output;
-    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt);
+    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt, ckpt.dt_limit);
     sim.initialise();
     logInfo(fmt::format("restarted from {} at step {}, t = {:.6g} s, on {} ranks", ckpt_path,
                         sim.stepCount(), sim.time(), size));
@@ -192,9 +247,26 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     writeStep(true);
     sampleProbes(false);
   }
-  const std::string map =
-      rankMap(comm, device_name, sim.owned().size(), sim.owned().countKind(kFluid));
-  if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
+  if (size > 1) {
+    const ParticleStore mine = sim.snapshot();
+    const std::string map = rankMap(comm, device_name, mine.size(), mine.countKind(kFluid));
+    if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
+  }
+  // Frames (render.interval, one rank): the state after every k-th step, and the initial state.
+  std::unique_ptr<FrameWriter> frames;
+  const long long frame_every = cfg.render_interval;
+  if (frame_every > 0) {
+    try {
+      frames = std::make_unique<FrameWriter>(cfg, o.out + "/frames", sim.backend());
+      if (sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
+    } catch (const ConfigError& e) {
+      logError(e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      logError(fmt::format("render.interval = {}: cannot render frames: {}", frame_every, e.what()));
+      return 1;
+    }
+  }
 
   // Diagnostics (rank 0, from the gathered particles) of the start and end states.
   Diagnostics diag0;
@@ -217,6 +289,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
     st.particles = sim.gather(0);
     st.time = sim.time();
     st.dt = sim.lastDt();
+    st.dt_limit = sim.dtLimit();
     st.step = sim.stepCount();
     st.outputs = outputs;
     st.next_output = next_out;
@@ -237,8 +310,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   ProgressLine progress(cfg.end_time);
   const std::size_t n = sim.globalCount();
   const auto t0 = std::chrono::steady_clock::now();
-  const CommStats halo0 = sim.haloStats(), comm0 = sim.commStats();
-  const DistributedSimulation::PhaseTimes phase0 = sim.phaseTimes();
+  const Domain::Stats dist0 = sim.domain().stats();
+  const auto xfer0 = sim.backend().transferBytes();
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
       sim.step();
@@ -249,6 +322,7 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
         ++outputs;
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
+      if (frames && sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
       if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
       // A signal may reach only some ranks (or reach them in different steps), and wall clocks
@@ -256,8 +330,8 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
       const double wall =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       int stop[2] = {stopSignal(), cfg.checkpoint_wall_limit > 0 && wall >= cfg.checkpoint_wall_limit},
-          any[2] = {0, 0};
-      MPI_CHECK(MPI_Allreduce(stop, any, 2, MPI_INT, MPI_MAX, comm));
+          any[2] = {stop[0], stop[1]};
+      if (size > 1) MPI_CHECK(MPI_Allreduce(stop, any, 2, MPI_INT, MPI_MAX, comm));
       if (any[0] != 0 || any[1] != 0) {
         sampleProbes(true);
         std::string step_file;
@@ -295,45 +369,28 @@ int runDistributedImpl(const SceneConfig& cfg, const DistributedRunOptions& o) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
   diagnose("completed", "");
-  // Communication per step: halo (build, ghost import, refreshes) and the rest (migration,
-  // balance, reductions); time as the slowest rank's, bytes summed over the ranks.
-  const double steps = double(std::max<long long>(sim.stepCount(), 1));
-  const auto& ph = sim.phaseTimes();
-  const double halo_s = sim.haloStats().seconds - halo0.seconds;
-  const double comm_s = sim.commStats().seconds - comm0.seconds;
-  const double dev_s = ph.device - phase0.device, xfer_s = ph.transfer - phase0.transfer;
-  const double total_s = ph.total - phase0.total;
-  const double host_s = std::max(0.0, total_s - dev_s - xfer_s - halo_s - comm_s);
-  double loc[6] = {halo_s, comm_s, dev_s, xfer_s, host_s, total_s};
-  double mx[6] = {0, 0, 0, 0, 0, 0};
-  unsigned long long lb[2] = {sim.haloStats().bytes_sent - halo0.bytes_sent,
-                              sim.commStats().bytes_sent - comm0.bytes_sent};
-  unsigned long long sb[2] = {0, 0};
-  unsigned long long ghosts = sim.numGhosts(), gsum = 0;
-  MPI_CHECK(MPI_Allreduce(loc, mx, 6, MPI_DOUBLE, MPI_MAX, comm));
-  MPI_CHECK(MPI_Allreduce(lb, sb, 2, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
-  MPI_CHECK(MPI_Allreduce(&ghosts, &gsum, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
-  logInfo(fmt::format("communication per step: halo {:.0f} bytes, {:.3f} ms; migration + "
-                      "reductions {:.0f} bytes, {:.3f} ms (slowest rank); {} ghosts in all; "
-                      "{} rebalances",
-                      double(sb[0]) / steps, 1e3 * mx[0] / steps, double(sb[1]) / steps,
-                      1e3 * mx[1] / steps, gsum, sim.decomposition().rebalances()));
-  // One machine-readable line for jobs/scaling.sh (each part the slowest rank's).
-  logInfo(fmt::format("phases per step (ms, slowest rank): device {:.3f} transfer {:.3f} halo "
-                      "{:.3f} migration {:.3f} host {:.3f} total {:.3f}",
-                      1e3 * mx[2] / steps, 1e3 * mx[3] / steps, 1e3 * mx[0] / steps,
-                      1e3 * mx[1] / steps, 1e3 * mx[4] / steps, 1e3 * mx[5] / steps));
+  if (size > 1) logCommunication(sim, dist0, xfer0);
   logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.3f} s ({:.1f} steps/s, {:.3g} "
                       "particle-steps/s) on {} ranks; {} output steps in {}/series.xdmf",
                       sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
                       double(n) * sim.stepCount() / std::max(wall, 1e-9), size, outputs, o.out));
+  if (sim.pcisph() && rank == 0) {
+    const PcisphStats& ps = sim.pcisphStats();
+    logInfo(fmt::format("PCISPH: {:.2f} iterations per step (most {} in one solve), largest "
+                        "density error {:.3g}% (target {:.3g}%), {} step(s) ended above the "
+                        "target, {} step(s) retried with a smaller dt, smallest dt {:.3g} s",
+                        ps.meanIterations(), ps.max_iterations_used, 100.0 * ps.max_density_error,
+                        100.0 * cfg.density_error, ps.cap_hits, ps.retries, ps.min_dt));
+  }
+  if (probes.active())
+    logInfo(fmt::format("probes: {} ({:.2f} s of sampling)", probes.path(), probes.samplingSeconds()));
   return 0;
 }
 
 }  // namespace
 
-int runDistributed(const SceneConfig& cfg, const DistributedRunOptions& o) {
-  return runOrAbort(MPI_COMM_WORLD, [&] { return runDistributedImpl(cfg, o); });
+int runScene(const SceneConfig& cfg, const RunOptions& o) {
+  return runOrAbort(MPI_COMM_WORLD, [&] { return runSceneImpl(cfg, o); });
 }
 
 }  // namespace sph::app

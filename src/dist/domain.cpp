@@ -1,0 +1,172 @@
+#include "dist/domain.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "core/log.h"
+#include "core/mpi_check.h"
+
+namespace sph {
+
+Domain::Domain(MPI_Comm comm) {
+  if (comm == MPI_COMM_NULL) return;
+  MPI_CHECK(MPI_Comm_dup(comm, &m_comm));
+  MPI_CHECK(MPI_Comm_set_errhandler(m_comm, MPI_ERRORS_RETURN));
+  MPI_CHECK(MPI_Comm_rank(m_comm, &m_rank));
+  MPI_CHECK(MPI_Comm_size(m_comm, &m_size));
+  m_decomp = std::make_unique<Decomposition>(m_comm, &m_comm_stats);
+}
+
+Domain::~Domain() {
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized && m_comm != MPI_COMM_NULL) MPI_Comm_free(&m_comm);
+}
+
+void Domain::balance(const std::vector<SortKey>& local) {
+  if (distributed()) m_decomp->balance(local);
+}
+
+void Domain::redistribute(Backend& b, double rebalance_threshold, long long step) {
+  if (!distributed()) {
+    b.buildNeighbours();
+    return;
+  }
+  ++m_stats.steps;
+  const double t0 = commClock();
+  migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
+  const double imb = m_decomp->imbalance(b.ownedCount());
+  if (imb > rebalance_threshold) {
+    // Rare: the owned sort keys come to the host once for the bisection of the splitters.
+    std::vector<SortKey> keys;
+    b.ownedSortKeys(keys);
+    m_decomp->balance(keys);
+    migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
+    ++m_stats.rebalances;
+    const double after = m_decomp->imbalance(b.ownedCount());
+    logInfo(fmt::format("step {}: load imbalance {:.1f}% > {:.1f}%: rebalanced the key ranges "
+                        "over {} ranks (now {:.2f}%)",
+                        step, 100.0 * imb, 100.0 * rebalance_threshold, m_size, 100.0 * after));
+  }
+  const double t1 = commClock();
+  m_stats.t_migrate += t1 - t0;
+  buildHalo(b);
+  const double t2 = commClock();
+  m_stats.t_halo += t2 - t1;
+  b.sortParticles();
+  m_stats.t_sort += commClock() - t2;
+}
+
+void Domain::migrate(Backend& b, std::size_t num_migrants) {
+  // The backend packed its migrants in index order with the destination in aux; grouping them
+  // by destination is a counting sort of those few records, for one message per peer.
+  const ParticleRecord* r = b.packMigrants();
+  std::vector<std::int64_t> counts(m_size, 0), at(m_size + 1, 0);
+  for (std::size_t k = 0; k < num_migrants; ++k) ++counts.at(r[k].aux);
+  for (int q = 0; q < m_size; ++q) at[q + 1] = at[q] + counts[q];
+  m_send.resize(num_migrants);
+  for (std::size_t k = 0; k < num_migrants; ++k) m_send[at[r[k].aux]++] = r[k];
+  CommPlan plan;
+  plan.buildFromCounts(m_comm, counts, &m_comm_stats);
+  m_recv.resize(plan.numImport());
+  const std::uint64_t before = m_comm_stats.bytes_sent;
+  plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(m_send.data()), kRecordWords,
+                   reinterpret_cast<std::uint32_t*>(m_recv.data()));
+  m_stats.mpi_migrants += m_comm_stats.bytes_sent - before;
+  m_stats.migrants += num_migrants;
+  b.appendOwned(m_recv.data(), m_recv.size());
+}
+
+void Domain::buildHalo(Backend& b) {
+  // Blocks facing each peer, sorted and distinct, go to that peer; what comes back are the
+  // peer's occupied blocks facing this rank, and the particles touching them are its ghosts.
+  int lo = -1, hi = -1;
+  b.haloCandidates(&lo, &hi);
+  std::vector<std::int64_t> counts(m_size, 0);
+  std::vector<std::uint32_t> send, blocks;
+  for (int r = std::max(lo, 0); r <= hi; ++r) {
+    if (r == m_rank) continue;
+    b.facingBlocks(r, blocks);
+    counts[r] = std::int64_t(blocks.size());
+    send.insert(send.end(), blocks.begin(), blocks.end());
+  }
+  CommPlan bp;
+  bp.buildFromCounts(m_comm, counts, &m_comm_stats);
+  std::vector<std::uint32_t> recv(bp.numImport());
+  std::uint64_t before = m_comm_stats.bytes_sent;
+  bp.exchangeRaw(send.data(), 1, recv.data());
+  m_stats.mpi_control += m_comm_stats.bytes_sent - before;
+
+  b.clearExports();
+  std::vector<std::int64_t> fluid(m_size, 0), wall(m_size, 0);
+  std::size_t at = 0;
+  for (int q = 0; q < m_size; ++q) {
+    const std::size_t c = std::size_t(bp.recvCounts()[q]);
+    if (c == 0) continue;
+    blocks.assign(recv.begin() + std::ptrdiff_t(at), recv.begin() + std::ptrdiff_t(at + c));
+    at += c;
+    const auto fw = b.selectExports(blocks);
+    fluid[q] = std::int64_t(fw.first);
+    wall[q] = std::int64_t(fw.second);
+  }
+  m_fluid_plan.buildFromCounts(m_comm, fluid, &m_comm_stats);
+  m_wall_plan.buildFromCounts(m_comm, wall, &m_comm_stats);
+  const ParticleRecord* out = b.packExports();
+  const std::size_t nf = m_fluid_plan.numImport(), nw = m_wall_plan.numImport();
+  m_recv.resize(nf + nw);
+  before = m_comm_stats.bytes_sent;
+  m_fluid_plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(out), kRecordWords,
+                           reinterpret_cast<std::uint32_t*>(m_recv.data()));
+  m_wall_plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(out + m_fluid_plan.numExport()),
+                          kRecordWords, reinterpret_cast<std::uint32_t*>(m_recv.data() + nf));
+  m_stats.mpi_ghosts += m_comm_stats.bytes_sent - before;
+  m_num_ghosts = nf + nw;
+  m_stats.ghosts += m_num_ghosts;
+  b.appendGhosts(m_recv.data(), nf, nw);
+}
+
+void Domain::refresh(Backend& b, HaloField f) {
+  if (!distributed()) return;
+  const double t0 = commClock();
+  const CommPlan& plan = f == HaloField::kWallRhoP ? m_wall_plan : m_fluid_plan;
+  const int w = haloFieldWords(f);
+  std::size_t words = 0;
+  const std::uint32_t* send = b.packRefresh(f, &words);
+  m_refresh.resize(plan.numImport() * std::size_t(w));
+  const std::uint64_t before = m_comm_stats.bytes_sent;
+  plan.exchangeRaw(send, w, m_refresh.data());
+  m_stats.mpi_refresh += m_comm_stats.bytes_sent - before;
+  b.unpackRefresh(f, m_refresh.data(), m_refresh.size());
+  m_stats.t_refresh += commClock() - t0;
+}
+
+void Domain::maxAll(float* v, int n) const {
+  if (!distributed()) return;
+  std::vector<float> out(std::size_t(n), 0.0f);
+  MPI_CHECK(MPI_Allreduce(v, out.data(), n, MPI_FLOAT, MPI_MAX, m_comm));
+  std::copy(out.begin(), out.end(), v);
+}
+
+double Domain::maxAll(double v) const {
+  if (!distributed()) return v;
+  double out = 0;
+  MPI_CHECK(MPI_Allreduce(&v, &out, 1, MPI_DOUBLE, MPI_MAX, m_comm));
+  return out;
+}
+
+long long Domain::sumAll(long long v) const {
+  if (!distributed()) return v;
+  long long out = 0;
+  MPI_CHECK(MPI_Allreduce(&v, &out, 1, MPI_LONG_LONG, MPI_SUM, m_comm));
+  return out;
+}
+
+int Domain::firstFlagged(bool flagged) const {
+  if (!distributed()) return flagged ? 0 : 1;
+  int mine = flagged ? m_rank : m_size, first = m_size;
+  MPI_CHECK(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, m_comm));
+  return first;
+}
+
+}  // namespace sph

@@ -1,0 +1,93 @@
+// The domain decomposition of one simulation over the ranks of a communicator, run on each
+// rank's backend (its device for CUDA). One rank is the case with nothing to exchange:
+// redistribute() is then the backend's plain sort and block list, refresh() does nothing.
+// Step order on every rank (collective; backend.h names the stages):
+//   1 owners     keys of the owned particles, owner rank by binary search in the splitters;
+//                the ghosts of the last step are dropped            (backend.assignOwners)
+//   2 migrate    migrants packed on the device -> grouped by destination on the host ->
+//                exchanged -> appended as owned (packMigrants, appendOwned); a rebalance
+//                (max/mean load - 1 > distribution.rebalance_threshold) downloads the owned sort
+//                keys once, moves the splitters and migrates again
+//   3 halo       candidates (blocks with a neighbour block in another rank's range); for each
+//                peer the sorted blocks facing it are exchanged; the particles whose block
+//                touches a block the peer occupies are its ghosts, fluid and walls in two lists
+//                (haloCandidates, facingBlocks, selectExports)
+//   4 ghosts     packed, exchanged, appended with kGhostFlag (packExports, appendGhosts)
+//   5 sort       owned + ghosts by (key, id) and the block list: every rank holds its particles
+//                plus ghosts in the global order restricted to them, so the sums run over the
+//                same neighbours in the same order as on one rank   (sortParticles)
+//   then, from the solver: density passes with refresh(kFluidRhoP) after the fluid density and
+//   refresh(kWallRhoP) after the wall pressure; PCISPH also refresh(kFluidPredicted) after each
+//   predict; dt and the guards are global decisions (maxAll, firstFlagged).
+// Only packed records, refresh words, block lists and counts cross PCIe and MPI. Plans are
+// counts per peer (CommPlan::buildFromCounts) over buffers the backend packed in rank order.
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "backend/backend.h"
+#include "dist/comm_plan.h"
+#include "dist/decomposition.h"
+
+namespace sph {
+
+class Domain {
+ public:
+  // comm == MPI_COMM_NULL: one rank and no MPI call at all (tests without MPI_Init). Otherwise a
+  // private duplicate of comm whose errors come back to MPI_CHECK (which names the rank).
+  explicit Domain(MPI_Comm comm);
+  ~Domain();
+  Domain(const Domain&) = delete;
+  Domain& operator=(const Domain&) = delete;
+
+  int rank() const { return m_rank; }
+  int size() const { return m_size; }
+  bool distributed() const { return m_size > 1; }
+  MPI_Comm comm() const { return m_comm; }
+  const Decomposition* decomposition() const { return m_decomp.get(); }
+
+  // Key ranges balanced over every rank's sort keys (host; at the start and after a restart).
+  void balance(const std::vector<SortKey>& local);
+  // Steps 1-5 on b. `step` names the step in the rebalance log line.
+  void redistribute(Backend& b, double rebalance_threshold, long long step);
+  // Ghost refresh of f after a pass (no-op on one rank).
+  void refresh(Backend& b, HaloField f);
+
+  // Collectives (identity on one rank).
+  void maxAll(float* v, int n) const;
+  double maxAll(double v) const;
+  long long sumAll(long long v) const;
+  // Lowest rank with flagged == true, or size() when none.
+  int firstFlagged(bool flagged) const;
+
+  // What the exchanges moved: particles and MPI bytes by part, wall seconds by part.
+  struct Stats {
+    std::uint64_t migrants = 0, ghosts = 0, steps = 0, rebalances = 0;
+    std::uint64_t mpi_migrants = 0, mpi_ghosts = 0, mpi_refresh = 0, mpi_control = 0;
+    double t_migrate = 0, t_halo = 0, t_sort = 0, t_refresh = 0;
+  };
+  const Stats& stats() const { return m_stats; }
+  std::size_t numGhosts() const { return m_num_ghosts; }
+
+ private:
+  void migrate(Backend& b, std::size_t num_migrants);
+  void buildHalo(Backend& b);
+
+  MPI_Comm m_comm = MPI_COMM_NULL;
+  int m_rank = 0, m_size = 1;
+  std::unique_ptr<Decomposition> m_decomp;
+  CommStats m_comm_stats;
+  CommPlan m_fluid_plan, m_wall_plan;
+  std::vector<ParticleRecord> m_send, m_recv;
+  std::vector<std::uint32_t> m_refresh;
+  std::size_t m_num_ghosts = 0;
+  Stats m_stats;
+};
+
+}  // namespace sph
