@@ -4,7 +4,8 @@
 # a private prefix; the glvnd runtime (.gl/) is unpacked into / when libEGL.so.1 is missing.
 # The libraries are passed by their runtime names (the .so links in the -dev packages are
 # relative and would dangle in the prefix).
-# Usage: bash jobs/device_build.sh [build-dir]   (then run tests/bench from that dir)
+# Usage: bash jobs/device_build.sh [build-dir]   (then run tests/bench from that dir); extra CMake
+# arguments in SPH_CMAKE_ARGS (e.g. -DSPH_BUILD_TESTS=OFF).
 set -euo pipefail
 build=${1:-build-gpu}
 prefix=/tmp/sph-deps
@@ -34,7 +35,7 @@ gen=()
 command -v ninja >/dev/null && gen=(-G Ninja)
 cmake -S . -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHITECTURES=90 \
   -DSPH_ENABLE_CUDA=ON "${egl[@]}" -DSPH_ENABLE_CATALYST=OFF \
-  -DTOMLPP_INCLUDE_DIR="$prefix/usr/include" >"${OUT:-/tmp}/configure.log" 2>&1 ||
-  { tail -50 "${OUT:-/tmp}/configure.log"; exit 1; }
-grep -E "EGL renderer|CUDA backend" "${OUT:-/tmp}/configure.log" || true
+  -DTOMLPP_INCLUDE_DIR="$prefix/usr/include" ${SPH_CMAKE_ARGS:-} >"${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log" 2>&1 ||
+  { tail -50 "${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log"; exit 1; }
+grep -E "EGL renderer|CUDA backend" "${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log" || true
 cmake --build "$build" -j "$(nproc)" 2>&1 | tail -40

@@ -1,129 +1,132 @@
 #!/usr/bin/env bash
-# Strong and weak scaling of the distributed dam break (issue 8): one MPI rank per GPU on one
-# host (ranks share GPUs round-robin when there are fewer GPUs than ranks).
-#   bash jobs/scaling.sh [build-dir]
-# Environment: RANKS (default "1 2"), STRONG (fluid particles, default 16000000), WEAK (fluid
-# particles per rank, default 4000000), STEPS (default 20), BACKEND (auto|cuda|cpu).
-# For each mode and rank count it runs the scene configs/dam_break.toml with the spacing that
-# gives that many fluid particles (the column is 0.4 x 0.6 x 0.8 m: n = 0.192 m^3 / dx^3), no
-# output; rank count 1 runs twice: the plain single-device path (the reference time T1) and the
-# MPI driver on one rank (its overhead). Writes $OUT/scaling.md (table) and one log per run;
-# the rows give ms per step split into the MPI driver's parts (slowest rank each):
-# device passes, host<->device transfers, halo exchange, migration + reductions, host work.
+# Scaling of the dam break over MPI ranks (src/dist/domain.h: one Simulation, the exchange on
+# each rank's device). One rank per GPU by node-local rank; ranks share GPUs round-robin when
+# there are more ranks than GPUs (the lent machines have one).
+#   bash jobs/scaling.sh [build-dir] [baseline-build-dir]
+# Environment: RANKS (default "1 2"), SIZES (total fluid particles, default "1000000 4000000"),
+# STEPS (default 50), BACKEND (auto|cuda|cpu), SOLVER (wcsph|pcisph).
+# Each size runs at every rank count with the spacing that gives that many fluid particles
+# (the column is 0.4 x 0.6 x 0.8 m: n = 0.192 m^3 / dx^3), no output. With a baseline build
+# (e.g. an older commit) its one-rank run is timed in the same call beside this build's.
+# Writes $OUT/scaling.md: ms per step (stepping wall time / steps), the exchange's parts (slowest
+# rank), PCIe and MPI bytes per step by part against the model bytes-per-particle x particles,
+# and a model for 2-8 GPUs in a node and 2 nodes from the measured volumes and times.
 set -uo pipefail
 b=${1:-build}
+base=${2:-}
 out=${OUT:-out/scaling}
 mkdir -p "$out"
 RANKS=${RANKS:-"1 2"}
-STRONG=${STRONG:-16000000}
-WEAK=${WEAK:-4000000}
-STEPS=${STEPS:-20}
+SIZES=${SIZES:-"1000000 4000000"}
+STEPS=${STEPS:-50}
 BACKEND=${BACKEND:-auto}
+SOLVER=${SOLVER:-wcsph}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-gpus=$(nvidia-smi -L 2>/dev/null | wc -l)
 spacing() { python3 -c "print(f'{(0.192/$1)**(1/3):.6g}')"; }
 
-# run NAME NP FLUID [extra args]: prints the table row fields into $out/NAME.row
+# run NAME NP FLUID EXE
 run() {
-  local name=$1 np=$2 n=$3; shift 3
+  local name=$1 np=$2 n=$3 exe=$4
   local dx; dx=$(spacing "$n")
   local log="$out/$name.log"
-  local cmd=("$b/sph" run configs/dam_break.toml --backend "$BACKEND" --set "particles.spacing=$dx"
-             --set output.interval=0 --set time.end=100 --max-steps "$STEPS" --out "/tmp/scaling_$name"
-             --overwrite "$@")
-  if [ "$np" -gt 1 ] || [[ " $* " == *" --distributed "* ]]; then
-    cmd=(mpirun -np "$np" --bind-to none "${cmd[@]}")
-  fi
+  local cmd=("$exe" run configs/dam_break.toml --backend "$BACKEND" --set "particles.spacing=$dx"
+             --set "solver.method=\"$SOLVER\"" --set output.interval=0 --set time.end=100
+             --max-steps "$STEPS" --out "/tmp/scaling_$name" --overwrite)
+  [ "$np" -gt 1 ] && cmd=(mpirun -np "$np" --bind-to none "${cmd[@]}")
   echo "+ ${cmd[*]}" >"$log"
   "${cmd[@]}" >>"$log" 2>&1
-  local rc=$?
-  python3 - "$log" "$name" "$np" "$rc" >"$out/$name.row" <<'PY'
-import re, sys
-log, name, np, rc = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
-t = open(log).read()
-def f(pat, default=float("nan")):
-    m = re.search(pat, t)
-    return float(m.group(1).replace(",", "")) if m else default
-parts = {}
-m = re.search(r"phases per step \(ms, slowest rank\): (.*)", t)
-if m:
-    v = m.group(1).split()
-    parts = {v[i]: float(v[i + 1]) for i in range(0, len(v) - 1, 2)}
-steps = f(r"done: (\d+) steps")
-wall = f(r"steps to t = [0-9.e+-]+ s in ([0-9.]+) s")
-parts_n = f(r"(\d+) fluid \+", f(r"fluid particles: (\d+)"))
-print("|".join(str(x) for x in [name, np, rc, steps, wall,
-      parts.get("device", ""), parts.get("transfer", ""), parts.get("halo", ""),
-      parts.get("migration", ""), parts.get("host", ""), parts.get("total", ""),
-      f(r"halo (\d+) bytes", ""), f(r"(\d+) ghosts in all", "")]))
-PY
-  echo "$name np=$np rc=$rc: $(grep -E "^\S*done:|phases per step" "$log" | tr '\n' ' ')"
+  echo "rc=$?" >>"$log"
+  echo "$name: $(grep -E "done:|exchange" "$log" | tr '\n' ' ')"
 }
 
-for np in $RANKS; do
-  if [ "$np" -eq 1 ]; then
-    run strong_plain 1 "$STRONG"
-    run strong_np1 1 "$STRONG" --distributed
-    run weak_plain 1 "$WEAK"
-    run weak_np1 1 "$WEAK" --distributed
-  else
-    run "strong_np$np" "$np" "$STRONG"
-    run "weak_np$np" "$np" $((WEAK * np))
-  fi
+for n in $SIZES; do
+  [ -n "$base" ] && run "n${n}_base_np1" 1 "$n" "$base/sph"
+  for np in $RANKS; do run "n${n}_np${np}" "$np" "$n" "$b/sph"; done
 done
 
-python3 - "$out" "$gpus" "$STRONG" "$WEAK" "$RANKS" <<'PY'
-import glob, math, os, sys
-out, gpus, strong, weak, ranks = sys.argv[1], int(sys.argv[2] or 0), int(sys.argv[3]), int(sys.argv[4]), sys.argv[5].split()
-rows = {}
-for p in glob.glob(os.path.join(out, "*.row")):
-    v = open(p).read().strip().split("|")
-    if len(v) < 13: continue
-    num = lambda s: float(s) if s not in ("", "nan") else float("nan")
-    rows[v[0]] = dict(np=int(v[1]), rc=int(v[2]), steps=num(v[3]), wall=num(v[4]), device=num(v[5]),
-                      transfer=num(v[6]), halo=num(v[7]), migration=num(v[8]), host=num(v[9]),
-                      total=num(v[10]), halo_bytes=num(v[11]), ghosts=num(v[12]))
-def gi(x): return "" if x != x else f"{int(x):,}"
-def ms(r): return 1e3 * r["wall"] / r["steps"] if r["steps"] == r["steps"] and r["steps"] > 0 else float("nan")
-L = [f"# Scaling of the distributed dam break", "",
-     f"GPUs visible: {gpus}; ranks share GPUs round-robin when there are more ranks than GPUs.",
-     "ms/step = wall time of the step loop / steps (T); parts are the MPI driver's, slowest rank each.", "",
-     "| mode | ranks | fluid | rc | ms/step | device | transfer | halo | migration | host | efficiency | halo B/step | ghosts |",
-     "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
-for mode, n1 in (("strong", strong), ("weak", weak)):
-    base = rows.get(f"{mode}_plain")
-    t1 = ms(base) if base else float("nan")
-    for name in [f"{mode}_plain", f"{mode}_np1"] + [f"{mode}_np{p}" for p in ranks if p != "1"]:
-        r = rows.get(name)
+python3 - "$out" "$SIZES" "$RANKS" <<'PY'
+import glob, os, re, sys
+out, sizes, ranks = sys.argv[1], sys.argv[2].split(), sys.argv[3].split()
+def parse(name):
+    p = os.path.join(out, name + ".log")
+    if not os.path.exists(p): return None
+    t = open(p).read()
+    r = {"rc": int(re.search(r"rc=(\d+)", t).group(1)) if re.search(r"rc=(\d+)", t) else -1}
+    m = re.search(r"done: (\d+) steps to t = \S+ s in ([0-9.]+) s", t)
+    r["ms"] = 1e3 * float(m.group(2)) / float(m.group(1)) if m else float("nan")
+    m = re.search(r"(\d+) fluid \+ (\d+) boundary", t)
+    r["fluid"], r["boundary"] = (int(m.group(1)), int(m.group(2))) if m else (0, 0)
+    m = re.search(r"exchange ms per step \(slowest rank\): migrate (\S+) halo (\S+) sort (\S+) refresh (\S+);", t)
+    r["parts"] = [float(x) for x in m.groups()] if m else None
+    m = re.search(r"exchange per step \(all ranks\): (\S+) migrants, (\S+) ghosts; PCIe bytes: migrants (\S+) .*?ghosts (\S+) \(model .*? = (\S+)\), refresh (\S+)(?: \(model .*? = (\S+)\))?, control (\S+); MPI bytes: migrants (\S+), ghosts (\S+), refresh (\S+), control (\S+)", t)
+    if m:
+        g = [float(x) if x else float("nan") for x in m.groups()]
+        r.update(migrants=g[0], ghosts=g[1], pcie_mig=g[2], pcie_ghost=g[3], model_ghost=g[4],
+                 pcie_refresh=g[5], model_refresh=g[6], pcie_control=g[7], mpi_mig=g[8],
+                 mpi_ghost=g[9], mpi_refresh=g[10], mpi_control=g[11])
+    return r
+L = ["# Scaling of the dam break over MPI ranks", "",
+     "ms/step = stepping wall time / steps; exchange parts are the slowest rank's ms per step;",
+     "bytes are per step summed over the ranks (PCIe: host <-> device as counted by the backend).", "",
+     "| fluid | build | ranks | rc | ms/step | vs 1 rank | migrate | halo | sort | refresh | ghosts | migrants |",
+     "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+bytes_rows = []
+for n in sizes:
+    one = parse(f"n{n}_np1")
+    for name, label in [(f"n{n}_base_np1", "baseline")] + [(f"n{n}_np{p}", "this") for p in ranks]:
+        r = parse(name)
         if not r: continue
-        p = r["np"]
-        n = n1 if mode == "strong" else n1 * p
-        t = ms(r)
-        eff = (t1 / (p * t) if mode == "strong" else t1 / t) if t == t else float("nan")
-        g = lambda k: "" if r[k] != r[k] else f"{r[k]:.2f}"
-        label = "single-device path" if name.endswith("plain") else "MPI driver"
-        L.append(f"| {mode} ({label}) | {p} | {n:,} | {r['rc']} | {t:.2f} | {g('device')} | {g('transfer')} | "
-                 f"{g('halo')} | {g('migration')} | {g('host')} | {eff:.2f} | "
-                 f"{gi(r['halo_bytes'])} | {gi(r['ghosts'])} |")
-# Communication model from the measured 2-rank halo: ghosts of a rank ~ k (n/P)^(2/3) (the
-# surface of its Z-order range), bytes per ghost as measured.
-r2 = rows.get("weak_np2")
-if r2 and r2["ghosts"] == r2["ghosts"] and r2["ghosts"] > 0:
-    n2 = 2 * weak
-    k = (r2["ghosts"] / 2) / (n2 / 2) ** (2 / 3)
-    bpg = r2["halo_bytes"] / r2["ghosts"]
-    L += ["", "## Communication model (from the measured 2-rank weak run)", "",
-          f"ghosts per rank ~ {k:.3g} (n/P)^(2/3) with n/P fluid particles per rank; {bpg:.1f} halo bytes per ghost per step.",
-          "Times at 25 GB/s (PCIe 5 x16 through host staging, one direction) and 300 GB/s (NVLink, CUDA-aware MPI).", "",
-          "| ranks | n/P (weak) | ghosts per rank | halo MB/step per rank | ms at 25 GB/s | ms at 300 GB/s |",
-          "|---:|---:|---:|---:|---:|---:|"]
-    for p in (2, 4, 8):
-        g = k * weak ** (2 / 3)
-        # interior ranks of a Z-order split have neighbours on every side: assume twice the 2-rank
-        # surface from 4 ranks on (a rank at the end of the curve has one side only).
-        g *= 1.0 if p == 2 else 2.0
-        mb = g * bpg / 1e6
-        L.append(f"| {p} | {weak:,} | {int(g):,} | {mb:.1f} | {mb / 25e3 * 1e3:.2f} | {mb / 300e3 * 1e3:.3f} |")
+        np_ = int(name.rsplit("np", 1)[1])
+        rel = r["ms"] / one["ms"] if one and one["ms"] == one["ms"] else float("nan")
+        pa = r["parts"] or ["", "", "", ""]
+        f = lambda x: f"{x:.3f}" if isinstance(x, float) else ""
+        L.append(f"| {r['fluid']:,} | {label} | {np_} | {r['rc']} | {r['ms']:.3f} | {rel:.3f} | "
+                 + " | ".join(f(x) for x in pa) + f" | {int(r.get('ghosts', 0)):,} | {r.get('migrants', 0):.0f} |")
+        if "ghosts" in r:
+            bytes_rows.append((r, np_))
+if bytes_rows:
+    L += ["", "## Bytes per step (all ranks) against the model", "",
+          "Model: a ghost crosses PCIe twice as a 48-byte record (down on the sender, up on the receiver), a migrant likewise; each WCSPH refresh moves 8 bytes (rho, p) per ghost twice, two refreshes per step.", "",
+          "| fluid | ranks | ghosts | PCIe ghosts | model | ratio | PCIe refresh | model | ratio | PCIe migrants | model (96 B x migrants) | PCIe control | MPI ghosts+refresh+migrants+control |",
+          "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r, p in bytes_rows:
+        mr = 2 * 2 * 8 * r["ghosts"]
+        L.append(f"| {r['fluid']:,} | {p} | {r['ghosts']:,.0f} | {r['pcie_ghost']:,.0f} | {r['model_ghost']:,.0f} | "
+                 f"{r['pcie_ghost'] / max(r['model_ghost'], 1):.3f} | {r['pcie_refresh']:,.0f} | {mr:,.0f} | "
+                 f"{r['pcie_refresh'] / max(mr, 1):.3f} | {r['pcie_mig']:,.0f} | {96 * r['migrants']:,.0f} | "
+                 f"{r['pcie_control']:,.0f} | {r['mpi_ghost'] + r['mpi_refresh'] + r['mpi_mig'] + r['mpi_control']:,.0f} |")
+# Weak-scaling model from the largest size: one rank's device step T1 at n per rank, the
+# measured 2-rank ghost volume per rank (interface of a Z-order range), a fixed latency per step
+# from the 2-rank exchange time, and link bandwidths.
+big = sizes[-1]
+r1, r2 = parse(f"n{big}_np1"), parse(f"n{big}_np2")
+if r1 and r2 and r2.get("ghosts") and r2["parts"]:
+    n = r1["fluid"] + r1["boundary"]
+    T1 = r1["ms"]
+    g2 = r2["ghosts"] / 2  # per rank, one neighbour face
+    bytes_per_ghost = 2 * 48 + 2 * 2 * 8  # PCIe down+up of the record and two refreshes
+    mpi_per_ghost = 48 + 2 * 8
+    # Fixed cost per step: the 2-rank exchange time minus what its PCIe bytes take at 25 GB/s.
+    ex2 = sum(r2["parts"]) - r2["parts"][2]  # migrate + halo + refresh (sort is device work)
+    lat = max(ex2 - (r2["pcie_ghost"] + r2["pcie_refresh"]) / 2 / 25e9 * 1e3, 0.0)
+    L += ["", f"## Weak-scaling model ({n:,} particles per rank, T1 = {T1:.2f} ms)", "",
+          f"Measured at 2 ranks on one GPU: {g2:,.0f} ghosts per rank ({100 * g2 / (n / 2):.2f}% of its particles at {n // 2:,}), "
+          f"exchange (migrate + halo + refresh) {ex2:.2f} ms per step, of which about {lat:.2f} ms is not bandwidth (synchronisations, messages, host packing).",
+          "Assumptions: a rank inside a Z-order chain has neighbours on two faces from 4 ranks on (ghosts = 2 x the 2-rank face, scaled by (n per rank)^(2/3));",
+          "the ghosts add their share to the device passes (T1 x ghosts / n); PCIe 25 GB/s per GPU each way; the MPI payload through host memory at 10 GB/s in a node",
+          "(Open MPI not CUDA-aware; 150 GB/s if it were, over NVLink), over InfiniBand at 12.5 GB/s (100 Gb/s) or 25 GB/s (200 Gb/s) between nodes; fixed cost as measured, x 1.5 from 4 ranks (more peers).", "",
+          "| configuration | ghosts per rank | device ms | PCIe ms | MPI ms | fixed ms | step ms | efficiency |",
+          "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for label, p, link in [("2 GPUs, one node", 2, 10e9), ("4 GPUs, one node", 4, 10e9),
+                           ("8 GPUs, one node", 8, 10e9), ("8 GPUs, one node, CUDA-aware NVLink", 8, 150e9),
+                           ("2 nodes x 8 GPUs, IB 100 Gb/s", 16, 12.5e9), ("2 nodes x 8 GPUs, IB 200 Gb/s", 16, 25e9)]:
+        g = g2 * (1 if p == 2 else 2) * (n / (n / 2)) ** (2 / 3)  # per-rank interface at n per rank
+        dev = T1 * (1 + g / n)
+        pcie = g * bytes_per_ghost / 2 / 25e9 * 1e3
+        mpi = g * mpi_per_ghost / link * 1e3
+        fixed = lat * (1 if p == 2 else 1.5)
+        step = dev + pcie + mpi + fixed
+        L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {mpi:.2f} | {fixed:.2f} | {step:.2f} | {T1 / step:.1%} |")
 open(os.path.join(out, "scaling.md"), "w").write("\n".join(L) + "\n")
 print("\n".join(L))
 PY

@@ -96,12 +96,6 @@ foreach(np 2 4)
     ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 endforeach()
 
-# PCISPH has no multi-rank driver yet: two ranks must refuse it with exit 2, naming the key,
-# before any output is written.
-add_test(NAME mpi.pcisph_refused
-  COMMAND bash -c "d=${CMAKE_CURRENT_BINARY_DIR}/pcisph_refused_out; rm -rf $d; out=$(timeout 60 ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:sph> ${MPIEXEC_POSTFLAGS} run ${CMAKE_SOURCE_DIR}/configs/dam_break.toml --set solver.method=pcisph --out $d 2>&1); rc=$?; echo \"$out\"; test $rc -eq 2 -a ! -e $d && echo \"$out\" | grep -q 'solver.method'")
-set_tests_properties(mpi.pcisph_refused PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
-  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 # Rendering (EGL on Mesa in CI): distance field against brute force, images against stored
 # references (tests/render/reference; SPH_UPDATE_REFERENCES=1 rewrites them).
 if(SPH_HAVE_EGL)

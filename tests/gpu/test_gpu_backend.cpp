@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <set>
@@ -259,51 +260,129 @@ TEST(GpuBackend, DensityMatchesCpu) {
   }
 }
 
-// The halo refresh path: readField gathers rho/p at sorted indices on the device (through pinned
-// staging) and writeField scatters; both must address exactly the elements download() shows.
-TEST(GpuBackend, HaloReadWriteFieldAddressesSortedIndices) {
+// The distribution stages (backend.h) with three virtual ranks and this process as rank 1: both
+// backends get the same inputs, so every count, list, record, the sorted result and the refresh
+// words must be equal; unpacking the refresh words into the ghosts must land on them exactly.
+TEST(GpuBackend, DistributionStagesMatchCpu) {
   SPH_NEED_GPU();
   RandomScene r = randomScene(20000, 7u);
-  auto c = cpu();
-  auto g = gpu();
-  buildBoth(*c, *g, r.s, r.phys, r.surf);
-  g->computeFluidDensity();
-  ParticleStore d;
-  g->download(d);
-  std::vector<uint32_t> idx;
-  for (uint32_t i = 0; i < g->size(); i += 7) idx.push_back(i);
-  std::reverse(idx.begin(), idx.end());  // any order, not just ascending
-  for (ScalarField f : {ScalarField::kDensity, ScalarField::kPressure}) {
-    const std::vector<float>& ref = f == ScalarField::kDensity ? d.rho : d.p;
-    std::vector<float> vg;
-    g->readField(f, idx, vg);
-    ASSERT_EQ(vg.size(), idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k) ASSERT_EQ(vg[k], ref[idx[k]]) << "index " << idx[k];
-    // Write distinct values, read back everything: only the written elements changed.
-    std::vector<float> before;
-    std::vector<uint32_t> all(g->size());
-    for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
-    g->readField(f, all, before);
-    std::vector<float> in(idx.size());
-    for (std::size_t k = 0; k < idx.size(); ++k) in[k] = 1000.0f + float(k);
-    g->writeField(f, idx, in);
-    std::vector<float> after;
-    g->readField(f, all, after);
-    std::vector<char> written(all.size(), 0);
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      written[idx[k]] = 1;
-      ASSERT_EQ(after[idx[k]], in[k]);
-    }
-    for (uint32_t i = 0; i < all.size(); ++i) {
-      if (!written[i]) {
-        ASSERT_EQ(after[i], before[i]) << "untouched index " << i;
-      }
-    }
+  auto c = cpu(16);
+  auto g = gpu(16);
+  buildBoth(*c, *g, r.s, r.phys, r.surf);  // a sorted state with a block list
+  c->computeDensity();
+  g->computeDensity();
+  // Splitters at the thirds of the sorted keys (ties by id as the decomposition does).
+  const BlockList bl = c->blockList();
+  ParticleStore sorted;
+  c->download(sorted);
+  const std::size_t n = sorted.size();
+  std::vector<uint64_t> split = {0, 0, 0, uint64_t(1) << 62};
+  split[1] = (uint64_t(bl.keys[n / 3]) << 32) | sorted.id[n / 3];
+  split[2] = (uint64_t(bl.keys[2 * n / 3]) << 32) | sorted.id[2 * n / 3];
+  // Move some particles so that migrants go both ways.
+  for (std::size_t i = 0; i < n; i += 13) sorted.x[i] = 1.0f - sorted.x[i];
+  c->upload(sorted);
+  g->upload(sorted);
+  const std::size_t nm = c->assignOwners(split, 1);
+  ASSERT_EQ(g->assignOwners(split, 1), nm);
+  ASSERT_GT(nm, 0u);
+  const ParticleRecord* mc = c->packMigrants();
+  const std::vector<ParticleRecord> mig(mc, mc + nm);
+  const ParticleRecord* mg = g->packMigrants();
+  for (std::size_t k = 0; k < nm; ++k)
+    ASSERT_EQ(std::memcmp(&mig[k], &mg[k], sizeof(ParticleRecord)), 0) << "migrant " << k;
+  for (const ParticleRecord& m : mig) ASSERT_NE(m.aux, 1u);
+  // "Received": every other migrant comes back (any records do for the comparison).
+  std::vector<ParticleRecord> back;
+  for (std::size_t k = 0; k < nm; k += 2) back.push_back(mig[k]);
+  c->appendOwned(back.data(), back.size());
+  g->appendOwned(back.data(), back.size());
+  ASSERT_EQ(c->ownedCount(), g->ownedCount());
+  int lc, hc, lg, hg;
+  const std::size_t nc = c->haloCandidates(&lc, &hc);
+  ASSERT_EQ(g->haloCandidates(&lg, &hg), nc);
+  ASSERT_GT(nc, 0u);
+  EXPECT_EQ(lc, lg);
+  EXPECT_EQ(hc, hg);
+  EXPECT_EQ(lc, 0);
+  EXPECT_EQ(hc, 2);
+  std::vector<uint32_t> f0c, f0g, f2c, f2g;
+  c->facingBlocks(0, f0c);
+  g->facingBlocks(0, f0g);
+  c->facingBlocks(2, f2c);
+  g->facingBlocks(2, f2g);
+  EXPECT_EQ(f0c, f0g);
+  EXPECT_EQ(f2c, f2g);
+  ASSERT_FALSE(f0c.empty());
+  ASSERT_TRUE(std::is_sorted(f0c.begin(), f0c.end()));
+  // As the "blocks rank 0 occupies facing rank 1", this rank's own facing blocks serve.
+  c->clearExports();
+  g->clearExports();
+  const auto e0 = c->selectExports(f0c);
+  ASSERT_EQ(g->selectExports(f0c), e0);
+  const auto e2 = c->selectExports(f2c);
+  ASSERT_EQ(g->selectExports(f2c), e2);
+  const std::size_t ne = e0.first + e0.second + e2.first + e2.second;
+  ASSERT_GT(ne, 0u);
+  const ParticleRecord* xc = c->packExports();
+  const std::vector<ParticleRecord> ex(xc, xc + ne);
+  const ParticleRecord* xg = g->packExports();
+  for (std::size_t k = 0; k < ne; ++k)
+    ASSERT_EQ(std::memcmp(&ex[k], &xg[k], sizeof(ParticleRecord)), 0) << "export " << k;
+  // The exports come back as ghosts (fluid first, then walls, as packed).
+  const std::size_t nf = e0.first + e2.first, nw = e0.second + e2.second;
+  std::vector<ParticleRecord> gh;
+  for (std::size_t k = 0; k < ne; ++k) {
+    ParticleRecord q = ex[k];
+    q.id += 1000000;  // distinct ids: ghosts are other ranks' particles
+    gh.push_back(q);
   }
-  std::vector<float> none;
-  g->readField(ScalarField::kDensity, {}, none);
-  EXPECT_TRUE(none.empty());
-  EXPECT_THROW(g->readField(ScalarField::kDensity, {uint32_t(g->size())}, none), std::logic_error);
+  c->appendGhosts(gh.data(), nf, nw);
+  g->appendGhosts(gh.data(), nf, nw);
+  c->sortParticles();
+  g->sortParticles();
+  ParticleStore dc, dg;
+  c->download(dc);
+  g->download(dg);
+  ASSERT_EQ(dc.size(), dg.size());
+  ASSERT_EQ(dc.size(), c->ownedCount() + ne);
+  for (std::size_t i = 0; i < dc.size(); ++i) {
+    const ParticleRecord a = dc.record(i), b = dg.record(i);
+    ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "sorted particle " << i;
+  }
+  expectSameBlocks(c->blockList(), g->blockList());
+  // Refresh: pack equal; unpack writes exactly the ghosts of that kind.
+  for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
+    std::size_t wc = 0, wg = 0;
+    const uint32_t* pc = c->packRefresh(f, &wc);
+    const std::vector<uint32_t> vc(pc, pc + wc);
+    const uint32_t* pg = g->packRefresh(f, &wg);
+    ASSERT_EQ(wc, wg);
+    ASSERT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0);
+    const std::size_t count = f == HaloField::kWallRhoP ? nw : nf;
+    ASSERT_EQ(wc, 2 * count);
+    std::vector<uint32_t> in(wc);
+    for (std::size_t k = 0; k < count; ++k) {
+      const float rho = 2000.0f + float(k), p = -float(k);
+      std::memcpy(&in[2 * k], &rho, 4);
+      std::memcpy(&in[2 * k + 1], &p, 4);
+    }
+    c->unpackRefresh(f, in.data(), in.size());
+    g->unpackRefresh(f, in.data(), in.size());
+    ParticleStore ac, ag;
+    c->download(ac);
+    g->download(ag);
+    std::size_t hit = 0;
+    for (std::size_t i = 0; i < ag.size(); ++i) {
+      ASSERT_EQ(ac.rho[i], ag.rho[i]) << "index " << i;
+      ASSERT_EQ(ac.p[i], ag.p[i]) << "index " << i;
+      const bool mine = isGhost(ag.kind[i]) &&
+                        ((baseKind(ag.kind[i]) == kFluid) == (f == HaloField::kFluidRhoP));
+      hit += mine && ag.rho[i] >= 2000.0f;
+    }
+    EXPECT_EQ(hit, count);
+  }
+  EXPECT_THROW(g->unpackRefresh(HaloField::kFluidRhoP, nullptr, 1), std::logic_error);
 }
 
 TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {

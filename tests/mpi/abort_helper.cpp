@@ -4,7 +4,7 @@
 
 #include <stdexcept>
 
-#include "solver/distributed.h"
+#include "solver/solver.h"
 
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);

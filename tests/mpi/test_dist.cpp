@@ -1,6 +1,8 @@
-// Distribution over MPI ranks (issue 4): decomposition, migration, halo against brute force,
-// rank-count independence of a dam break, rebalancing and the all-reduced guards. Run at 1, 2,
-// 3 and 4 ranks (tests/CMakeLists.txt).
+// Distribution over MPI ranks (dist/domain.h): decomposition, migration, halo against brute
+// force, rank-count independence of WCSPH and PCISPH dam breaks, rebalancing and the all-reduced
+// guards, on the CPU backend (CI); on a GPU the CUDA backend's stages against the CPU backend's
+// on the same state and a CUDA run on ranks against one rank. Run at 1, 2, 3 and 4 ranks
+// (tests/CMakeLists.txt).
 #include <gtest/gtest.h>
 #include <mpi.h>
 
@@ -14,10 +16,10 @@
 #include "core/config.h"
 #include "core/mpi_check.h"
 #include "core/log.h"
+#include "dist/comm_plan.h"
 #include "dist/decomposition.h"
-#include "dist/halo.h"
-#include "dist/migration.h"
-#include "solver/distributed.h"
+#include "dist/domain.h"
+#include "../gpu/need_gpu.h"
 #include "solver/solver.h"
 
 namespace {
@@ -62,12 +64,21 @@ SceneConfig coarseDamBreak(std::vector<std::string> extra = {}) {
   return loadScene(std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml", extra);
 }
 
-std::unique_ptr<DistributedSimulation> makeDist(const SceneConfig& cfg) {
+std::unique_ptr<Backend> makeBackend(const SceneConfig& cfg, bool gpu) {
   BackendOptions opt;
   opt.max_block_particles = cfg.max_block_particles;
-  return std::make_unique<DistributedSimulation>(MPI_COMM_WORLD, buildScene(cfg),
-                                                 makeCpuBackend(opt));
+  if (!gpu) return makeCpuBackend(opt);
+  std::string why;
+  auto b = makeCudaBackend(opt, &why);
+  if (!b) throw std::runtime_error("no CUDA backend: " + why);
+  return b;
 }
+
+std::unique_ptr<Simulation> makeDist(const SceneConfig& cfg, bool gpu = false) {
+  return std::make_unique<Simulation>(MPI_COMM_WORLD, buildScene(cfg), makeBackend(cfg, gpu));
+}
+
+
 
 // Owned particles per rank under the decomposition, summed over the ranks.
 std::vector<long long> loads(const Decomposition& d, const std::vector<SortKey>& mine) {
@@ -115,8 +126,11 @@ TEST(Decomposition, MoreRanksThanParticles) {
 }
 
 TEST(Migration, ConservesCountsIdsAndFields) {
-  // Random particles, all created on rank 0 (worst case), fields derived from the id.
-  GridParams grid = makeGrid({0, 0, 0}, {1, 1, 1}, 0.05);
+  // Random particles, all created on rank 0 (worst case), fields derived from the id, moved by
+  // the backend's stages (Domain::redistribute).
+  PhysicsParams phys{};
+  phys.grid = makeGrid({0, 0, 0}, {1, 1, 1}, 0.05);
+  phys.domain_max = Vec3{1, 1, 1};
   MortonTables tables;
   fillMortonTables(tables);
   const uint32_t n_total = 3000;
@@ -128,25 +142,30 @@ TEST(Migration, ConservesCountsIdsAndFields) {
       s.push(u(rng), u(rng), u(rng), 0.5f * float(i), -float(i), 1.0f, float(i + 1), i % 2);
       s.rho.back() = float(i) + 0.25f;
     }
+  Domain d(MPI_COMM_WORLD);
+  auto b = makeCpuBackend(BackendOptions{});
+  b->setParams(phys, SurfaceParams{});
   std::vector<uint32_t> keys;
-  Decomposition d(MPI_COMM_WORLD);
   for (int round = 0; round < 3; ++round) {
-    computeKeys(tables, grid, s, keys);
+    computeKeys(tables, phys.grid, s, keys);
     std::vector<SortKey> sk(keys.size());
     for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], s.id[i]);
     if (round < 2) d.balance(sk);  // round 2 migrates with the old ranges
-    Migration m;
-    m.plan(d, s, keys);
-    m.apply(s, keys);
+    b->upload(s);
+    d.redistribute(*b, 1e9, round);
+    ParticleStore all;
+    b->download(all);
+    s = ParticleStore{};
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (!isGhost(all.kind[i])) s.pushRecord(all.record(i));
+    ASSERT_EQ(s.size(), b->ownedCount());
     // Count, ids and fields.
     const auto ids = allgather(s.id);
     ASSERT_EQ(ids.size(), n_total) << "round " << round;
     std::vector<uint32_t> sorted(ids);
     std::sort(sorted.begin(), sorted.end());
     for (uint32_t i = 0; i < n_total; ++i) ASSERT_EQ(sorted[i], i) << "round " << round;
-    std::vector<uint32_t> again;
-    computeKeys(tables, grid, s, again);
-    EXPECT_EQ(again, keys) << "keys travel with their particles";
+    computeKeys(tables, phys.grid, s, keys);
     for (std::size_t i = 0; i < s.size(); ++i) {
       const uint32_t id = s.id[i];
       ASSERT_EQ(s.vx[i], 0.5f * float(id));
@@ -155,16 +174,18 @@ TEST(Migration, ConservesCountsIdsAndFields) {
       ASSERT_EQ(s.rho[i], float(id) + 0.25f);
       ASSERT_EQ(s.kind[i], id % 2);
       const SortKey k = sortKey(keys[i], id);
-      ASSERT_GE(k, d.begin(rankOf()));
-      ASSERT_LT(k, d.end(rankOf()));
+      if (i > 0) {
+        ASSERT_LT(sortKey(keys[i - 1], s.id[i - 1]), k) << "owned in (key, id) order";
+      }
+      if (sizeOf() > 1) {
+        ASSERT_GE(k, d.decomposition()->begin(rankOf()));
+        ASSERT_LT(k, d.decomposition()->end(rankOf()));
+      }
     }
     if (round < 2) {
-      const auto g = loads(d, [&] {
-        std::vector<SortKey> v;
-        for (std::size_t i = 0; i < s.size(); ++i) v.push_back(sortKey(keys[i], s.id[i]));
-        return v;
-      }());
-      EXPECT_LE(double(*std::max_element(g.begin(), g.end())), 1.05 * n_total / sizeOf());
+      long long mx = 0, n = (long long)s.size();
+      MPI_Allreduce(&n, &mx, 1, MPI_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
+      EXPECT_LE(double(mx), 1.05 * n_total / sizeOf());
     }
     // Move everything a little for the next round.
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -186,8 +207,13 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
       for (int i = 0; i < 30; ++i) sim->step();
       sim->prepareStep();
     }
-    const ParticleStore& own = sim->owned();
-    const Decomposition& d = sim->decomposition();
+    const ParticleStore own = sim->snapshot();
+    const ParticleStore ghosts = sim->ghosts();
+    if (sizeOf() == 1) {
+      EXPECT_EQ(ghosts.size(), 0u);
+      continue;
+    }
+    const Decomposition& d = *sim->domain().decomposition();
     std::vector<uint32_t> keys;
     computeKeys(tables, sim->scene().phys.grid, own, keys);
     std::set<uint32_t> needed;
@@ -205,7 +231,7 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
     const ParticleStore all = allgather(own);
     std::vector<uint32_t> all_keys;
     computeKeys(tables, sim->scene().phys.grid, all, all_keys);
-    std::vector<uint32_t> expect, got(sim->ghosts().id);
+    std::vector<uint32_t> expect, got(ghosts.id);
     for (std::size_t j = 0; j < all.size(); ++j)
       if (d.owner(sortKey(all_keys[j], all.id[j])) != rankOf() &&
           needed.count(blockKeyOf(all_keys[j], shift)))
@@ -213,7 +239,7 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
     std::sort(expect.begin(), expect.end());
     std::sort(got.begin(), got.end());
     EXPECT_EQ(got, expect) << "rank " << rankOf() << ", check " << check;
-    for (auto k : sim->ghosts().kind) ASSERT_TRUE(isGhost(k));
+    for (auto k : ghosts.kind) ASSERT_TRUE(isGhost(k));
     const bool some_ghosts = anyRank(!got.empty());
     if (sizeOf() > 1) {
       EXPECT_TRUE(some_ghosts);
@@ -221,16 +247,15 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
   }
 }
 
-TEST(DamBreak, HundredStepsBitwiseEqualToOneRank) {
-  const SceneConfig cfg = coarseDamBreak();
-  auto sim = makeDist(cfg);
-  for (int i = 0; i < 100; ++i) sim->step();
+// `steps` steps of cfg on all ranks against one rank (on rank 0), bitwise, by particle id.
+void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu) {
+  auto sim = makeDist(cfg, gpu);
+  for (int i = 0; i < steps; ++i) sim->step();
   const ParticleStore dist = sim->gather(0);
   const std::size_t n = sim->globalCount();
   if (rankOf() != 0) return;
-  BackendOptions opt;
-  Simulation serial(buildScene(cfg), makeCpuBackend(opt));
-  for (int i = 0; i < 100; ++i) serial.step();
+  Simulation serial(buildScene(cfg), makeBackend(cfg, gpu));
+  for (int i = 0; i < steps; ++i) serial.step();
   const ParticleStore ref = serial.snapshot();
   EXPECT_EQ(serial.time(), sim->time());
   ASSERT_EQ(ref.size(), n);
@@ -241,15 +266,24 @@ TEST(DamBreak, HundredStepsBitwiseEqualToOneRank) {
   float max_diff = 0;
   for (std::size_t id = 0; id < n; ++id) {
     const uint32_t a = by_id_ref[id], b = by_id_dist[id];
-    const float va[6] = {ref.x[a], ref.y[a], ref.z[a], ref.vx[a], ref.vy[a], ref.vz[a]};
-    const float vb[6] = {dist.x[b], dist.y[b], dist.z[b], dist.vx[b], dist.vy[b], dist.vz[b]};
+    const float va[8] = {ref.x[a], ref.y[a], ref.z[a], ref.vx[a], ref.vy[a], ref.vz[a], ref.rho[a], ref.p[a]};
+    const float vb[8] = {dist.x[b], dist.y[b], dist.z[b], dist.vx[b], dist.vy[b], dist.vz[b], dist.rho[b], dist.p[b]};
     if (std::memcmp(va, vb, sizeof va) != 0) ++differ;
-    for (int c = 0; c < 6; ++c) max_diff = std::max(max_diff, std::abs(va[c] - vb[c]));
+    for (int c = 0; c < 8; ++c) max_diff = std::max(max_diff, std::abs(va[c] - vb[c]));
     ASSERT_EQ(ref.kind[a], dist.kind[b]);
-    ASSERT_EQ(ref.rho[a], dist.rho[b]);
   }
-  EXPECT_EQ(differ, 0u) << "particles whose position or velocity differ bitwise; max difference "
+  EXPECT_EQ(differ, 0u) << "particles whose position, velocity, density or pressure differ "
+                           "bitwise; max difference "
                         << max_diff;
+}
+
+TEST(DamBreak, HundredStepsBitwiseEqualToOneRank) {
+  expectBitwiseEqualToOneRank(coarseDamBreak(), 100, false);
+}
+
+TEST(DamBreak, PcisphBitwiseEqualToOneRank) {
+  // A ghost refresh of x* and of rho/p per pressure iteration, and the global error decides.
+  expectBitwiseEqualToOneRank(coarseDamBreak({"solver.method=\"pcisph\""}), 40, false);
 }
 
 TEST(Rebalance, MaxLoadWithinFivePercentOfMean) {
@@ -258,11 +292,15 @@ TEST(Rebalance, MaxLoadWithinFivePercentOfMean) {
   sim->initialise();
   for (int i = 0; i < 40; ++i) {
     sim->prepareStep();  // after a rebalance (imbalance > 1%) the load is exact
-    const double imb = sim->decomposition().imbalance(sim->owned().size());
+    const double imb = sizeOf() == 1 ? 0.0
+                                      : sim->domain().decomposition()->imbalance(
+                                            sim->backend().ownedCount());
     ASSERT_LE(imb, 0.05) << "step " << i;
     sim->step();
   }
-  EXPECT_GE(sim->decomposition().rebalances(), 1);
+  if (sizeOf() > 1) {
+    EXPECT_GE(sim->domain().decomposition()->rebalances(), 1);
+  }
 }
 
 TEST(Guards, FirstFlaggedRankStopsEveryRankWithTheSerialMessage) {
@@ -282,7 +320,9 @@ TEST(Guards, FirstFlaggedRankStopsEveryRankWithTheSerialMessage) {
   MPI_Allreduce(&step, &mx, 1, MPI_LONG_LONG, MPI_MAX, MPI_COMM_WORLD);
   MPI_Allreduce(&step, &mn, 1, MPI_LONG_LONG, MPI_MIN, MPI_COMM_WORLD);
   EXPECT_EQ(mn, mx) << "every rank stops at the same step";
-  EXPECT_NE(msg.find(" of " + std::to_string(sizeOf()) + "]"), std::string::npos) << msg;
+  if (sizeOf() > 1) {
+    EXPECT_NE(msg.find(" of " + std::to_string(sizeOf()) + "]"), std::string::npos) << msg;
+  }
   if (rankOf() != 0) return;
   BackendOptions opt;
   Simulation serial(buildScene(cfg), makeCpuBackend(opt));
@@ -293,6 +333,156 @@ TEST(Guards, FirstFlaggedRankStopsEveryRankWithTheSerialMessage) {
     ref = e.what();
   }
   EXPECT_EQ(msg.substr(0, ref.size()), ref);
+}
+
+// ---- the CUDA backend's distribution stages (GPU machine: SPH_REQUIRE_GPU=1) ----------------
+
+// Records compared bitwise, field by field.
+void expectSameRecords(const ParticleRecord* a, const ParticleRecord* b, std::size_t n,
+                       const char* what) {
+  for (std::size_t k = 0; k < n; ++k)
+    ASSERT_EQ(std::memcmp(&a[k], &b[k], sizeof(ParticleRecord)), 0)
+        << what << " record " << k << " of " << n << " (id " << a[k].id << " / " << b[k].id << ")";
+}
+
+TEST(DeviceStages, MigrantsAndHaloEqualCpuBackend) {
+  // The same state through both backends' stages in lockstep, exchanged once (from the CPU
+  // side's buffers): every count, list, record and the sorted result must be equal.
+  SPH_NEED_GPU();
+  const SceneConfig cfg = coarseDamBreak();
+  // A state in motion: 30 steps on the CPU, gathered, then an index slice per rank (so that
+  // most particles migrate and the halo is full).
+  ParticleStore all;
+  {
+    auto sim = makeDist(cfg);
+    for (int i = 0; i < 30; ++i) sim->step();
+    all = allgather(sim->snapshot());
+  }
+  const Scene scene = buildScene(cfg);
+  const std::size_t n = all.size(), r = std::size_t(rankOf()), p = std::size_t(sizeOf());
+  std::vector<uint32_t> mine;
+  for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) mine.push_back(uint32_t(i));
+  ParticleStore part = all;
+  part.permute(mine);
+  auto cpu = makeBackend(cfg, false), gpu = makeBackend(cfg, true);
+  for (Backend* b : {cpu.get(), gpu.get()}) {
+    b->setParams(scene.phys, scene.surf);
+    b->upload(part);
+  }
+  MortonTables tables;
+  fillMortonTables(tables);
+  std::vector<uint32_t> keys;
+  computeKeys(tables, scene.phys.grid, part, keys);
+  std::vector<SortKey> sk(keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], part.id[i]);
+  Decomposition d(MPI_COMM_WORLD);
+  d.balance(sk);
+  const int me = rankOf();
+  // 1-3 owners and migration.
+  const std::size_t nm = cpu->assignOwners(d.splitters(), me);
+  ASSERT_EQ(gpu->assignOwners(d.splitters(), me), nm);
+  const ParticleRecord* mc = cpu->packMigrants();
+  const ParticleRecord* mg = gpu->packMigrants();
+  expectSameRecords(mc, mg, nm, "migrant");
+  std::vector<std::int64_t> counts(sizeOf(), 0);
+  for (std::size_t k = 0; k < nm; ++k) ++counts[mc[k].aux];
+  std::vector<ParticleRecord> send(mc, mc + nm), recv;
+  std::stable_sort(send.begin(), send.end(),
+                   [](const ParticleRecord& a, const ParticleRecord& b) { return a.aux < b.aux; });
+  CommPlan plan;
+  plan.buildFromCounts(MPI_COMM_WORLD, counts);
+  recv.resize(plan.numImport());
+  plan.exchangeRaw(reinterpret_cast<const uint32_t*>(send.data()), kRecordWords,
+                   reinterpret_cast<uint32_t*>(recv.data()));
+  cpu->appendOwned(recv.data(), recv.size());
+  gpu->appendOwned(recv.data(), recv.size());
+  ASSERT_EQ(cpu->ownedCount(), gpu->ownedCount());
+  // 4-6 halo lists.
+  int lc = 0, hc = 0, lg = 0, hg = 0;
+  const std::size_t nc = cpu->haloCandidates(&lc, &hc);
+  ASSERT_EQ(gpu->haloCandidates(&lg, &hg), nc);
+  ASSERT_EQ(lc, lg);
+  ASSERT_EQ(hc, hg);
+  std::vector<std::int64_t> bcounts(sizeOf(), 0);
+  std::vector<uint32_t> bsend, bc, bg;
+  for (int q = std::max(lc, 0); q <= hc; ++q) {
+    if (q == me) continue;
+    cpu->facingBlocks(q, bc);
+    gpu->facingBlocks(q, bg);
+    ASSERT_EQ(bc, bg) << "blocks facing rank " << q;
+    bcounts[q] = std::int64_t(bc.size());
+    bsend.insert(bsend.end(), bc.begin(), bc.end());
+  }
+  CommPlan bp;
+  bp.buildFromCounts(MPI_COMM_WORLD, bcounts);
+  std::vector<uint32_t> brecv(bp.numImport());
+  bp.exchangeRaw(bsend.data(), 1, brecv.data());
+  cpu->clearExports();
+  gpu->clearExports();
+  std::vector<std::int64_t> fl(sizeOf(), 0), wl(sizeOf(), 0);
+  std::size_t at = 0;
+  for (int q = 0; q < sizeOf(); ++q) {
+    const std::size_t c = std::size_t(bp.recvCounts()[q]);
+    if (c == 0) continue;
+    const std::vector<uint32_t> blocks(brecv.begin() + std::ptrdiff_t(at),
+                                       brecv.begin() + std::ptrdiff_t(at + c));
+    at += c;
+    const auto ec = cpu->selectExports(blocks), eg = gpu->selectExports(blocks);
+    ASSERT_EQ(ec, eg) << "exports to rank " << q;
+    fl[q] = std::int64_t(ec.first);
+    wl[q] = std::int64_t(ec.second);
+  }
+  const std::size_t ne = std::size_t(std::accumulate(fl.begin(), fl.end(), 0LL) +
+                                     std::accumulate(wl.begin(), wl.end(), 0LL));
+  const ParticleRecord* xc = cpu->packExports();
+  const ParticleRecord* xg = gpu->packExports();
+  expectSameRecords(xc, xg, ne, "ghost export");
+  CommPlan fp, wp;
+  fp.buildFromCounts(MPI_COMM_WORLD, fl);
+  wp.buildFromCounts(MPI_COMM_WORLD, wl);
+  std::vector<ParticleRecord> ghosts(fp.numImport() + wp.numImport());
+  fp.exchangeRaw(reinterpret_cast<const uint32_t*>(xc), kRecordWords,
+                 reinterpret_cast<uint32_t*>(ghosts.data()));
+  wp.exchangeRaw(reinterpret_cast<const uint32_t*>(xc + fp.numExport()), kRecordWords,
+                 reinterpret_cast<uint32_t*>(ghosts.data() + fp.numImport()));
+  cpu->appendGhosts(ghosts.data(), fp.numImport(), wp.numImport());
+  gpu->appendGhosts(ghosts.data(), fp.numImport(), wp.numImport());
+  // 7 the sort of owned + ghosts, the block list, and a refresh through the remapped lists.
+  cpu->sortParticles();
+  gpu->sortParticles();
+  ParticleStore sc, sg;
+  cpu->download(sc);
+  gpu->download(sg);
+  ASSERT_EQ(sc.size(), sg.size());
+  for (std::size_t i = 0; i < sc.size(); ++i) {
+    const ParticleRecord a = sc.record(i), b = sg.record(i);
+    ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "particle " << i << " (id " << a.id << ")";
+  }
+  const BlockList blc = cpu->blockList(), blg = gpu->blockList();
+  EXPECT_EQ(blc.block_keys, blg.block_keys);
+  EXPECT_EQ(blc.block_start, blg.block_start);
+  EXPECT_EQ(blc.piece_start, blg.piece_start);
+  for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
+    std::size_t wc = 0, wg = 0;
+    const uint32_t* pc = cpu->packRefresh(f, &wc);
+    const std::vector<uint32_t> vc(pc, pc + wc);
+    const uint32_t* pg = gpu->packRefresh(f, &wg);
+    ASSERT_EQ(wc, wg);
+    EXPECT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0) << "refresh words of field " << int(f);
+  }
+  if (sizeOf() > 1) {
+    EXPECT_TRUE(anyRank(!ghosts.empty()));
+  }
+}
+
+TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {
+  SPH_NEED_GPU();
+  expectBitwiseEqualToOneRank(coarseDamBreak(), 100, true);
+}
+
+TEST(DeviceStages, CudaPcisphRanksBitwiseEqualToOneRank) {
+  SPH_NEED_GPU();
+  expectBitwiseEqualToOneRank(coarseDamBreak({"solver.method=\"pcisph\""}), 40, true);
 }
 
 }  // namespace
