@@ -27,7 +27,7 @@ tests)
   SPH_REQUIRE_GPU=1 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1; echo "gpu tests rc=$?"
   grep -E "^\[  (PASSED|FAILED)|OK \]|FAILED \]|Failure|max \||PCISPH|differ" "$out/gpu_tests.log" | head -60
   compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
-    --gtest_filter='GpuPcisph.*:*Halo*:GpuReliability*' >"$out/memcheck.log" 2>&1
+    --gtest_filter='GpuPcisph.*:GpuBackend.DistributionStagesMatchCpu:GpuReliability*' >"$out/memcheck.log" 2>&1
   echo "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
   OUT="$out/render" bash jobs/gpu_render_check.sh 2>&1 | tail -45
   for v in "--solver wcsph" "--solver wcsph --viscosity 0" "--solver pcisph" "--solver pcisph --viscosity 0"; do
@@ -38,13 +38,13 @@ tests)
   for np in 1 2; do
     mpirun -np $np $b/sph run configs/dam_break.toml --backend cuda --set particles.spacing=0.03 \
       --set output.interval=0.005 --max-steps 100 --out /tmp/mpi$np --overwrite >"$out/mpi$np.log" 2>&1
-    echo "mpi np=$np rc=$?"; grep -E "communication|phases|done" "$out/mpi$np.log"
+    echo "mpi np=$np rc=$?"; grep -E "exchange|done" "$out/mpi$np.log"
   done
   python3 jobs/compare_runs.py /tmp/mpi1 /tmp/mpi2
   ;;
 hard)
   bash jobs/hard_cases_gpu.sh $b 2>&1 | tee "$out/hard_cases.log" | tail -30
-  OUT="$out/scaling" RANKS="1 2" STRONG=${STRONG:-4000000} WEAK=${WEAK:-2000000} STEPS=10 BACKEND=cuda \
+  OUT="$out/scaling" RANKS="1 2" SIZES=${SIZES:-"1000000 4000000"} STEPS=20 BACKEND=cuda \
     bash jobs/scaling.sh $b 2>&1 | tail -30
   ;;
 validate)

@@ -17,7 +17,7 @@ struct ParticleRecord {
   uint32_t aux;
 };
 static_assert(sizeof(ParticleRecord) == 48, "records are 12 words");
-constexpr int kRecordWords = 12;
+constexpr int kRecordWords = 12;  // the 11 fields of ParticleStore::forEachField + aux
 
 // Bytes one particle puts on the wire in each part of the exchange (for the PCIe/MPI counts).
 constexpr int kMigrantBytes = int(sizeof(ParticleRecord));

@@ -7,6 +7,7 @@ add_executable(sph_unit_tests
   unit/test_kernels.cpp
   unit/test_collision.cpp
   unit/test_neighbours.cpp
+  unit/test_halo_select.cpp
   unit/test_config.cpp
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp

@@ -37,7 +37,7 @@ inline int mpiSize(MPI_Comm comm = MPI_COMM_WORLD) {
 }  // namespace sph
 
 // Errors come back (rather than abort inside MPI) only on communicators with MPI_ERRORS_RETURN;
-// DistributedSimulation sets that on its private duplicate so that the message carries the rank.
+// Domain (src/dist/domain.h) sets that on its private duplicate so that the message carries the rank.
 #define MPI_CHECK(call)                                              \
   do {                                                               \
     const int sph_mpi_rc_ = (call);                                  \

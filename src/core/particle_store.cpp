@@ -12,9 +12,10 @@ void gather(std::vector<T>& v, const std::vector<uint32_t>& perm) {
 }  // namespace
 
 void ParticleStore::permute(const std::vector<uint32_t>& perm) {
-  for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &rho, &p, &mass}) gather(*v, perm);
-  gather(id, perm);
-  gather(kind, perm);
+  forEachField([&](const char*, auto& v) { gather(v, perm); });
 }
+
+static_assert(ParticleStore::kNumFields + 1 == kRecordWords,
+              "a ParticleRecord packs every field of the store (plus aux)");
 
 }  // namespace sph

@@ -22,10 +22,24 @@ struct ParticleStore {
 
   std::size_t size() const { return x.size(); }
 
+  // Every per-particle array once, in a fixed order, with its name (the checkpoint's dataset
+  // names): f(name, array). Whatever handles "all fields" (resize, permute, the MPI gather,
+  // checkpoints) walks this list; ParticleRecord (kernels/particle_record.cuh) is the same list
+  // packed for the wire and the CUDA layout, converted by record() / pushRecord() below.
+  static constexpr int kNumFields = 11;
+  template <class F>
+  void forEachField(F&& f) {
+    f("x", x), f("y", y), f("z", z), f("vx", vx), f("vy", vy), f("vz", vz);
+    f("rho", rho), f("p", p), f("mass", mass), f("id", id), f("kind", kind);
+  }
+  template <class F>
+  void forEachField(F&& f) const {
+    f("x", x), f("y", y), f("z", z), f("vx", vx), f("vy", vy), f("vz", vz);
+    f("rho", rho), f("p", p), f("mass", mass), f("id", id), f("kind", kind);
+  }
+
   void resize(std::size_t n) {
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &rho, &p, &mass}) v->resize(n, 0.0f);
-    id.resize(n, 0);
-    kind.resize(n, 0);
+    forEachField([n](const char*, auto& v) { v.resize(n, 0); });
   }
 
   void push(float px, float py, float pz, float pvx, float pvy, float pvz, float m, uint32_t k) {

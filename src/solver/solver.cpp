@@ -332,21 +332,19 @@ ParticleStore Simulation::gather(int root) {
   ParticleStore mine = snapshot();
   const Domain& d = *m_domain;
   if (!d.distributed()) return mine;
+  // As records (every field of the store, kernels/particle_record.cuh), concatenated by rank.
+  std::vector<ParticleRecord> send(mine.size()), recv;
+  for (std::size_t i = 0; i < mine.size(); ++i) send[i] = mine.record(i);
   const int size = d.size();
-  int n = int(mine.size());
+  const int n = int(send.size() * kRecordWords);
   std::vector<int> counts(size), displs(size + 1, 0);
   MPI_CHECK(MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, d.comm()));
   for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
+  if (d.rank() == root) recv.resize(std::size_t(displs[size]) / kRecordWords);
+  MPI_CHECK(MPI_Gatherv(send.data(), n, MPI_UINT32_T, recv.data(), counts.data(), displs.data(),
+                        MPI_UINT32_T, root, d.comm()));
   ParticleStore all;
-  if (d.rank() == root) all.resize(std::size_t(displs[size]));
-  auto one = [&](const auto& src, auto& dst) {
-    MPI_CHECK(MPI_Gatherv(src.data(), n, MPI_UINT32_T, dst.data(), counts.data(), displs.data(),
-                          MPI_UINT32_T, root, d.comm()));
-  };
-  one(mine.x, all.x), one(mine.y, all.y), one(mine.z, all.z);
-  one(mine.vx, all.vx), one(mine.vy, all.vy), one(mine.vz, all.vz);
-  one(mine.rho, all.rho), one(mine.p, all.p), one(mine.mass, all.mass);
-  one(mine.id, all.id), one(mine.kind, all.kind);
+  for (const ParticleRecord& r : recv) all.pushRecord(r);
   return all;
 }
 

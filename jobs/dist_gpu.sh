@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The distributed step on a GPU machine in one call (carry .deps/ .gl/, and .base/ = an older
+# commit's tree for the baseline): builds this tree and the baseline side by side, runs the
+# distribution tests on the GPU (backend stages against the CPU backend, CUDA runs on 1 and 2
+# ranks against one rank, SPH_REQUIRE_GPU=1), the GPU test suite, a memcheck of the stage
+# test, and jobs/scaling.sh (1 and 2 ranks sharing the GPU, baseline beside). Logs in $OUT.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+out=${OUT:-/tmp/sph-dist-gpu}
+mkdir -p "$out"
+t0=$(date +%s)
+stamp() { echo "[$(( $(date +%s) - t0 )) s] $*"; }
+if ! ldconfig -p | grep -q libEGL.so.1; then
+  for f in .gl/*.deb; do dpkg -x "$f" /; done
+  ldconfig
+fi
+[ -d .base ] && [ ! -e .base/.deps ] && ln -s ../.deps .base/.deps
+(bash jobs/device_build.sh build-gpu >"$out/build.log" 2>&1; echo "rc=$?" >>"$out/build.log") &
+if [ -d .base ]; then
+  (cd .base && SPH_LOG_SUFFIX=_base SPH_CMAKE_ARGS="-DSPH_BUILD_TESTS=OFF -DSPH_ENABLE_EGL=OFF" \
+     bash jobs/device_build.sh build-base >"$out/build_base.log" 2>&1; echo "rc=$?" >>"$out/build_base.log") &
+fi
+wait
+stamp "built: $(tail -1 "$out/build.log") base $(tail -1 "$out/build_base.log" 2>/dev/null)"
+b=build-gpu
+[ -x $b/sph ] || { tail -30 "$out/build.log"; exit 1; }
+nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/gpu.txt"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+export SPH_REQUIRE_GPU=1
+for np in 1 2; do
+  timeout 240 mpirun -np $np --bind-to none $b/tests/sph_mpi_tests --gtest_filter='DeviceStages.*' \
+    >"$out/mpi_gpu_np$np.log" 2>&1
+  stamp "mpi DeviceStages np=$np rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/mpi_gpu_np$np.log" | tr '\n' ' ')"
+  grep -E "Failure|FAILED \]|differ|Expected|Which is" "$out/mpi_gpu_np$np.log" | head -12
+done
+timeout 300 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1
+stamp "gpu tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_tests.log" | tr '\n' ' ')"
+grep -E "FAILED \]|Failure" "$out/gpu_tests.log" | head -10
+if [ "${SCALING:-1}" = 1 ]; then
+  OUT="$out/scaling" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+    timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
+  stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
+fi
+timeout 120 compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
+  --gtest_filter='GpuBackend.DistributionStagesMatchCpu' >"$out/memcheck.log" 2>&1
+stamp "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
+tar -czf "$out/logs.tar.gz" -C "$out" --exclude=logs.tar.gz . 2>/dev/null
