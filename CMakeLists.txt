@@ -114,13 +114,15 @@ add_library(sph_core STATIC
   src/core/schema.cpp
   src/core/scene.cpp
   src/core/particle_store.cpp
-  src/core/log.cpp)
+  src/core/log.cpp
+  src/core/run_checks.cpp)
 target_include_directories(sph_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(sph_core PRIVATE ${TOMLPP_INCLUDE_DIR})
 target_link_libraries(sph_core PUBLIC sph_kernels fmt::fmt MPI::MPI_CXX PRIVATE sph_warnings)
 
 # io: HDF5 + XDMF time series
-add_library(sph_io STATIC src/io/hdf5_writer.cpp src/io/h5_util.cpp src/io/checkpoint.cpp src/io/xdmf.cpp src/io/io_info.cpp)
+add_library(sph_io STATIC src/io/hdf5_writer.cpp src/io/h5_util.cpp src/io/checkpoint.cpp src/io/xdmf.cpp src/io/io_info.cpp
+  src/io/output_files.cpp)
 target_link_libraries(sph_io PUBLIC sph_core PRIVATE sph_warnings)
 target_include_directories(sph_io PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_io PRIVATE ${HDF5_C_LIBRARIES})
@@ -196,7 +198,8 @@ endif()
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
   src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/run_control.cpp src/app/cmd_render.cpp
-  src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp)
+  src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp
+  src/app/run_messages.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 add_dependencies(sph sph_build_info)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files

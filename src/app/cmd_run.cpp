@@ -23,6 +23,7 @@
 #include "core/mpi_check.h"
 #include "io/checkpoint.h"
 #include "io/hdf5_writer.h"
+#include "io/output_files.h"
 #include "solver/probes.h"
 #include "solver/diagnostics.h"
 #include "solver/solver.h"
@@ -48,17 +49,11 @@ struct RunArgs {
 
 }  // namespace
 
-// Files a previous run of ours leaves in an output folder.
-bool isOurOutput(const fs::path& p) {
-  const std::string n = p.filename().string();
-  return (n.rfind("step_", 0) == 0 && p.extension() == ".h5") ||
-         (n.rfind("checkpoint_", 0) == 0 && p.extension() == ".h5") || n == "series.xdmf" ||
-         n == "boundary.h5" || n == "scene.toml" || n == "run.log" || n == "probes.csv" ||
-         n == "diagnostics.json";
-}
-
 // Prepares the output folder: refuses to touch a non-empty folder without --overwrite, and
-// checks that it is writable before any simulation work starts.
+// checks that it is writable before any simulation work starts. --overwrite removes our results
+// only (io/output_files.h says how a file is told to be ours, and why the marker), and refuses,
+// removing nothing, when a file of a name that a run writes is there but is not ours: the run
+// would replace it. The folder gets the marker file (kOutputMarker).
 void prepareOutputDir(const std::string& dir, bool overwrite) {
   std::error_code ec;
   if (fs::exists(dir, ec)) {
@@ -69,13 +64,26 @@ void prepareOutputDir(const std::string& dir, bool overwrite) {
       throw ConfigError(fmt::format("output folder '{}' is not empty; pass --overwrite to replace "
                                     "its results or choose another --out",
                                     dir));
-    if (nonempty)
-      for (const auto& e : fs::directory_iterator(dir))
-        if (isOurOutput(e.path())) fs::remove(e.path(), ec);
-    if (nonempty && fs::is_directory(fs::path(dir) / "frames", ec))
-      for (const auto& e : fs::directory_iterator(fs::path(dir) / "frames"))
-        if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png")
-          fs::remove(e.path(), ec);
+    if (nonempty) {
+      const bool marker = fs::exists(fs::path(dir) / kOutputMarker, ec);
+      std::vector<fs::path> ours;
+      for (const auto& e : fs::directory_iterator(dir)) {
+        if (!isOutputFileName(e.path().filename().string())) continue;
+        const std::string why = notOurFileReason(e.path().string(), marker);
+        if (!why.empty())
+          throw ConfigError(fmt::format(
+              "--overwrite: '{}' was not written by sph ({}), and a run writes a file of that "
+              "name; nothing was removed. Move it away or choose another --out",
+              e.path().string(), why));
+        ours.push_back(e.path());
+      }
+      for (const auto& f : ours) fs::remove(f, ec);
+      // Frames: frames/frame_NNNNNN.png, only in a folder that a run prepared.
+      if (marker && fs::is_directory(fs::path(dir) / "frames", ec))
+        for (const auto& e : fs::directory_iterator(fs::path(dir) / "frames"))
+          if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png")
+            fs::remove(e.path(), ec);
+    }
   } else {
     fs::create_directories(dir, ec);
     if (ec)
@@ -83,6 +91,10 @@ void prepareOutputDir(const std::string& dir, bool overwrite) {
   }
   if (access(dir.c_str(), W_OK) != 0)
     throw ConfigError(fmt::format("output folder '{}' is not writable: {}", dir, std::strerror(errno)));
+  std::ofstream marker((fs::path(dir) / kOutputMarker).string());
+  marker << outputMarkerText();
+  if (!marker)
+    throw ConfigError(fmt::format("output folder '{}': cannot write {}", dir, kOutputMarker));
 }
 
 void writeText(const std::string& path, const std::string& text) {

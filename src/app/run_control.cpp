@@ -40,6 +40,12 @@ void installStopHandlers() {
   sa.sa_flags = SA_RESTART;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGUSR1, &sa, nullptr);
+  // Ctrl-C: the same orderly stop (checkpoint, diagnostics, exit 0) instead of losing the run;
+  // a second Ctrl-C ends it at once (SA_RESETHAND: the previous checkpoint stays intact).
+  // Installed even where the shell started us with SIGINT ignored (a background job), so that
+  // `kill -INT` behaves as a Ctrl-C does.
+  sa.sa_flags = SA_RESTART | SA_RESETHAND;
+  sigaction(SIGINT, &sa, nullptr);
 }
 
 int stopSignal() { return g_stop_signal; }
@@ -95,6 +101,7 @@ void removeStepFilesAfter(const std::string& out, long long step) {
 std::string stopReason(int sig, double wall_limit) {
   if (sig == SIGTERM) return "received SIGTERM";
   if (sig == SIGUSR1) return "received SIGUSR1";
+  if (sig == SIGINT) return "received SIGINT (Ctrl-C)";
   return fmt::format("wall-time limit of {} s reached", wall_limit);
 }
 

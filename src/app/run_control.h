@@ -1,6 +1,6 @@
 // What `sph run` shares between the one-rank and the MPI drivers for stopping and restarting:
-// the stop signals (SIGTERM / SIGUSR1), the scene hash a checkpoint is matched against, and the
-// checks a checkpoint passes before a restart writes anything.
+// the stop signals (SIGTERM / SIGUSR1 / SIGINT), the scene hash a checkpoint is matched against,
+// and the checks a checkpoint passes before a restart writes anything.
 #pragma once
 
 #include <csignal>
@@ -11,8 +11,8 @@
 
 namespace sph::app {
 
-// Installs SIGTERM / SIGUSR1 handlers that only record the signal; stopSignal() returns it
-// (0 when none came). The step loops poll it after every step.
+// Installs SIGTERM / SIGUSR1 / SIGINT handlers that only record the signal; stopSignal()
+// returns it (0 when none came). The step loops poll it after every step.
 void installStopHandlers();
 int stopSignal();
 
@@ -31,7 +31,8 @@ bool loadRestartCheckpoint(const std::string& out, const std::string& restart,
 // Removes the step files of steps after `step` (an interrupted continuation's; superseded).
 void removeStepFilesAfter(const std::string& out, long long step);
 
-// "received SIGTERM" / "received SIGUSR1" / "wall-time limit of N s reached".
+// "received SIGTERM" / "received SIGUSR1" / "received SIGINT (Ctrl-C)" / "wall-time limit of N s
+// reached".
 std::string stopReason(int sig, double wall_limit);
 
 }  // namespace sph::app

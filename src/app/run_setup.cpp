@@ -29,7 +29,7 @@ std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_p
   }
   if (which == "cuda")
     throw ConfigError(fmt::format("--backend cuda: no usable CUDA device ({})", why));
-  logInfo(fmt::format("no usable GPU ({}); using the CPU backend", why));
+  logNotice(fmt::format("no usable GPU ({}); using the CPU backend", why));
   return makeCpuBackend(opt);
 }
 

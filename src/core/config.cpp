@@ -19,6 +19,7 @@
 #include <optional>
 #include <sstream>
 
+#include "collision.cuh"
 #include "core/schema.h"
 
 namespace sph {
@@ -62,6 +63,10 @@ std::string nearest(const std::string& word, const std::vector<std::string>& can
     }
   }
   return best;
+}
+
+bool safeNameChar(char ch) {
+  return std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '_' || ch == '-';
 }
 
 std::string trim(const std::string& s) {
@@ -427,6 +432,7 @@ void checkProbes(const Context& cx, const SceneConfig& c) {
     names.emplace_back(c.probes[i].name, fmt::format("probe[{}].name", i));
   for (std::size_t i = 0; i < c.gauges.size(); ++i)
     names.emplace_back(c.gauges[i].name, fmt::format("gauge[{}].name", i));
+  std::map<std::string, std::string> seen;  // name -> key (unique in O(n log n))
   for (std::size_t i = 0; i < names.size(); ++i) {
     const std::string& n = names[i].first;
     const bool ok = !n.empty() && std::all_of(n.begin(), n.end(), [](char ch) {
@@ -436,10 +442,10 @@ void checkProbes(const Context& cx, const SceneConfig& c) {
       cx.fail(names[i].second, fmt::format("name {} must be non-empty and use only letters, "
                                            "digits and '_' (it becomes a CSV column name)",
                                            schema::quoteString(n)));
-    for (std::size_t j = 0; j < i; ++j)
-      if (names[j].first == n)
-        cx.fail(names[i].second, fmt::format("name {} is already used by {}",
-                                             schema::quoteString(n), names[j].second));
+    const auto [it, fresh] = seen.emplace(n, names[i].second);
+    if (!fresh)
+      cx.fail(names[i].second, fmt::format("name {} is already used by {}", schema::quoteString(n),
+                                           it->second));
   }
   const Vec3d& d = c.front_direction;
   if (c.surge_front && !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-24))
@@ -447,7 +453,94 @@ void checkProbes(const Context& cx, const SceneConfig& c) {
             fmt::format("the front direction {} has zero length", vecText(d)));
 }
 
+// [[fluid]], [[obstacle]], [[probe]] + [[gauge]] counts against the limits, before any table is
+// read (a file of a million boxes fails here, not after minutes of checks).
+void checkCount(const Context& cx, const toml::table& root, std::string_view section,
+                std::size_t count) {
+  if (section == "fluid" && count > kMaxFluidBoxes)
+    cx.fail("fluid", fmt::format("{} [[fluid]] boxes, more than the limit of {}; merge adjacent "
+                                 "boxes", count, kMaxFluidBoxes));
+  // The collision pass has a fixed table of boxes (the container takes one).
+  const std::size_t max_obstacles = std::size_t(kMaxCollisionBoxes) - 1;
+  if (section == "obstacle" && count > max_obstacles)
+    cx.fail("obstacle", fmt::format("{} [[obstacle]] boxes, more than the limit of {}", count,
+                                    max_obstacles));
+  if (section == "probe" || section == "gauge") {
+    auto size = [&](const char* name) {
+      const toml::array* a = root.get(name) ? root.get(name)->as_array() : nullptr;
+      return a ? a->size() : std::size_t(0);
+    };
+    const std::size_t probes = size("probe") + size("gauge");
+    if (probes > kMaxProbes)
+      cx.fail(std::string(section), fmt::format("{} [[probe]] and [[gauge]] tables, more than the "
+                                                "limit of {}", probes, kMaxProbes));
+  }
+}
+
+// Overlap of two boxes with a positive volume beyond `tol` on every axis.
+bool boxesOverlap(const Vec3d& a_lo, const Vec3d& a_hi, const Vec3d& b_lo, const Vec3d& b_hi,
+                  double tol) {
+  for (int a = 0; a < 3; ++a)
+    if (!(std::min(a_hi[a], b_hi[a]) - std::max(a_lo[a], b_lo[a]) > tol)) return false;
+  return true;
+}
+
+// Fluid must start in the water, not behind a wall: a fluid box that reaches into the
+// container's wall layers (outside its inner faces; the lid only when the top is closed) or lies
+// wholly inside an obstacle is an error naming both boxes. (A fluid box that only partly covers
+// an obstacle is fine: the obstacle's inside is left out, so water fills around it.)
+void checkFluidPlacement(const Context& cx, const SceneConfig& c) {
+  static const char* axes[] = {"x", "y", "z"};
+  const double dx = c.spacing;
+  const double tol = 1e-6 * dx;
+  const double h = c.h_factor * dx;  // the wall thickness as buildScene computes it
+  const int layers = c.container_layers > 0 ? c.container_layers : int(std::ceil(2.0 * h / dx - 1e-9));
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    const BoxRegion& f = c.fluids[i].box;
+    const std::string p = fmt::format("fluid[{}]", i);
+    if (c.has_container) {
+      const BoxRegion& in = c.container;
+      Vec3d lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = in.min[a] - layers * dx;
+        hi[a] = in.max[a] + (a == 2 && c.container_open_top ? 0.0 : layers * dx);
+      }
+      if (boxesOverlap(f.min, f.max, lo, hi, tol)) {
+        // The part of the fluid box inside the walls' outer box must lie within the inner faces.
+        for (int a = 0; a < 3; ++a) {
+          const double g_lo = std::max(f.min[a], lo[a]), g_hi = std::min(f.max[a], hi[a]);
+          const bool below = g_lo < in.min[a] - tol, above = g_hi > in.max[a] + tol;
+          if (!below && !above) continue;
+          const char* face = below ? "min" : "max";
+          cx.fail(fmt::format("{}.{}", p, face),
+                  fmt::format("fluid box {} reaches into the container's walls: on axis {}, {}.{} "
+                              "= {} m is {} container.{} = {} m, where {} wall layer(s) of "
+                              "{} m sit; fluid there would start behind the wall. Keep the fluid "
+                              "boxes within container.min..container.max",
+                              p, axes[a], p, face, below ? f.min[a] : f.max[a],
+                              below ? "below" : "above", face, below ? in.min[a] : in.max[a],
+                              layers, dx));
+        }
+      }
+    }
+    for (std::size_t j = 0; j < c.obstacles.size(); ++j) {
+      const BoxRegion& o = c.obstacles[j].box;
+      bool inside = true;  // every lattice point of the fluid box is left out (0.5 dx pad)
+      for (int a = 0; a < 3; ++a)
+        inside &= f.min[a] >= o.min[a] - 0.5 * dx - tol && f.max[a] <= o.max[a] + 0.5 * dx + tol;
+      if (inside)
+        cx.fail(p + ".min",
+                fmt::format("fluid box {} {}..{} lies inside obstacle[{}] {}..{}: it would hold "
+                            "no particle (an obstacle's inside is solid); move or remove one of "
+                            "them",
+                            p, vecText(f.min), vecText(f.max), j, vecText(o.min), vecText(o.max)));
+    }
+  }
+}
+
 void crossChecks(const Context& cx, const SceneConfig& c) {
+  if (const std::string why = sceneNameProblem(c.name); !why.empty())
+    cx.fail("scene.name", fmt::format("name {} {}", schema::quoteString(c.name), why));
   static const char* axes[] = {"x", "y", "z"};
   checkBox(cx, "domain", c.domain);
   for (std::size_t i = 0; i < c.fluids.size(); ++i) {
@@ -520,21 +613,64 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
             fmt::format("spacing {} m must be smaller than the smallest fluid box extent, {} m "
                         "(fluid[{}], axis {})",
                         c.spacing, smallest, which, axes[axis]));
+  const int neighbours = latticeNeighbours(c.h_factor);
+  if (neighbours < kMinLatticeNeighbours)
+    cx.fail("sph.h_factor",
+            fmt::format("h_factor = {} gives a particle at rest {} neighbour(s) within the kernel "
+                        "support 2h = {:.4g} spacings; at least {} are needed (h_factor >= 0.71; "
+                        "the default 1.2 gives {})",
+                        c.h_factor, neighbours, 2 * c.h_factor, kMinLatticeNeighbours,
+                        latticeNeighbours(1.2)));
+  checkFluidPlacement(cx, c);
 }
 
+// The file stem, made a valid scene.name: other characters become '_', at most 64 of them, and a
+// leading '.' or '-' gets a "scene_" prefix.
 std::string defaultName(const std::string& path) {
-  const std::string stem = std::filesystem::path(path).stem().string();
-  return stem.empty() ? "scene" : stem;
+  std::string stem = std::filesystem::path(path).stem().string();
+  for (char& ch : stem)
+    if (!safeNameChar(ch)) ch = '_';
+  if (stem.empty()) return "scene";
+  if (stem[0] == '.' || stem[0] == '-') stem = "scene_" + stem;
+  return stem.substr(0, kMaxSceneNameLength);
 }
 
 }  // namespace
 
 // ---- public API --------------------------------------------------------------------------------
 
+int latticeNeighbours(double h_factor) {
+  const double r = 2.0 * h_factor;  // support radius in spacings
+  const int n = int(std::ceil(r));
+  int count = 0;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -n; k <= n; ++k)
+        if ((i || j || k) && double(i * i + j * j + k * k) < r * r) ++count;
+  return count;
+}
+
+std::string sceneNameProblem(const std::string& name) {
+  if (name.empty()) return "is empty; it names the output folder out/<name>";
+  if (name.size() > kMaxSceneNameLength)
+    return fmt::format("is {} characters long, more than {}", name.size(), kMaxSceneNameLength);
+  for (char ch : name)
+    if (!safeNameChar(ch))
+      return fmt::format("contains {}: a name is one path component of letters, digits, '.', "
+                         "'_' and '-' (it names the output folder out/<name>)",
+                         ch == '/' ? "'/'" : fmt::format("the character 0x{:02x}", (unsigned char)ch));
+  if (name[0] == '.' || name[0] == '-')
+    return "starts with '.' or '-' (a hidden folder, '..', or an option-like name)";
+  return "";
+}
+
 SceneConfig parseScene(const std::string& toml_text, const std::string& path,
                        const std::vector<std::string>& overrides) {
   Context cx;
   cx.path = path;
+  if (toml_text.size() > kMaxSceneFileBytes)
+    cx.failRaw(fmt::format("the scene is {} bytes, more than the limit of {} MiB", toml_text.size(),
+                           kMaxSceneFileBytes >> 20));
   toml::table root;
   try {
     root = toml::parse(std::string_view(toml_text), std::string_view(path));
@@ -555,6 +691,7 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
       if (count < s.min_count)
         cx.fail(s.name, fmt::format("at least {} [[{}]] table(s) required, {} given", s.min_count,
                                     s.name, count));
+      checkCount(cx, root, s.name, count);
       if (std::string_view(s.name) == "fluid") cfg.fluids.resize(count);
       if (std::string_view(s.name) == "obstacle") cfg.obstacles.resize(count);
       if (std::string_view(s.name) == "probe") cfg.probes.resize(count);
@@ -590,12 +727,18 @@ SceneConfig loadScene(const std::string& path, const std::vector<std::string>& o
   std::string text;
   char buf[65536];
   std::size_t got = 0;
-  while ((got = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, got);
+  // Read at most one byte past the limit (a pipe or device has no size to check first).
+  while (text.size() <= kMaxSceneFileBytes && (got = std::fread(buf, 1, sizeof buf, f)) > 0)
+    text.append(buf, got);
   const bool bad = std::ferror(f) != 0;
   const int err = errno;
   std::fclose(f);
   if (bad)
     throw ConfigError(fmt::format("cannot open scene file '{}': {}", path, std::strerror(err)));
+  if (text.size() > kMaxSceneFileBytes)
+    throw ConfigError(fmt::format("{}: the scene file is larger than the limit of {} MiB; scenes "
+                                  "are boxes and probes, not particle data",
+                                  path, kMaxSceneFileBytes >> 20));
   return parseScene(text, path, overrides);
 }
 

@@ -16,6 +16,24 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Scene limits (README "Limits and exit codes"): far beyond real scenes, there so that a hostile
+// or runaway file gets a clear error instead of minutes of parsing and quadratic checks.
+constexpr std::size_t kMaxSceneFileBytes = std::size_t(16) << 20;  // scene file / text
+constexpr std::size_t kMaxFluidBoxes = 4096;                        // [[fluid]] tables
+constexpr std::size_t kMaxProbes = 4096;                            // [[probe]] + [[gauge]] tables
+constexpr std::size_t kMaxSceneNameLength = 64;                     // scene.name
+// The rest lattice must give every fluid particle at least this many neighbours within the
+// kernel support 2h (h_factor >= 0.71; the default 1.2 gives 56).
+constexpr int kMinLatticeNeighbours = 18;
+
+// Number of other lattice points strictly within the support radius 2 h_factor spacings of a
+// point of the cubic lattice (the neighbours of a particle at rest in the bulk).
+int latticeNeighbours(double h_factor);
+
+// "" when `name` is a valid scene.name (one path component: 1-64 of A-Z a-z 0-9 . _ -, not
+// starting with '.' or '-'), else what is wrong with it.
+std::string sceneNameProblem(const std::string& name);
+
 // Loads a scene file and applies --set overrides ("section.key=value", value in TOML syntax;
 // a bare word is taken as a string). Throws ConfigError with a message naming file and key.
 SceneConfig loadScene(const std::string& path, const std::vector<std::string>& overrides = {});

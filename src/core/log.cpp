@@ -6,9 +6,11 @@ namespace sph {
 
 namespace {
 LogLevel g_level = LogLevel::kInfo;
+int g_rank = 0;
 }
 
 void setLogLevel(LogLevel level) { g_level = level; }
+void setLogRanks(int rank, int ranks) { g_rank = ranks > 1 ? rank : 0; }
 LogLevel logLevel() { return g_level; }
 
 void logInfo(const std::string& msg) {
@@ -17,8 +19,13 @@ void logInfo(const std::string& msg) {
 void logDebug(const std::string& msg) {
   if (g_level >= LogLevel::kDebug) std::fprintf(stdout, "[debug] %s\n", msg.c_str());
 }
+void logNotice(const std::string& msg) {
+  if (g_level >= LogLevel::kInfo) std::fprintf(stderr, "note: %s\n", msg.c_str());
+}
 void logWarn(const std::string& msg) { std::fprintf(stderr, "warning: %s\n", msg.c_str()); }
-void logError(const std::string& msg) { std::fprintf(stderr, "error: %s\n", msg.c_str()); }
+void logError(const std::string& msg) {
+  if (g_rank == 0) std::fprintf(stderr, "error: %s\n", msg.c_str());
+}
 
 ProgressLine::ProgressLine(double end_time, double interval_s)
     : m_end(end_time), m_interval(interval_s), m_start(Clock::now()), m_last(m_start) {}

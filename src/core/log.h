@@ -1,4 +1,7 @@
-// Logging (rank 0 prints info; every rank prints errors with its rank) and the progress line.
+// Logging and the progress line. Under mpirun, errors (logError) print on rank 0 only: every
+// call site reports a decision that all ranks share (a scene or option error, an all-reduced
+// failure), so one message is enough; a failure of one rank alone goes up as an exception,
+// which main() prints on that rank with its rank number. Warnings print on every rank.
 #pragma once
 
 #include <fmt/format.h>
@@ -11,10 +14,15 @@ namespace sph {
 enum class LogLevel { kQuiet = 0, kInfo = 1, kDebug = 2 };
 
 void setLogLevel(LogLevel level);
+// This process's MPI rank and the number of ranks (main() sets them once after MPI_Init).
+void setLogRanks(int rank, int ranks);
 LogLevel logLevel();
 void logInfo(const std::string& msg);
 void logDebug(const std::string& msg);
 void logWarn(const std::string& msg);
+// A notice about how the run was set up that is not its result (e.g. the CPU fallback): stderr,
+// so that stdout stays the run's own output; silenced by -q like logInfo.
+void logNotice(const std::string& msg);
 void logError(const std::string& msg);
 
 // Prints "step N  t = a / b s  dt = ...  particles = ...  steps/s = ...  ETA ..." at most every

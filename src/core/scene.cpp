@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace sph {
 
@@ -81,8 +82,21 @@ Scene buildScene(const SceneConfig& cfg) {
   ParticleStore& s = sc.particles;
 
   // Fluid blocks: lattice points at min + (i + 1/2) dx, minus obstacles and earlier blocks.
+  // Each block tests only the obstacles and earlier blocks that overlap it (a list made once per
+  // block): thousands of disjoint boxes cost boxes^2 box tests, not particles x boxes.
   for (std::size_t b = 0; b < cfg.fluids.size(); ++b) {
     const auto& f = cfg.fluids[b];
+    auto overlaps = [&](const BoxRegion& o, double pad) {
+      for (int a = 0; a < 3; ++a)
+        if (!(o.min[a] - pad < f.box.max[a] && o.max[a] + pad > f.box.min[a])) return false;
+      return true;
+    };
+    std::vector<const BoxRegion*> obstacles, earlier;
+    for (const auto& o : cfg.obstacles)
+      if (overlaps(o.box, 0.5 * dx)) obstacles.push_back(&o.box);
+    for (std::size_t e = 0; e < b; ++e)
+      if (overlaps(cfg.fluids[e].box, 0)) earlier.push_back(&cfg.fluids[e].box);
+    const std::size_t before = s.size();
     const long long nx = latticeCount(f.box.min[0], f.box.max[0], dx);
     const long long ny = latticeCount(f.box.min[1], f.box.max[1], dx);
     const long long nz = latticeCount(f.box.min[2], f.box.max[2], dx);
@@ -92,12 +106,18 @@ Scene buildScene(const SceneConfig& cfg) {
           const double x = f.box.min[0] + (i + 0.5) * dx, y = f.box.min[1] + (j + 0.5) * dx,
                        z = f.box.min[2] + (k + 0.5) * dx;
           bool blocked = false;
-          for (const auto& o : cfg.obstacles) blocked |= inside(o.box, x, y, z, 0.5 * dx);
-          for (std::size_t e = 0; e < b; ++e) blocked |= inside(cfg.fluids[e].box, x, y, z);
+          for (const BoxRegion* o : obstacles) blocked |= inside(*o, x, y, z, 0.5 * dx);
+          for (const BoxRegion* e : earlier) blocked |= inside(*e, x, y, z);
           if (blocked) continue;
           s.push(float(x), float(y), float(z), float(f.velocity[0]), float(f.velocity[1]),
                  float(f.velocity[2]), float(sc.fluid_mass), kFluid);
         }
+    if (s.size() == before)
+      throw ConfigError(fmt::format(
+          "{}: fluid[{}] holds no particle: every lattice point of it lies inside an obstacle or "
+          "an earlier fluid box ({} overlapping obstacle(s), {} earlier fluid box(es)); remove "
+          "it or move it into the water",
+          cfg.name, b, obstacles.size(), earlier.size()));
     sc.fluid_height = std::max(sc.fluid_height, f.box.max[2] - f.box.min[2]);
   }
   sc.n_fluid = s.size();

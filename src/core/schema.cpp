@@ -188,7 +188,8 @@ const std::vector<Key>& keys() {
   static const std::vector<Key> k{
       // scene
       {"scene", "name", T::String, "", false, "file stem", none, kNone,
-       "scene name used in output file names and metadata", setS<&C::name>, getS<&C::name>},
+       "scene name: the default output folder out/<name> and metadata; 1-64 of A-Z a-z 0-9 . _ -, "
+       "not starting with . or -", setS<&C::name>, getS<&C::name>},
       {"scene", "description", T::String, "", false, nullptr, none, kNone, "free-text description",
        setS<&C::description>, getS<&C::description>},
       // domain

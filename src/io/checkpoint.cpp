@@ -27,7 +27,11 @@ namespace fs = std::filesystem;
 constexpr const char* kFormat = "sph-checkpoint";
 // Version 2: the counters, times and strings carry a checksum too ("meta_fnv1a64").
 // Version 3: "dt_limit", the PCISPH adaptive time-step limit (solver.adaptive_dt).
-constexpr int64_t kFormatVersion = 3;
+// Version 4: the scene text is the dataset "/scene_toml" (bytes, with its own checksum) instead
+// of a root attribute, which HDF5 limits to 64 KiB (scenes of a few hundred boxes or probes
+// failed to checkpoint); "start_kinetic" / "start_potential", the energies of the run's step 0,
+// so that a restarted run can still report the drift over the whole run.
+constexpr int64_t kFormatVersion = 4;
 constexpr const char* kChecksumAttr = "fnv1a64";
 constexpr const char* kMetaChecksumAttr = "meta_fnv1a64";
 
@@ -38,6 +42,7 @@ uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
   const int64_t step = st.step, outputs = st.outputs;
   put(&count, 8), put(&step, 8), put(&outputs, 8);
   put(&st.time, 8), put(&st.dt, 8), put(&st.next_output, 8), put(&st.dt_limit, 8);
+  put(&st.start_kinetic, 8), put(&st.start_potential, 8);
   const uint64_t a = st.scene_toml.size(), c = st.scene_hash.size();
   put(&a, 8), b += st.scene_toml, put(&c, 8), b += st.scene_hash;
   return fnv1a64(b.data(), b.size());
@@ -200,6 +205,27 @@ void readArray(hid_t file, const std::string& path, const std::string& name, std
   }
 }
 
+// Length of the 1-D dataset `name` (for the scene text, whose length is not stored elsewhere);
+// a corrupted length beyond `limit` is refused before it drives an allocation.
+hsize_t datasetLength(hid_t file, const std::string& path, const std::string& name, std::size_t limit) {
+  const std::string ds = "/" + name;
+  htri_t r = H5Lexists(file, name.c_str(), H5P_DEFAULT);
+  if (r < 0) fail(path, "cannot look up dataset " + ds);
+  if (r == 0) bad(path, "dataset " + ds + " is missing");
+  Handle dset(check(H5Dopen2(file, ds.c_str(), H5P_DEFAULT), path, "cannot open dataset " + ds),
+              H5Dclose);
+  Handle space(check(H5Dget_space(dset.get()), path, "cannot get dataspace of dataset " + ds),
+               H5Sclose);
+  hsize_t dims[H5S_MAX_RANK] = {};
+  if (H5Sget_simple_extent_ndims(space.get()) != 1 ||
+      H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0)
+    bad(path, "dataset " + ds + " is not one-dimensional");
+  if (dims[0] > limit)
+    bad(path, "dataset " + ds + " claims " + std::to_string(dims[0]) + " bytes (at most " +
+                  std::to_string(limit) + "); the file is corrupted");
+  return dims[0];
+}
+
 bool parseName(const std::string& name, long long* step) {
   // checkpoint_<8+ digits>.h5
   const std::string pre = "checkpoint_", suf = ".h5";
@@ -256,7 +282,13 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     writeAttr(f, path, "dt", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.dt);
     writeAttr(f, path, "dt_limit", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.dt_limit);
     writeAttr(f, path, "next_output", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.next_output);
-    writeString(f, path, "scene_toml", st.scene_toml);
+    if (st.scene_toml.size() > kMaxCheckpointSceneBytes)
+      bad(path, "the scene text is " + std::to_string(st.scene_toml.size()) + " bytes, more than "
+                "the " + std::to_string(kMaxCheckpointSceneBytes) + " a checkpoint holds");
+    const std::vector<uint8_t> text(st.scene_toml.begin(), st.scene_toml.end());
+    writeArray(f, path, "scene_toml", text, H5T_STD_U8LE, H5T_NATIVE_UINT8);
+    writeAttr(f, path, "start_kinetic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_kinetic);
+    writeAttr(f, path, "start_potential", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_potential);
     writeString(f, path, "scene_hash", st.scene_hash);
     const uint64_t meta = metaChecksum(count, st);
     writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
@@ -274,14 +306,18 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
 namespace {
 
 // Validation and reading of an open checkpoint file; path names it in messages.
-CheckpointState readOpenCheckpoint(hid_t f, const std::string& path) {
+// image_size: bytes of the file, which bound the scene text (it is stored unfiltered).
+CheckpointState readOpenCheckpoint(hid_t f, const std::string& path, std::size_t image_size) {
   htri_t has_format = H5Aexists(f, "format");
   if (has_format <= 0 || readString(f, path, "format") != kFormat)
     bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
   const auto version = readScalar<int64_t>(f, path, "format_version", H5T_INTEGER, H5T_NATIVE_INT64);
   if (version != kFormatVersion)
     bad(path, "unsupported checkpoint format version " + std::to_string(version) + " (this sph "
-              "reads version " + std::to_string(kFormatVersion) + ")");
+              "reads version " + std::to_string(kFormatVersion) + ")" +
+              (version < kFormatVersion ? "; it was written by an older sph: continue that run "
+                                          "with the build that wrote it, or start it again"
+                                        : ""));
   CheckpointState st;
   const auto count = readScalar<int64_t>(f, path, "particles", H5T_INTEGER, H5T_NATIVE_INT64);
   if (count < 0) bad(path, "negative particle count");
@@ -299,7 +335,14 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path) {
   st.dt = readScalar<double>(f, path, "dt", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.dt_limit = readScalar<double>(f, path, "dt_limit", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.next_output = readScalar<double>(f, path, "next_output", H5T_FLOAT, H5T_NATIVE_DOUBLE);
-  st.scene_toml = readString(f, path, "scene_toml");
+  {
+    std::vector<uint8_t> text;
+    readArray(f, path, "scene_toml", text, datasetLength(f, path, "scene_toml", std::min(kMaxCheckpointSceneBytes, image_size)),
+              H5T_INTEGER, H5T_NATIVE_UINT8);
+    st.scene_toml.assign(text.begin(), text.end());
+  }
+  st.start_kinetic = readScalar<double>(f, path, "start_kinetic", H5T_FLOAT, H5T_NATIVE_DOUBLE);
+  st.start_potential = readScalar<double>(f, path, "start_potential", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.scene_hash = readString(f, path, "scene_hash");
   const uint64_t stored =
       readScalar<uint64_t>(f, path, kMetaChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64);
@@ -354,7 +397,7 @@ CheckpointState readCheckpointImage(const void* data, std::size_t size, const st
   Handle file(check(H5Fopen("<memory>/checkpoint-image.h5", H5F_ACC_RDONLY, fapl.get()), label,
                     "cannot open checkpoint image (truncated, or not an HDF5 file?)"),
               H5Fclose);
-  CheckpointState st = readOpenCheckpoint(file.get(), label);
+  CheckpointState st = readOpenCheckpoint(file.get(), label, size);
   check(file.close(), label, "cannot close file image");
   return st;
 }

@@ -1,6 +1,6 @@
 // Restart checkpoints: the complete particle state of a run (every array, native precision, the
 // backend's current sorted order) plus the time-stepping and output counters and the resolved
-// scene, in one HDF5 file. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
+// scene (a dataset: format 4), in one HDF5 file. Other format versions are refused, naming theirs. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
 // the root attributes (counters, times, scene text and hash) one more; readCheckpoint verifies
 // them all, so a damaged checkpoint is refused instead of silently resumed.
 // Files are written to "<path>.tmp", fsync'ed, renamed into place and the folder fsync'ed: a
@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -22,9 +23,17 @@ struct CheckpointState {
   long long step = 0;        // steps done
   long long outputs = 0;     // output steps written so far
   double next_output = 0;    // simulated time of the next output step (s)
-  std::string scene_toml;    // the resolved scene of the run
+  std::string scene_toml;    // the resolved scene of the run (at most kMaxCheckpointSceneBytes)
   std::string scene_hash;    // hash identifying the scene (see cmd_run.cpp)
+  // Kinetic and potential energy (J) of the run's step 0 (restarts included), so that a restart
+  // reports the energy drift over the whole run; NaN where unknown.
+  double start_kinetic = std::numeric_limits<double>::quiet_NaN();
+  double start_potential = std::numeric_limits<double>::quiet_NaN();
 };
+
+// The largest scene text a checkpoint stores (a dataset since format 4; far above the scene
+// file limit of core/config.h, whose resolved text with comments is a few times the file).
+constexpr std::size_t kMaxCheckpointSceneBytes = std::size_t(256) << 20;
 
 // 64-bit FNV-1a of raw bytes.
 uint64_t fnv1a64(const void* data, std::size_t bytes);

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 #include <stdlib.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -208,4 +209,66 @@ TEST(Checkpoint, LatestAndPrune) {
 TEST(Checkpoint, Fnv1a64KnownValues) {
   EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ull);
   EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull);
+}
+
+// Format 4: the scene text is a dataset, so scenes far beyond HDF5's 64 KiB attribute limit
+// (a few hundred [[probe]] or [[fluid]] tables) checkpoint and restore bitwise.
+TEST(Checkpoint, LargeSceneTextRoundTrips) {
+  TempDir dir;
+  CheckpointState st = sampleState(50);
+  st.scene_toml.clear();
+  for (int i = 0; i < 6000; ++i)
+    st.scene_toml += "[[probe]]\nname = \"p" + std::to_string(i) + "\"\nposition = [0.1, 0.2, 0.3]\n";
+  ASSERT_GT(st.scene_toml.size(), std::size_t(256) << 10);
+  st.start_kinetic = 1.25;
+  st.start_potential = -3.5e3;
+  const std::string path = dir.file("checkpoint_00000001.h5");
+  writeCheckpoint(path, st);
+  const CheckpointState r = readCheckpoint(path);
+  EXPECT_EQ(r.scene_toml, st.scene_toml);
+  EXPECT_EQ(r.start_kinetic, 1.25);
+  EXPECT_EQ(r.start_potential, -3.5e3);
+  // Unknown start energies stay unknown.
+  CheckpointState u = sampleState(5);
+  writeCheckpoint(dir.file("u.h5"), u);
+  EXPECT_TRUE(std::isnan(readCheckpoint(dir.file("u.h5")).start_kinetic));
+}
+
+// A checkpoint of an older format (3: the scene text as an attribute) is refused with its
+// version named, whatever else it holds.
+TEST(Checkpoint, Format3IsRefusedWithItsVersion) {
+  TempDir dir;
+  const std::string path = dir.file("checkpoint_00000003.h5");
+  {
+    hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    const char* fmt = "sph-checkpoint";
+    H5Tset_size(t, std::strlen(fmt) + 1);
+    hid_t a = H5Acreate2(f, "format", t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, t, fmt);
+    H5Aclose(a);
+    const int64_t v = 3;
+    a = H5Acreate2(f, "format_version", H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_INT64, &v);
+    H5Aclose(a);
+    H5Tclose(t);
+    H5Sclose(sp);
+    H5Fclose(f);
+  }
+  std::vector<char> bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const uint64_t n = bytes.size(), sum = fnv1a64(bytes.data(), bytes.size());
+  const char magic[8] = {'S', 'P', 'H', 'C', 'K', 'S', 'U', 'M'};
+  bytes.insert(bytes.end(), magic, magic + 8);
+  for (uint64_t x : {n, sum})
+    for (int k = 0; k < 8; ++k) bytes.push_back(char(x >> (8 * k)));
+  std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+  const std::string msg = errorOf(path);
+  EXPECT_NE(msg.find("unsupported checkpoint format version 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("reads version 4"), std::string::npos) << msg;
+  EXPECT_NE(msg.find(path), std::string::npos) << msg;
 }

@@ -382,8 +382,8 @@ TEST(Config, ResolvedTomlRoundTripMinimal) {
 TEST(Config, ResolvedTomlRoundTripFullScene) {
   const std::string text = R"(
 [scene]
-name = "box \"quoted\" \\ scene"
-description = "two fluids, a container and an obstacle"
+name = "box_scene-2.v1"
+description = "two fluids, a container and an obstacle: \"quoted\" \\ escapes"
 [domain]
 min = [-1.5, -0.25, 0]
 max = [3, 2, 2.5]
