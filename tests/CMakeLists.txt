@@ -62,6 +62,12 @@ if(SPH_HAVE_EGL)
   set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
 endif()
 
+# Issue 17 (reliability, round two): one case per finding, at the command line; includes a
+# two-rank case (one error message under mpirun).
+sph_script_test(cli.reliability cli/reliability.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.reliability PROPERTIES PROCESSORS 2 LABELS "cli;reliability;mpi"
+  TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+
 # MPI tests: their own main (rank 0 prints; other ranks print failures), one CTest entry per
 # rank count. Open MPI refuses root without the ALLOW_RUN_AS_ROOT pair, and 3-4 ranks on 2 cores
 # need oversubscription; set here so that a plain `ctest` works too.

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include "app/run_control.h"
@@ -266,4 +267,19 @@ TEST(OutputFiles, OnlyFilesSphWroteAreOurs) {
   writeCheckpoint(d + "/checkpoint_00000001.h5", st);
   EXPECT_TRUE(isSphHdf5File(d + "/checkpoint_00000001.h5"));
   EXPECT_EQ(notOurFileReason(d + "/checkpoint_00000001.h5", false), "");
+}
+
+// The new checks (names, placement, neighbours, limits) accept every scene we ship.
+TEST(SceneLimits, EveryShippedSceneStillValidates) {
+  int scenes = 0;
+  for (const auto& e : fs::recursive_directory_iterator(std::string(SPH_SOURCE_DIR) + "/configs")) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".toml") continue;
+    std::ifstream in(e.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.find("[[case]]") != std::string::npos) continue;  // a sph validate suite
+    EXPECT_NO_THROW(loadScene(e.path().string())) << e.path();
+    ++scenes;
+  }
+  EXPECT_GE(scenes, 10);
 }
