@@ -28,6 +28,7 @@
 #include "io/hdf5_writer.h"
 #include "solver/diagnostics.h"
 #include "app/frames.h"
+#include "app/run_messages.h"
 #include "solver/probes.h"
 #include "solver/solver.h"
 
@@ -228,7 +229,10 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
 
   const double interval = cfg.output_interval;
   double next_out = interval;
-  long long outputs = 1;
+  long long outputs = 1, outputs_before = 0;
+  const long long first_step = restart ? ckpt.step : 0;
+  // The energies of the run's step 0 (a restart's from its checkpoint): the whole-run drift.
+  double start_kinetic = restart ? ckpt.start_kinetic : 0, start_potential = restart ? ckpt.start_potential : 0;
   if (restart) {
     if (rank == 0) {
       // Step files after the checkpoint belong to the interrupted continuation: superseded.
@@ -237,6 +241,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
       outputs = std::max<long long>(ckpt.outputs, static_cast<long long>(writer->stepFiles()));
     }
     MPI_CHECK(MPI_Bcast(&outputs, 1, MPI_LONG_LONG, 0, comm));
+    outputs_before = outputs;
     next_out = ckpt.next_output;
     sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt, ckpt.dt_limit);
     sim.initialise();
@@ -273,12 +278,15 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   {
     const ParticleStore all = sim.gather(0);
     if (rank == 0) diag0 = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+    if (!restart) start_kinetic = diag0.kinetic, start_potential = diag0.potential;
   }
   auto diagnose = [&](const std::string& outcome, const std::string& msg) {
     const ParticleStore all = sim.gather(0);
     if (rank != 0) return;
     const Diagnostics d = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
-    writeDiagnosticsFile(o.out + "/diagnostics.json", diag0, d, outcome, msg);
+    const double run_drift = wholeRunEnergyDrift(start_kinetic, start_potential, d.energy());
+    writeDiagnosticsFile(o.out + "/diagnostics.json", diag0, d, outcome, msg, run_drift);
+    if (restart) logInfo(fmt::format("  energy drift over the whole run (from step 0): {:+.4g}", run_drift));
     logInfo(diagnosticsSummary(diag0, d));
   };
   // Checkpoints hold the global state (every rank's particles gathered on rank 0), so they
@@ -295,6 +303,8 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     st.next_output = next_out;
     st.scene_toml = resolved;
     st.scene_hash = ckpt_hash;
+    st.start_kinetic = start_kinetic;
+    st.start_potential = start_potential;
     const std::string path = o.out + "/" + checkpointName(st.step);
     if (rank == 0) {
       writeCheckpoint(path, st);
@@ -346,11 +356,10 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
         progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
         diagnose("stopped", reason);
         logInfo(fmt::format("{} at step {} (t = {:.6g} s): all {} ranks stopped; checkpoint "
-                            "written to {}{}; continue (at any rank count) with: sph run {} "
-                            "--out {} --restart latest",
+                            "written to {}{}; continue (at any rank count) with: {}",
                             reason, sim.stepCount(), sim.time(), size, cp,
                             step_file.empty() ? "" : ", output step to " + step_file,
-                            o.scene_path, o.out));
+                            restartCommand(o.out)));
         return 0;
       }
     }
@@ -370,10 +379,9 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
   diagnose("completed", "");
   if (size > 1) logCommunication(sim, dist0, xfer0);
-  logInfo(fmt::format("done: {} steps to t = {:.4f} s in {:.3f} s ({:.1f} steps/s, {:.3g} "
-                      "particle-steps/s) on {} ranks; {} output steps in {}/series.xdmf",
-                      sim.stepCount(), sim.time(), wall, sim.stepCount() / std::max(wall, 1e-9),
-                      double(n) * sim.stepCount() / std::max(wall, 1e-9), size, outputs, o.out));
+  logInfo(runDoneMessage(RunTotals{first_step, sim.stepCount(), sim.time(), wall, n, outputs,
+                                   outputs_before, o.out}) +
+          (size > 1 ? fmt::format(" ({} MPI ranks)", size) : std::string()));
   if (sim.pcisph() && rank == 0) {
     const PcisphStats& ps = sim.pcisphStats();
     logInfo(fmt::format("PCISPH: {:.2f} iterations per step (most {} in one solve), largest "

@@ -193,20 +193,21 @@ std::string diagnosticsSummary(const Diagnostics& a, const Diagnostics& b) {
 }
 
 std::string diagnosticsJson(const Diagnostics& start, const Diagnostics& end,
-                            const std::string& outcome, const std::string& message) {
+                            const std::string& outcome, const std::string& message,
+                            double run_drift) {
   return fmt::format("{{\n  \"outcome\": {},\n  \"message\": {},\n  \"start\": {},\n  \"end\": {},\n"
-                     "  \"energy_drift\": {}\n}}\n",
+                     "  \"energy_drift\": {},\n  \"energy_drift_run\": {}\n}}\n",
                      jsonString(outcome), jsonString(message), jsonObject(start), jsonObject(end),
-                     jsonNumber(energyDrift(start, end)));
+                     jsonNumber(energyDrift(start, end)), jsonNumber(run_drift));
 }
 
 void writeDiagnosticsFile(const std::string& path, const Diagnostics& start,
                           const Diagnostics& end, const std::string& outcome,
-                          const std::string& message) {
+                          const std::string& message, double run_drift) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream f(tmp);
-    f << diagnosticsJson(start, end, outcome, message);
+    f << diagnosticsJson(start, end, outcome, message, run_drift);
     if (!f) throw std::runtime_error(fmt::format("cannot write '{}'", tmp));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)

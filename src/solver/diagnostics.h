@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <string>
 
 #include "core/particle_store.h"
@@ -48,14 +49,18 @@ double energyDrift(const Diagnostics& start, const Diagnostics& end);
 std::string diagnosticsSummary(const Diagnostics& start, const Diagnostics& end);
 
 // JSON document: {"outcome": ..., "message": ..., "start": {...}, "end": {...},
-// "energy_drift": ...}. outcome: "completed", "stopped" (signal / wall limit, restartable) or
-// "numerical_error" (the guard's message, naming step and particle, in "message").
+// "energy_drift": ..., "energy_drift_run": ...}. outcome: "completed", "stopped" (signal / wall
+// limit, restartable) or "numerical_error" (the guard's message, naming step and particle, in
+// "message"). "start" is this invocation's start (a restart's checkpoint state);
+// energy_drift_run is the drift from the run's step 0 (null where unknown).
 std::string diagnosticsJson(const Diagnostics& start, const Diagnostics& end,
-                            const std::string& outcome, const std::string& message);
+                            const std::string& outcome, const std::string& message,
+                            double run_drift = std::numeric_limits<double>::quiet_NaN());
 
 // Writes diagnosticsJson to path atomically (temporary + rename).
 void writeDiagnosticsFile(const std::string& path, const Diagnostics& start,
                           const Diagnostics& end, const std::string& outcome,
-                          const std::string& message);
+                          const std::string& message,
+                          double run_drift = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace sph

@@ -5,6 +5,7 @@
 #include "backend/cpu/cpu_neighbours.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
+#include "core/run_checks.h"
 #include "pcisph.cuh"
 
 #include <algorithm>
@@ -161,9 +162,34 @@ void Simulation::step() {
   else stepWcsph();
 }
 
+void Simulation::checkDt(double acoustic, double flow) const {
+  // A step that does not advance time (or an absurd number of steps) is an error naming what
+  // set dt (core/run_checks.h); dt is a global decision, so every rank throws the same.
+  const SceneConfig& c = m_scene.cfg;
+  const double force = m_status.max_accel > 0
+                           ? 0.25 * std::sqrt(double(m_scene.phys.h) / double(m_status.max_accel))
+                           : c.dt_max;
+  std::string cause;
+  if (m_dt >= c.dt_max) cause = fmt::format("time.dt_max = {:.3g} s", c.dt_max);
+  else if (force <= std::min(acoustic, flow))
+    cause = fmt::format("the force bound 0.25 sqrt(h / |a|max) with |a|max = {:.3g} m/s^2",
+                        double(m_status.max_accel));
+  else if (acoustic <= flow)
+    cause = fmt::format("the acoustic CFL time.cfl h / (c0 + |v|max) with c0 = {:.3g} m/s",
+                        double(m_scene.phys.c0));
+  else
+    cause = fmt::format("the flow CFL time.cfl h / |v|max with |v|max = {:.3g} m/s",
+                        double(m_status.max_speed));
+  const std::string why = timeAdvanceProblem(m_time, m_dt, c.end_time, m_step, c.max_steps, cause);
+  if (!why.empty()) throw SimulationError(why, m_step + 1, 0xffffffffu);
+}
+
 void Simulation::stepWcsph() {
   m_dt = cflTimeStep(m_scene.phys, m_scene.cfg.cfl, m_scene.cfg.dt_max, m_status.max_speed,
                      m_status.max_accel);
+  checkDt(m_scene.cfg.cfl * double(m_scene.phys.h) /
+              (double(m_scene.phys.c0) + double(m_status.max_speed)),
+          m_scene.cfg.dt_max);
   const StepStatus g = m_backend->integrate(float(m_dt));
   finishStep(g);
 }
@@ -263,6 +289,8 @@ void Simulation::stepPcisph() {
     }
     m_dt_limit = std::min(next, c.dt_max);
   }
+  checkDt(c.dt_max, m_status.max_speed > 0 ? c.cfl * double(m_scene.phys.h) / double(m_status.max_speed)
+                                           : c.dt_max);
   const StepStatus g = m_backend->integrate(float(m_dt));
   m_status.max_accel = st.max_accel;  // of the final accelerations (for reports)
   finishStep(g);
@@ -275,34 +303,53 @@ void Simulation::finishStep(const StepStatus& g) {
   const int first = d.firstFlagged(g.flags != 0);
   if (first >= d.size()) return;
   // The lowest flagged rank holds the lowest flagged particle in the global (key, id) order; its
-  // index among the owned particles plus the lower ranks' counts is the one-rank index.
-  StepStatus st = g;
+  // index among the owned particles plus the lower ranks' counts is the one-rank index. Its
+  // position and velocity go into the message of a particle that left the domain.
+  ParticleStore local;
+  m_backend->download(local);
+  float words[10] = {};
+  uint32_t bits[3] = {g.flags, 0, g.particle_id};
+  unsigned long long before = 0, mine = 0, offset = 0;
+  for (std::size_t i = 0; i < local.size(); ++i) {
+    if (isGhost(local.kind[i])) continue;
+    ++mine;
+    if (d.rank() == first && i < g.particle_index) ++before;
+  }
+  if (d.rank() == first && g.particle_index < local.size()) {
+    const std::size_t i = g.particle_index;
+    const float v[6] = {local.x[i], local.y[i], local.z[i], local.vx[i], local.vy[i], local.vz[i]};
+    std::copy(v, v + 6, words);
+  }
+  words[6] = g.value;
   if (d.distributed()) {
-    ParticleStore local;
-    m_backend->download(local);
-    unsigned long long before = 0, mine = 0, offset = 0;
-    for (std::size_t i = 0; i < local.size(); ++i) {
-      if (isGhost(local.kind[i])) continue;
-      ++mine;
-      if (d.rank() == first && i < g.particle_index) ++before;
-    }
     MPI_CHECK(MPI_Exscan(&mine, &offset, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, d.comm()));
     if (d.rank() == 0) offset = 0;
-    uint32_t words[4] = {g.flags, uint32_t(offset + before), g.particle_id, 0};
-    std::memcpy(&words[3], &g.value, 4);
-    MPI_CHECK(MPI_Bcast(words, 4, MPI_UINT32_T, first, d.comm()));
-    st.flags = words[0];
-    st.particle_index = words[1];
-    st.particle_id = words[2];
-    std::memcpy(&st.value, &words[3], 4);
+    bits[1] = uint32_t(offset + before);
+    MPI_CHECK(MPI_Bcast(bits, 3, MPI_UINT32_T, first, d.comm()));
+    MPI_CHECK(MPI_Bcast(words, 7, MPI_FLOAT, first, d.comm()));
+  } else {
+    bits[1] = uint32_t(before);
   }
+  StepStatus st = g;
+  st.flags = bits[0];
+  st.particle_index = bits[1];
+  st.particle_id = bits[2];
+  st.value = words[6];
   m_status.flags = st.flags;
   m_status.particle_index = st.particle_index;
   m_status.particle_id = st.particle_id;
   m_status.value = st.value;
-  const std::string where =
-      d.distributed() ? fmt::format(" [rank {} of {}]", first, d.size()) : std::string();
-  throw SimulationError(describeStatus(st, m_step, m_time) + where, m_step, st.particle_id);
+  std::string msg = describeStatus(st, m_step, m_time);
+  if ((st.flags & kStatusEscaped) && !(st.flags & kStatusNaN)) {
+    const double pos[3] = {words[0], words[1], words[2]}, vel[3] = {words[3], words[4], words[5]};
+    msg = fmt::format("numerical trouble at step {} (t = {:.6g} s): {} (particle id {}, sorted "
+                      "index {})",
+                      m_step, m_time,
+                      domainExitMessage(m_scene.cfg, st.particle_id, pos, vel, m_step, m_time),
+                      st.particle_id, st.particle_index);
+  }
+  if (d.distributed()) msg += fmt::format(" [rank {} of {}]", first, d.size());
+  throw SimulationError(msg, m_step, st.particle_id);
 }
 
 namespace {

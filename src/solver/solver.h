@@ -139,6 +139,8 @@ class Simulation {
   void prepareForces();  // the passes before dt: redistribute, density, forces of the state
   void finishStep(const StepStatus& guards);  // advance time and step; throw on a guard
   StepStatus globalMotion(StepStatus st) const;  // max |v|, max |a| over the ranks
+  // Throws SimulationError when m_dt does not advance time (naming which bound set it).
+  void checkDt(double acoustic, double flow) const;
 
   Scene m_scene;
   std::unique_ptr<Backend> m_backend;
