@@ -8,7 +8,7 @@
 # arguments in SPH_CMAKE_ARGS (e.g. -DSPH_BUILD_TESTS=OFF).
 set -euo pipefail
 build=${1:-build-gpu}
-prefix=/tmp/sph-deps
+prefix=${SPH_DEPS_PREFIX:-/tmp/sph-deps}
 lib=/usr/lib/x86_64-linux-gnu
 mkdir -p "$prefix"
 for f in .deps/*.deb; do [ -f "$f" ] && dpkg -x "$f" "$prefix"; done

@@ -17,7 +17,7 @@ fi
 [ -d .base ] && [ ! -e .base/.deps ] && ln -s ../.deps .base/.deps
 (bash jobs/device_build.sh build-gpu >"$out/build.log" 2>&1; echo "rc=$?" >>"$out/build.log") &
 if [ -d .base ]; then
-  (cd .base && SPH_LOG_SUFFIX=_base SPH_CMAKE_ARGS="-DSPH_BUILD_TESTS=OFF -DSPH_ENABLE_EGL=OFF" \
+  (cd .base && SPH_LOG_SUFFIX=_base SPH_DEPS_PREFIX=/tmp/sph-deps-base SPH_CMAKE_ARGS="-DSPH_BUILD_TESTS=OFF -DSPH_ENABLE_EGL=OFF" \
      bash jobs/device_build.sh build-base >"$out/build_base.log" 2>&1; echo "rc=$?" >>"$out/build_base.log") &
 fi
 wait
@@ -27,6 +27,7 @@ b=build-gpu
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/gpu.txt"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
 export SPH_REQUIRE_GPU=1
+if [ "${TESTS:-1}" = 1 ]; then
 for np in 1 2; do
   timeout 240 mpirun -np $np --bind-to none $b/tests/sph_mpi_tests --gtest_filter='DeviceStages.*' \
     >"$out/mpi_gpu_np$np.log" 2>&1
@@ -36,12 +37,36 @@ done
 timeout 300 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1
 stamp "gpu tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_tests.log" | tr '\n' ' ')"
 grep -E "FAILED \]|Failure" "$out/gpu_tests.log" | head -10
+fi
 if [ "${SCALING:-1}" = 1 ]; then
   OUT="$out/scaling" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
     timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
   stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
 fi
-timeout 120 compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
+if [ "${MPS:-0}" = 1 ]; then
+  # The same 2-rank runs with the CUDA Multi-Process Service (a user-space daemon; the card's
+  # settings are untouched): the ranks' kernels then share the GPU instead of time-slicing.
+  export CUDA_MPS_PIPE_DIRECTORY=/tmp/sph-mps CUDA_MPS_LOG_DIRECTORY=/tmp/sph-mps-log
+  mkdir -p $CUDA_MPS_PIPE_DIRECTORY $CUDA_MPS_LOG_DIRECTORY
+  if nvidia-cuda-mps-control -d; then
+    OUT="$out/scaling_mps" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+      RANKS="1 2" timeout 240 bash jobs/scaling.sh $b >"$out/scaling_mps.log" 2>&1
+    stamp "scaling with MPS rc=$?"; grep -E "^\|" "$out/scaling_mps/scaling.md" 2>/dev/null | head -12
+    echo quit | nvidia-cuda-mps-control
+  else
+    stamp "no MPS daemon could be started"
+  fi
+fi
+[ "${TESTS:-1}" = 1 ] && timeout 120 compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \
   --gtest_filter='GpuBackend.DistributionStagesMatchCpu' >"$out/memcheck.log" 2>&1
-stamp "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
+[ "${TESTS:-1}" = 1 ] && stamp "memcheck rc=$?: $(grep -E 'ERROR SUMMARY' "$out/memcheck.log" | tail -1)"
 tar -czf "$out/logs.tar.gz" -C "$out" --exclude=logs.tar.gz . 2>/dev/null
+if [ "${BENCH:-0}" = 1 ] && [ -x .base/build-base/sph ]; then
+  # One rank through the decomposition (this build) against the single-device path of the
+  # baseline build, interleaved: new, base, new.
+  for exe in $b/sph .base/build-base/sph $b/sph; do
+    $exe bench --backend cuda --sizes 1M,4M --steps 20 --repeats 3 2>&1 | tee -a "$out/bench_1rank.log" |
+      grep -E "^ +[0-9]" | sed "s#^#$exe #"
+  done
+  stamp "bench done"
+fi

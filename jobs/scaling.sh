@@ -86,11 +86,11 @@ for n in sizes:
             bytes_rows.append((r, np_))
 if bytes_rows:
     L += ["", "## Bytes per step (all ranks) against the model", "",
-          "Model: a ghost crosses PCIe twice as a 48-byte record (down on the sender, up on the receiver), a migrant likewise; each WCSPH refresh moves 8 bytes (rho, p) per ghost twice, two refreshes per step.", "",
+          "Model: a ghost crosses PCIe twice as a 48-byte record (down on the sender, up on the receiver), a migrant likewise; the WCSPH refreshes move 8 bytes (rho, p) per ghost twice (the fluid ghosts after the fluid density pass, the wall ghosts after the wall pressure pass).", "",
           "| fluid | ranks | ghosts | PCIe ghosts | model | ratio | PCIe refresh | model | ratio | PCIe migrants | model (96 B x migrants) | PCIe control | MPI ghosts+refresh+migrants+control |",
           "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r, p in bytes_rows:
-        mr = 2 * 2 * 8 * r["ghosts"]
+        mr = 2 * 8 * r["ghosts"]
         L.append(f"| {r['fluid']:,} | {p} | {r['ghosts']:,.0f} | {r['pcie_ghost']:,.0f} | {r['model_ghost']:,.0f} | "
                  f"{r['pcie_ghost'] / max(r['model_ghost'], 1):.3f} | {r['pcie_refresh']:,.0f} | {mr:,.0f} | "
                  f"{r['pcie_refresh'] / max(mr, 1):.3f} | {r['pcie_mig']:,.0f} | {96 * r['migrants']:,.0f} | "
@@ -104,8 +104,8 @@ if r1 and r2 and r2.get("ghosts") and r2["parts"]:
     n = r1["fluid"] + r1["boundary"]
     T1 = r1["ms"]
     g2 = r2["ghosts"] / 2  # per rank, one neighbour face
-    bytes_per_ghost = 2 * 48 + 2 * 2 * 8  # PCIe down+up of the record and two refreshes
-    mpi_per_ghost = 48 + 2 * 8
+    bytes_per_ghost = 2 * 48 + 2 * 8  # PCIe down+up of the record and of its refresh
+    mpi_per_ghost = 48 + 8
     # Fixed cost per step: the 2-rank exchange time minus what its PCIe bytes take at 25 GB/s.
     ex2 = sum(r2["parts"]) - r2["parts"][2]  # migrate + halo + refresh (sort is device work)
     lat = max(ex2 - (r2["pcie_ghost"] + r2["pcie_refresh"]) / 2 / 25e9 * 1e3, 0.0)
