@@ -100,8 +100,9 @@ class Backend {
   virtual const ParticleRecord* packMigrants() = 0;
   // 3. Appends records as owned particles (migrants received).
   virtual void appendOwned(const ParticleRecord* r, std::size_t n) = 0;
-  //    Sort keys (key, id) of the owned particles (after appendOwned; for a rebalance only).
-  virtual void ownedSortKeys(std::vector<uint64_t>& out) = 0;
+  //    Sort keys (key, id) of the owned particles and whether each is a wall particle (after
+  //    appendOwned; for a rebalance only).
+  virtual void ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>& wall) = 0;
   virtual std::size_t ownedCount() const = 0;
   // 4. Halo candidates: owned particles whose block has a neighbour block in another rank's
   //    range. Returns their number; *lo / *hi the lowest / highest such rank (-1 when none).

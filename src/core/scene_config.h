@@ -91,7 +91,9 @@ struct SceneConfig {
   double density_min_ratio = 0.0;    // guards.density_min_ratio (1): rho >= ratio * rho0, [0, 1)
 
   double rebalance_threshold = 0.1;  // distribution.rebalance_threshold (1): MPI ranks re-split the
-                                     // key range when max/mean particles - 1 exceeds it, (0, 10]
+                                     // key range when max/mean load - 1 exceeds it, (0, 10]
+  double wall_weight = 0.1;          // distribution.wall_weight (1): the load of a wall particle
+                                     // against a fluid one's, [0, 1]
 
   // [render] (paper section 4): frames of the free surface through the headless EGL raycaster.
   long long render_interval = 0;     // render.interval (1): a PNG frame every k steps, 0 = off

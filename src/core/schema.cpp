@@ -325,6 +325,10 @@ const std::vector<Key>& keys() {
       {"distribution", "rebalance_threshold", T::Number, "1", false, nullptr, openClosed(0, 10),
        kNone, "re-split the Z-order key range over the MPI ranks when max/mean load - 1 exceeds this",
        setD<&C::rebalance_threshold>, getD<&C::rebalance_threshold>},
+      {"distribution", "wall_weight", T::Number, "1", false, nullptr, closed(0, 1), kNone,
+       "load of a wall particle relative to a fluid particle when the ranks' key ranges are "
+       "balanced (walls only take part in the wall-pressure pass)",
+       setD<&C::wall_weight>, getD<&C::wall_weight>},
       // checkpoint
       {"checkpoint", "interval_steps", T::Integer, "1", false, nullptr, closed(0, 1e9), kNone,
        "write a restart checkpoint every this many steps (0 = off)",

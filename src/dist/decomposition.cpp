@@ -13,11 +13,20 @@ Decomposition::Decomposition(MPI_Comm comm, CommStats* stats) : m_comm(comm), m_
   m_split[0] = 0;
 }
 
-void Decomposition::balance(const std::vector<SortKey>& local) {
+void Decomposition::balance(const std::vector<SortKey>& local,
+                            const std::vector<std::uint32_t>& weights) {
   const double t0 = commClock();
-  std::vector<SortKey> sorted(local);
-  std::sort(sorted.begin(), sorted.end());
-  long long n_local = (long long)sorted.size(), n = 0;
+  // Keys sorted with their weights; below[i] = weight of the first i keys.
+  std::vector<std::uint32_t> order(local.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(i);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return local[a] < local[b]; });
+  std::vector<SortKey> sorted(local.size());
+  std::vector<long long> below(local.size() + 1, 0);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    sorted[i] = local[order[i]];
+    below[i + 1] = below[i] + (weights.empty() ? 1 : (long long)weights[order[i]]);
+  }
+  long long n_local = below.back(), n = 0;
   MPI_CHECK(MPI_Allreduce(&n_local, &n, 1, MPI_LONG_LONG, MPI_SUM, m_comm));
   const int ns = m_size - 1;
   // Splitter r (1..P-1) is the sort key at global position t_r = floor(r N / P): the smallest v
@@ -28,7 +37,7 @@ void Decomposition::balance(const std::vector<SortKey>& local) {
   for (int it = 0; it < 63 && ns > 0; ++it) {
     for (int r = 0; r < ns; ++r) {
       const SortKey mid = lo[r] + (hi[r] - lo[r]) / 2;
-      cnt[r] = (long long)(std::upper_bound(sorted.begin(), sorted.end(), mid) - sorted.begin());
+      cnt[r] = below[std::size_t(std::upper_bound(sorted.begin(), sorted.end(), mid) - sorted.begin())];
     }
     MPI_CHECK(MPI_Allreduce(cnt.data(), sum.data(), ns, MPI_LONG_LONG, MPI_SUM, m_comm));
     for (int r = 0; r < ns; ++r) {
@@ -47,7 +56,7 @@ void Decomposition::balance(const std::vector<SortKey>& local) {
   if (m_stats) m_stats->seconds += commClock() - t0;
 }
 
-double Decomposition::imbalance(std::size_t local_count) const {
+double Decomposition::imbalance(std::uint64_t local_count) const {
   const double t0 = commClock();
   long long c = (long long)local_count, mx = 0, sum = 0;
   MPI_CHECK(MPI_Allreduce(&c, &mx, 1, MPI_LONG_LONG, MPI_MAX, m_comm));

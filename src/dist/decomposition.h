@@ -31,11 +31,13 @@ class Decomposition {
   // Exact balance: splitters at the global ranks floor(r N / P) of the sort keys, found by a
   // bisection on the 62-bit key space (62 all-reduces of P - 1 counts; no histogram, no
   // gathering of keys). Afterwards every rank owns floor(N/P) or ceil(N/P) particles.
-  // Collective; `local` are this rank's sort keys (any order).
-  void balance(const std::vector<SortKey>& local);
+  // Collective; `local` are this rank's sort keys (any order). With `weights` (one per key,
+  // integers, so that every rank takes the same decisions) the weighted load is split instead:
+  // rank r's range ends where the weight below it first reaches (r + 1) W / P.
+  void balance(const std::vector<SortKey>& local, const std::vector<std::uint32_t>& weights = {});
 
-  // max_r(n_r) / mean(n) - 1 over the ranks (0 when there are no particles). Collective.
-  double imbalance(std::size_t local_count) const;
+  // max_r(load_r) / mean(load) - 1 over the ranks (0 when there is no load). Collective.
+  double imbalance(std::uint64_t local_load) const;
 
   int owner(SortKey k) const;
   SortKey begin(int rank) const { return m_split[rank]; }

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/log.h"
 #include "core/mpi_check.h"
@@ -24,8 +25,19 @@ Domain::~Domain() {
   if (!finalized && m_comm != MPI_COMM_NULL) MPI_Comm_free(&m_comm);
 }
 
-void Domain::balance(const std::vector<SortKey>& local) {
-  if (distributed()) m_decomp->balance(local);
+void Domain::setWallWeight(double wall_weight) {
+  m_wall_weight = std::uint32_t(std::lround(1000.0 * std::clamp(wall_weight, 0.0, 1.0)));
+}
+
+std::vector<std::uint32_t> Domain::weights(const std::vector<std::uint8_t>& wall) const {
+  std::vector<std::uint32_t> w(wall.size());
+  for (std::size_t i = 0; i < wall.size(); ++i) w[i] = wall[i] ? m_wall_weight : m_fluid_weight;
+  return w;
+}
+
+void Domain::balance(const std::vector<SortKey>& local, const std::vector<std::uint8_t>& wall) {
+  m_owned_walls = std::size_t(std::count(wall.begin(), wall.end(), std::uint8_t(1)));
+  if (distributed()) m_decomp->balance(local, weights(wall));
 }
 
 void Domain::redistribute(Backend& b, double rebalance_threshold, long long step) {
@@ -36,15 +48,16 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   ++m_stats.steps;
   const double t0 = commClock();
   migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
-  const double imb = m_decomp->imbalance(b.ownedCount());
+  const double imb = m_decomp->imbalance(load(b.ownedCount()));
   if (imb > rebalance_threshold) {
     // Rare: the owned sort keys come to the host once for the bisection of the splitters.
     std::vector<SortKey> keys;
-    b.ownedSortKeys(keys);
-    m_decomp->balance(keys);
+    std::vector<std::uint8_t> wall;
+    b.ownedSortKeys(keys, wall);
+    m_decomp->balance(keys, weights(wall));
     migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
     ++m_stats.rebalances;
-    const double after = m_decomp->imbalance(b.ownedCount());
+    const double after = m_decomp->imbalance(load(b.ownedCount()));
     logInfo(fmt::format("step {}: load imbalance {:.1f}% > {:.1f}%: rebalanced the key ranges "
                         "over {} ranks (now {:.2f}%)",
                         step, 100.0 * imb, 100.0 * rebalance_threshold, m_size, 100.0 * after));
@@ -63,7 +76,10 @@ void Domain::migrate(Backend& b, std::size_t num_migrants) {
   // by destination is a counting sort of those few records, for one message per peer.
   const ParticleRecord* r = b.packMigrants();
   std::vector<std::int64_t> counts(m_size, 0), at(m_size + 1, 0);
-  for (std::size_t k = 0; k < num_migrants; ++k) ++counts.at(r[k].aux);
+  for (std::size_t k = 0; k < num_migrants; ++k) {
+    ++counts.at(r[k].aux);
+    m_owned_walls -= baseKind(r[k].kind) != kFluid;
+  }
   for (int q = 0; q < m_size; ++q) at[q + 1] = at[q] + counts[q];
   m_send.resize(num_migrants);
   for (std::size_t k = 0; k < num_migrants; ++k) m_send[at[r[k].aux]++] = r[k];
@@ -75,6 +91,7 @@ void Domain::migrate(Backend& b, std::size_t num_migrants) {
                    reinterpret_cast<std::uint32_t*>(m_recv.data()));
   m_stats.mpi_migrants += m_comm_stats.bytes_sent - before;
   m_stats.migrants += num_migrants;
+  for (const ParticleRecord& q : m_recv) m_owned_walls += baseKind(q.kind) != kFluid;
   b.appendOwned(m_recv.data(), m_recv.size());
 }
 

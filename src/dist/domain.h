@@ -52,12 +52,23 @@ class Domain {
   MPI_Comm comm() const { return m_comm; }
   const Decomposition* decomposition() const { return m_decomp.get(); }
 
-  // Key ranges balanced over every rank's sort keys (host; at the start and after a restart).
-  void balance(const std::vector<SortKey>& local);
+  // The load of a particle when key ranges are balanced: a fluid particle counts 1, a wall
+  // particle wall_weight (distribution.wall_weight; walls only take part in the wall-pressure
+  // pass). Integer weights (x 1000), so that every rank takes the same bisection decisions.
+  void setWallWeight(double wall_weight);
+  // Key ranges balanced over every rank's sort keys (host; at the start and after a restart);
+  // wall[i] says whether particle i is a wall particle. These are the particles this rank then
+  // uploads.
+  void balance(const std::vector<SortKey>& local, const std::vector<std::uint8_t>& wall);
   // Steps 1-5 on b. `step` names the step in the rebalance log line.
   void redistribute(Backend& b, double rebalance_threshold, long long step);
   // Ghost refresh of f after a pass (no-op on one rank).
   void refresh(Backend& b, HaloField f);
+
+  // max/mean load - 1 over the ranks of b's owned particles (collective; 0 on one rank).
+  double loadImbalance(const Backend& b) const {
+    return distributed() ? m_decomp->imbalance(load(b.ownedCount())) : 0.0;
+  }
 
   // Collectives (identity on one rank).
   void maxAll(float* v, int n) const;
@@ -87,6 +98,13 @@ class Domain {
   std::vector<ParticleRecord> m_send, m_recv;
   std::vector<std::uint32_t> m_refresh;
   std::size_t m_num_ghosts = 0;
+  std::uint32_t m_fluid_weight = 1000, m_wall_weight = 100;
+  std::size_t m_owned_walls = 0;  // wall particles among the owned (walls migrate only on a rebalance)
+  std::vector<std::uint32_t> weights(const std::vector<std::uint8_t>& wall) const;
+  std::uint64_t load(std::size_t owned) const {
+    return std::uint64_t(owned - m_owned_walls) * m_fluid_weight +
+           std::uint64_t(m_owned_walls) * m_wall_weight;
+  }
   Stats m_stats;
 };
 

@@ -108,8 +108,13 @@ void Simulation::initialise() {
     std::vector<uint32_t> keys;
     computeKeys(tables, m_scene.phys.grid, part, keys);
     std::vector<SortKey> sk(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], part.id[i]);
-    m_domain->balance(sk);
+    std::vector<uint8_t> wall(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      sk[i] = sortKey(keys[i], part.id[i]);
+      wall[i] = baseKind(part.kind[i]) != kFluid;
+    }
+    m_domain->setWallWeight(m_scene.cfg.wall_weight);
+    m_domain->balance(sk, wall);
     m_backend->upload(part);
   } else {
     m_backend->upload(m_scene.particles);

@@ -114,6 +114,31 @@ TEST(Decomposition, ExactBalanceWithManyEqualKeys) {
   for (int r = 0; r + 1 < sizeOf(); ++r) EXPECT_EQ(d.end(r), d.begin(r + 1));
 }
 
+TEST(Decomposition, WeightedBalanceSplitsTheLoad) {
+  // Fluid (weight 4) at low keys, walls (weight 1) at high keys: by count rank 0 would take
+  // most of the fluid; by weight every rank's load is within one particle's weight of W/P.
+  const int n_local = 3000;
+  long long offset = 0, n = n_local;
+  MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  if (rankOf() == 0) offset = 0;
+  std::vector<SortKey> sk(n_local);
+  std::vector<uint32_t> w(n_local);
+  for (int i = 0; i < n_local; ++i) {
+    const uint32_t id = uint32_t(offset + i);
+    sk[i] = sortKey(id * 7u, id);
+    w[i] = id % 3 == 0 ? 4u : 1u;
+  }
+  Decomposition d(MPI_COMM_WORLD);
+  d.balance(sk, w);
+  std::vector<long long> c(sizeOf(), 0), g(sizeOf(), 0);
+  for (int i = 0; i < n_local; ++i) c[d.owner(sk[i])] += w[i];
+  MPI_Allreduce(c.data(), g.data(), sizeOf(), MPI_LONG_LONG, MPI_SUM, MPI_COMM_WORLD);
+  const long long total = std::accumulate(g.begin(), g.end(), 0LL);
+  for (int r = 0; r < sizeOf(); ++r) {
+    EXPECT_LE(std::abs(double(g[r]) - double(total) / sizeOf()), 4.0) << "rank " << r;
+  }
+}
+
 TEST(Decomposition, MoreRanksThanParticles) {
   std::vector<SortKey> sk;
   if (rankOf() == 0) sk = {sortKey(5, 0)};
@@ -143,14 +168,16 @@ TEST(Migration, ConservesCountsIdsAndFields) {
       s.rho.back() = float(i) + 0.25f;
     }
   Domain d(MPI_COMM_WORLD);
+  d.setWallWeight(1.0);  // balance by count here
   auto b = makeCpuBackend(BackendOptions{});
   b->setParams(phys, SurfaceParams{});
   std::vector<uint32_t> keys;
   for (int round = 0; round < 3; ++round) {
     computeKeys(tables, phys.grid, s, keys);
     std::vector<SortKey> sk(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], s.id[i]);
-    if (round < 2) d.balance(sk);  // round 2 migrates with the old ranges
+    std::vector<uint8_t> wall(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i) sk[i] = sortKey(keys[i], s.id[i]), wall[i] = s.kind[i];
+    if (round < 2) d.balance(sk, wall);  // round 2 migrates with the old ranges
     b->upload(s);
     d.redistribute(*b, 1e9, round);
     ParticleStore all;
@@ -292,9 +319,7 @@ TEST(Rebalance, MaxLoadWithinFivePercentOfMean) {
   sim->initialise();
   for (int i = 0; i < 40; ++i) {
     sim->prepareStep();  // after a rebalance (imbalance > 1%) the load is exact
-    const double imb = sizeOf() == 1 ? 0.0
-                                      : sim->domain().decomposition()->imbalance(
-                                            sim->backend().ownedCount());
+    const double imb = sim->domain().loadImbalance(sim->backend());
     ASSERT_LE(imb, 0.05) << "step " << i;
     sim->step();
   }

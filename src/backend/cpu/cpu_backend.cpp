@@ -110,10 +110,14 @@ class CpuBackend final : public Backend {
     appendRecords(r, n, 0u);
     m_n_owned += n;
   }
-  void ownedSortKeys(std::vector<uint64_t>& out) override {
+  void ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>& wall) override {
     out.clear();
+    wall.clear();
     for (std::size_t i = 0; i < m_s.size(); ++i)
-      if (m_live[i]) out.push_back(sortKeyHD(m_dkeys[i], m_s.id[i]));
+      if (m_live[i]) {
+        out.push_back(sortKeyHD(m_dkeys[i], m_s.id[i]));
+        wall.push_back(baseKind(m_s.kind[i]) != kFluid);
+      }
   }
   std::size_t ownedCount() const override { return m_n_owned; }
   std::size_t haloCandidates(int* lo, int* hi) override {
@@ -121,11 +125,18 @@ class CpuBackend final : public Backend {
     const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
     int l = P, h = -1;
     m_cand.clear();
+    // Particles lie mostly block by block (the last sort's order): one answer per run of a block.
+    uint32_t last = 0xFFFFFFFFu;
+    bool cand = false;
+    int a = 0, b = 0;
     for (std::size_t i = 0; i < m_s.size(); ++i) {
-      int a = 0, b = 0;
-      if (!m_live[i] ||
-          !neighbourRankSpan(m_split.data(), P, blockKeyOf(m_dkeys[i], shift), shift, m_me, &a, &b))
-        continue;
+      if (!m_live[i]) continue;
+      const uint32_t bk = blockKeyOf(m_dkeys[i], shift);
+      if (bk != last) {
+        last = bk;
+        cand = neighbourRankSpan(m_split.data(), P, bk, shift, m_me, &a, &b);
+      }
+      if (!cand) continue;
       m_cand.push_back(uint32_t(i));
       l = std::min(l, a);
       h = std::max(h, b);
@@ -137,8 +148,11 @@ class CpuBackend final : public Backend {
   void facingBlocks(int peer, std::vector<uint32_t>& blocks) override {
     const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
     blocks.clear();
+    uint32_t last = 0xFFFFFFFFu;
     for (uint32_t i : m_cand) {
       const uint32_t bk = blockKeyOf(m_dkeys[i], shift);
+      if (bk == last) continue;  // the run of a block: already decided
+      last = bk;
       if (blockFacesRank(m_split.data(), P, bk, shift, peer)) blocks.push_back(bk);
     }
     std::sort(blocks.begin(), blocks.end());
@@ -153,10 +167,15 @@ class CpuBackend final : public Backend {
     const int shift = m_phys.grid.block_shift;
     std::size_t f = 0, w = 0;
     if (peer_blocks.empty()) return {0, 0};
+    uint32_t last = 0xFFFFFFFFu;
+    bool touches = false;
     for (uint32_t i : m_cand) {
-      if (!blockTouchesAny(peer_blocks.data(), int(peer_blocks.size()),
-                           blockKeyOf(m_dkeys[i], shift), shift))
-        continue;
+      const uint32_t bk = blockKeyOf(m_dkeys[i], shift);
+      if (bk != last) {
+        last = bk;
+        touches = blockTouchesAny(peer_blocks.data(), int(peer_blocks.size()), bk, shift);
+      }
+      if (!touches) continue;
       if (baseKind(m_s.kind[i]) == kFluid) m_exp_fluid.push_back(i), ++f;
       else m_exp_wall.push_back(i), ++w;
     }

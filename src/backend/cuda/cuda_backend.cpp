@@ -564,17 +564,24 @@ class CudaBackend final : public Backend {
     endStage();
   }
 
-  void ownedSortKeys(std::vector<uint64_t>& out) override {
+  void ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>& wall) override {
     const std::vector<uint32_t> keys = fetch(m_dist.keys, m_n), ids = fetch(m_id[m_cur], m_n);
     std::vector<uint8_t> live(m_n);
+    std::vector<float4> vel(m_n);
     if (m_n > 0) {
       CUDA_CHECK(cudaMemcpyAsync(live.data(), m_dist.live, m_n, cudaMemcpyDeviceToHost, m_stream));
+      CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], m_n * sizeof(float4),
+                                 cudaMemcpyDeviceToHost, m_stream));
       CUDA_CHECK(cudaStreamSynchronize(m_stream));
     }
-    m_xfer["control"] += m_n * 9;
+    m_xfer["control"] += m_n * (9 + sizeof(float4));
     out.clear();
+    wall.clear();
     for (std::size_t i = 0; i < m_n; ++i)
-      if (live[i]) out.push_back(sortKeyHD(keys[i], ids[i]));
+      if (live[i]) {
+        out.push_back(sortKeyHD(keys[i], ids[i]));
+        wall.push_back(baseKind(floatToBits(vel[i].w)) != kFluid);
+      }
   }
   std::size_t ownedCount() const override { return m_dist.n_owned; }
 
