@@ -196,7 +196,8 @@ endif()
 # the sph executable
 add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src/app/cmd_bench.cpp
   src/app/run_setup.cpp src/app/cmd_run_dist.cpp src/app/run_control.cpp src/app/cmd_render.cpp
-  src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp)
+  src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp
+  src/app/cmd_estimate.cpp src/app/estimate.cpp)
 target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
 add_dependencies(sph sph_build_info)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files

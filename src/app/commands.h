@@ -13,5 +13,6 @@ std::function<int()> addInfoCommand(CLI::App& app);
 std::function<int()> addBenchCommand(CLI::App& app);
 std::function<int()> addRenderCommand(CLI::App& app);
 std::function<int()> addValidateCommand(CLI::App& app);
+std::function<int()> addEstimateCommand(CLI::App& app);
 
 }  // namespace sph::app

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
     auto bench = sph::app::addBenchCommand(app);
     auto render = sph::app::addRenderCommand(app);
     auto validate = sph::app::addValidateCommand(app);
+    auto estimate = sph::app::addEstimateCommand(app);
     try {
       app.parse(argc, argv);
       if (app.got_subcommand("run")) code = run();
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
       else if (app.got_subcommand("bench")) code = bench();
       else if (app.got_subcommand("render")) code = render();
       else if (app.got_subcommand("validate")) code = validate();
+      else if (app.got_subcommand("estimate")) code = estimate();
     } catch (const CLI::ParseError& e) {
       code = app.exit(e);
     } catch (const std::exception& e) {
