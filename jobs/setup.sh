@@ -17,6 +17,7 @@ packages=(
   libpng-dev                                # PNG frames
   gnuplot-nox                               # sph validate plots (pngcairo terminal)
   clang libclang-rt-dev libomp-dev          # fuzzing (jobs/fuzz.sh): libFuzzer + ASan, OpenMP for clang
+  slurmctld slurmd slurm-client munge       # the Slurm job scripts' test (tests/slurm/): a one-node Slurm
 )
 
 missing=()

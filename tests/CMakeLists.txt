@@ -13,7 +13,8 @@ add_executable(sph_unit_tests
   render/test_surface.cpp
   unit/test_probes.cpp
   unit/test_block_overflow.cpp
-  unit/test_validate_checks.cpp ${CMAKE_SOURCE_DIR}/src/app/validate_checks.cpp)
+  unit/test_validate_checks.cpp ${CMAKE_SOURCE_DIR}/src/app/validate_checks.cpp
+  unit/test_estimate.cpp ${CMAKE_SOURCE_DIR}/src/app/estimate.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})

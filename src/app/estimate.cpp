@@ -11,8 +11,11 @@
 #include <sstream>
 #include <vector>
 
+#include <omp.h>
+
 #include "core/config.h"
 #include "core/scene.h"
+#include "io/hdf5_writer.h"
 
 namespace sph::app {
 
@@ -150,19 +153,21 @@ ParticleCounts countParticles(const SceneConfig& cfg) {
   return c;
 }
 
-// One rank, CPU backend, at the peak (the first output step, the state of step 0 written while
-// the backend holds its copy): what the run keeps, by array, in bytes per particle.
+// One rank, CPU backend, at the peak (the step-0 output and diagnostics, while the backend holds
+// its copy): what the run keeps, by array, in bytes per particle.
 //   Scene::particles (kept by the Simulation)             44   11 arrays x 4 B
 //   backend copy of the store                              44
 //   backend accelerations (3 floats) + Morton keys         16
 //   snapshot for the step file / diagnostics               44
-//   neighbour list and writer / sort temporaries (~)       ~20  block keys, pieces, id order
-// The measured figures (tests/cli/estimate.sh, dam break at three spacings) agree within 10%.
+//   writer and diagnostics buffers (index lists, packed
+//   positions, int64 ids, sort keys) and allocator slack   32
+// Measured (peak RSS, dam break at 18k-393k particles, tests/cli/estimate.sh): 179 B per particle
+// above a base of 27 MiB, the base within 2 MiB of processResidentBytes().
 double hostBytesPerParticle(const SceneConfig& cfg, bool cuda, int ranks) {
   const bool pcisph = cfg.solver == "pcisph";
-  double b = 44 + 44 + 16 + 44 + 20;
+  double b = 44 + 44 + 16 + 44 + 32;
   if (pcisph && !cuda) b += 24;  // predicted positions and non-pressure accelerations
-  if (cuda) b = 44 + 44 + 60;    // store, snapshot, pinned staging (float4 x2 + float2, x1.5 growth)
+  if (cuda) b = 44 + 44 + 32 + 60;  // store, snapshot, buffers, pinned staging (x1.5 growth)
   if (ranks > 1) b += 24;        // merge of owned + ghosts, export/import plans
   return b;
 }
@@ -233,6 +238,16 @@ RunEstimate estimateRun(const SceneConfig& cfg, int ranks, bool cuda) {
 }
 
 uint64_t processResidentBytes() {
+  // What every run starts before its first particle: MPI is up (main), OpenMP's thread team and
+  // the HDF5 library are started here, so the resident set is the run's base.
+  int threads = 0;
+#pragma omp parallel
+  {
+#pragma omp atomic
+    threads += 1;
+  }
+  (void)threads;
+  (void)hdf5Description();
   std::ifstream f("/proc/self/status");
   std::string line;
   while (std::getline(f, line))
