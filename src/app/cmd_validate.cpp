@@ -26,6 +26,7 @@
 #include <map>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include "app/commands.h"
 #include "app/run_setup.h"
@@ -48,6 +49,8 @@ struct ValidateArgs {
   bool overwrite = false;
   bool dry_run = false;
   bool reanalyse = false;  // evaluate the runs already in --out again; run nothing
+  int only_run = -1;       // run just this run (0-based, --dry-run order) into --out/runs
+  bool count_runs = false; // print the number of runs and exit
 };
 
 // ---- suite file --------------------------------------------------------------------------------
@@ -469,6 +472,38 @@ std::string caseMarkdown(const CaseSpec& c, const std::vector<std::string>& solv
   return md;
 }
 
+// --only-run K: the K-th run alone into REPORT/runs/ (with machine.md, written once), for a job
+// array whose tasks share REPORT; `sph validate SUITE --out REPORT --reanalyse` makes the report
+// afterwards. Other tasks' runs in the folder are left alone.
+int runOnlyOne(const ValidateArgs& a, const Suite& suite,
+               const std::vector<std::tuple<std::size_t, std::string, double>>& order,
+               const std::string& backend) {
+  if (std::size_t(a.only_run) >= order.size()) {
+    logError(fmt::format("--only-run {}: the suite {} has {} runs (0..{})", a.only_run, a.suite,
+                         order.size(), order.size() - 1));
+    return 2;
+  }
+  if (a.out.empty()) {
+    logError("sph validate --only-run: --out REPORT_FOLDER is required");
+    return 2;
+  }
+  const fs::path report = fs::absolute(a.out);
+  std::error_code ec;
+  fs::create_directories(report / "runs", ec);
+  if (ec) {
+    logError(fmt::format("cannot create report folder '{}': {}", report.string(), ec.message()));
+    return 2;
+  }
+  if (!fs::exists(report / "machine.md")) {  // tasks race here: each writes its own, renames
+    const fs::path tmp = report / fmt::format("machine.md.{}", getpid());
+    writeFile(tmp, machineText(backend));
+    fs::rename(tmp, report / "machine.md", ec);
+  }
+  const auto& [ci, solver, dx] = order[std::size_t(a.only_run)];
+  const RunResult r = runOne(suite, suite.cases[ci], solver, dx, backend, report, false);
+  return r.status == "ok" ? 0 : 3;
+}
+
 int runSuite(const ValidateArgs& a) {
   Suite suite;
   try {
@@ -506,11 +541,23 @@ int runSuite(const ValidateArgs& a) {
   std::string backend = suite.backend;
   std::string why;
   if (backend == "auto") backend = cudaDeviceCount(&why) > 0 ? "cuda" : "cpu";
+  // One run per job-array task (jobs/slurm/validate_array.sbatch): the runs in the order of the
+  // full suite (case, solver, spacing), counted for the array's size.
+  std::vector<std::tuple<std::size_t, std::string, double>> order;
+  for (std::size_t ci = 0; ci < suite.cases.size(); ++ci)
+    for (const auto& s : suite.solvers)
+      for (double dx : suite.cases[ci].spacings) order.emplace_back(ci, s, dx);
+  if (a.count_runs) {
+    std::printf("%zu\n", order.size());
+    return 0;
+  }
+  if (a.only_run >= 0) return runOnlyOne(a, suite, order, backend);
   if (a.dry_run) {  // the runs and their sizes, nothing written
-    int bad = 0;
+    int bad = 0, index = -1;
     for (const auto& c : suite.cases)
       for (const auto& s : suite.solvers)
         for (double dx : c.spacings) {
+          ++index;
           std::vector<std::string> sets = c.sets;
           sets.push_back(fmt::format("particles.spacing={}", dx));
           for (const auto& x : solverSets(s)) sets.push_back(x);
@@ -518,9 +565,9 @@ int runSuite(const ValidateArgs& a) {
           try {
             const SceneConfig cfg = loadScene(c.scene, sets);
             const Scene sc = buildScene(cfg);
-            logInfo(fmt::format("{}__{}__{}: {} fluid, {} particles, t_end {} s, backend {}", c.name,
-                                s, spacingTag(dx), sc.n_fluid, sc.particles.size(), cfg.end_time,
-                                backend));
+            logInfo(fmt::format("[{}] {}__{}__{}: {} fluid, {} particles, t_end {} s, backend {}",
+                                index, c.name, s, spacingTag(dx), sc.n_fluid, sc.particles.size(),
+                                cfg.end_time, backend));
           } catch (const ConfigError& e) {
             logError(fmt::format("{}__{}__{}: {}", c.name, s, spacingTag(dx), e.what()));
             ++bad;
@@ -703,6 +750,10 @@ std::function<int()> addValidateCommand(CLI::App& app) {
                   "Only make the PNGs of an existing report folder and finish its report.md");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing report folder");
   cmd->add_flag("--dry-run", a->dry_run, "List the runs with their particle counts; run nothing");
+  cmd->add_option("--only-run", a->only_run,
+                  "Run only run K (0-based, the [K] of --dry-run) into --out/runs, no report: one "
+                  "task of a job array; --reanalyse makes the report afterwards");
+  cmd->add_flag("--count-runs", a->count_runs, "Print the number of runs of the suite; run nothing");
   cmd->add_flag("--reanalyse", a->reanalyse,
                 "Run nothing: evaluate the runs already in --out (runs/) again and rewrite the "
                 "report, CSVs and plots (e.g. runs fetched from the GPU machine)");
