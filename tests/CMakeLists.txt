@@ -124,3 +124,9 @@ sph_script_test(mpi.restart_np2 mpi/restart_dist.sh MPIEXEC=${MPIEXEC_EXECUTABLE
 sph_script_test(mpi.kill_rank_np2 mpi/kill_rank.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(mpi.restart_np2 mpi.kill_rank_np2 PROPERTIES PROCESSORS 2 LABELS mpi
   TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
+# The Slurm job scripts (jobs/slurm/) on a real one-node Slurm that the test starts and stops
+# (Debian's slurmctld, slurmd, munge; jobs/setup.sh installs them); needs root.
+sph_script_test(slurm.jobs slurm/slurm_jobs.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(slurm.jobs PROPERTIES PROCESSORS 2 LABELS "slurm;mpi" TIMEOUT 900
+  RESOURCE_LOCK slurm ENVIRONMENT "${SPH_MPI_TEST_ENV}")

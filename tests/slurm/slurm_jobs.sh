@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# The repository's Slurm job scripts (jobs/slurm/) on a real one-node Slurm started here
+# (tests/slurm/local_slurm.sh), CPU backend, 2 ranks, dam break at spacing 0.04 m:
+#  (1) run_1node.sbatch and run_nodes.sbatch (--nodes=1): the job ends 0 and every step file
+#      equals an `mpirun -np 2` run of the same scene bitwise;
+#  (2) run_requeue.sbatch with a 1-minute limit and --signal=USR1@55: the ranks are signalled
+#      mid-run, checkpoint, the job requeues itself and finishes; every step file (the final one
+#      included) equals the uninterrupted run bitwise; the log shows the requeue;
+#  (3) scancel of a running job: the last checkpoint restarts (mpirun -np 2 --restart latest)
+#      and reaches the uninterrupted run's state bitwise;
+#  (4) validate_submit.sh: the suite as a job array + the --reanalyse report job gives the same
+#      report (metrics.csv, the summary without times, the met/missed lines) as `sph validate`.
+# Slurm holds a requeued job back (Reason=BeginTime, ~2 minutes); the test releases it at once
+# with `scontrol update StartTime=now` so that it stays short.
+set -u
+exe=${SPH_EXE:?}; src=${SPH_SOURCE_DIR:?}; mpiexec=${MPIEXEC:-mpirun}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=local_slurm.sh
+source "$here/local_slurm.sh"
+tmp=$(mktemp -d)
+cleanup() { slurm_stop; rm -rf "$tmp"; }
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+fail=0
+bad() { echo "FAIL: $*"; fail=1; }
+t_start=$(date +%s)
+elapsed() { echo "$(( $(date +%s) - t_start )) s"; }
+
+slurm_start "$tmp/slurm" || { echo "FAIL: could not start Slurm"; exit 1; }
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
+export SPH=$exe BACKEND=cpu SPH_ARGS=-q
+scene="$src/configs/dam_break.toml"
+base="particles.spacing=0.04 output.interval=0.02"
+long="$base time.end=0.3"
+sets=(); for kv in $long; do sets+=(--set "$kv"); done
+slurmdir="$src/jobs/slurm"
+sb=(--ntasks-per-node=2 --cpus-per-task=1)
+cd "$tmp" || exit 1
+
+# Every step file present in both folders bitwise equal (h5diff without tolerance); at least $3.
+same_steps() {
+  local a=$1 b=$2 need=$3 what=$4 n=0 f d
+  for f in "$b"/step_*.h5; do
+    [ -f "$a/$(basename "$f")" ] || continue
+    for d in position velocity density pressure id; do
+      h5diff -q "$a/$(basename "$f")" "$f" "/$d" "/$d" >/dev/null ||
+        { bad "$what: $(basename "$f") /$d differs"; return 1; }
+    done
+    n=$((n + 1))
+  done
+  [ "$n" -ge "$need" ] || { bad "$what: only $n common step files (expected >= $need)"; return 1; }
+  echo "ok   $what: $n step files bitwise equal ($(elapsed))"
+}
+job_state() { scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | cut -d= -f2; }
+wait_job() {  # id, seconds: until the job has left the queue (COMPLETED/FAILED/...)
+  local i s
+  for i in $(seq 1 "$2"); do
+    s=$(job_state "$1")
+    case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|OUT_OF_MEMORY|NODE_FAIL|"") echo "$s"; return 0;; esac
+    sleep 1
+  done
+  echo "STILL_$s"
+}
+
+# Reference: the uninterrupted 2-rank run.
+"$mpiexec" -np 2 "$exe" run "$scene" "${sets[@]}" --backend cpu --out "$tmp/ref" -q || bad "reference mpirun run"
+ref_last=$(ls "$tmp"/ref/step_*.h5 | tail -n 1)
+echo "ok   reference: mpirun -np 2, $(ls "$tmp"/ref/step_*.h5 | wc -l) step files, last $(basename "$ref_last") ($(elapsed))"
+
+# (1) one node, and the multi-node script on this one node; a shorter time.end (same steps).
+sbatch --wait "${sb[@]}" --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.1" \
+  "$slurmdir/run_1node.sbatch" >/dev/null || bad "run_1node.sbatch: job failed: $(cat sph-*.log)"
+same_steps "$tmp/job1" "$tmp/ref" 6 "run_1node.sbatch (2 ranks) == mpirun -np 2"
+sbatch --wait "${sb[@]}" --nodes=1 --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.04" \
+  "$slurmdir/run_nodes.sbatch" >/dev/null || bad "run_nodes.sbatch: job failed"
+same_steps "$tmp/jobn" "$tmp/ref" 3 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
+
+# (2) time limit mid-run: signalled 5-35 s into each 1-minute segment (slurmctld checks limits
+# every 30 s), requeued, continued with --restart latest.
+id=$(sbatch --parsable "${sb[@]}" --time=1 --signal=USR1@55 --output="$tmp/requeue.log" \
+  --export=ALL,SCENE="$scene",OUT="$tmp/rq",SETS="$long",CKPT_STEPS=50 "$slurmdir/run_requeue.sbatch")
+for i in $(seq 1 400); do
+  s=$(job_state "$id")
+  if [ "$s" = PENDING ] && scontrol show job "$id" | grep -q 'Reason=BeginTime'; then
+    scontrol update JobId="$id" StartTime=now && echo "     requeued job $id released (was held for BeginTime)"
+  fi
+  case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|"") break;; esac
+  sleep 1
+done
+restarts=$(scontrol show job "$id" | grep -o 'Restarts=[0-9]*' | cut -d= -f2)
+[ "$s" = COMPLETED ] || bad "run_requeue.sbatch: job ended $s: $(cat "$tmp/requeue.log")"
+[ "${restarts:-0}" -ge 1 ] || bad "run_requeue.sbatch: the job was never requeued (Restarts=$restarts); the run ended before the signal"
+grep -q "requeueing job $id" "$tmp/requeue.log" || bad "requeue: the log does not show the requeue"
+grep -q "received SIGUSR1" "$tmp/rq/diagnostics.json" && bad "requeue: the last segment did not complete"
+grep -q '"outcome": "completed"' "$tmp/rq/diagnostics.json" || bad "requeue: diagnostics.json outcome is not completed"
+[ -f "$tmp/rq/$(basename "$ref_last")" ] || bad "requeue: the final step $(basename "$ref_last") is missing"
+same_steps "$tmp/rq" "$tmp/ref" "$(ls "$tmp"/ref/step_*.h5 | wc -l)" \
+  "run_requeue.sbatch: signalled, requeued $restarts time(s), finished == uninterrupted"
+grep -E "segment|requeue|continuing" "$tmp/requeue.log" | sed 's/^/     log: /'
+
+# (3) scancel of a running job: its last checkpoint restarts and reaches the same state.
+id=$(sbatch --parsable "${sb[@]}" --time=10 --output="$tmp/cancel.log" \
+  --export=ALL,SCENE="$scene",OUT="$tmp/cx",SETS="$base time.end=100",CKPT_STEPS=20 "$slurmdir/run_requeue.sbatch")
+for i in $(seq 1 120); do
+  [ "$(ls "$tmp"/cx/checkpoint_*.h5 2>/dev/null | wc -l)" -ge 2 ] && break
+  sleep 0.5
+done
+scancel "$id"
+s=$(wait_job "$id" 60)
+[ "$s" = CANCELLED ] || bad "scancel: job state $s"
+ck=$(ls "$tmp"/cx/checkpoint_*.h5 2>/dev/null | tail -n 1)
+if [ -z "$ck" ]; then
+  bad "scancel: no checkpoint left"
+else
+  st=$(basename "$ck" .h5); st=$((10#${st#checkpoint_}))
+  to=$((st + 10))
+  "$mpiexec" -np 2 "$exe" run "$scene" --set time.end=100 $(printf -- '--set %s ' $base) --backend cpu \
+    --out "$tmp/cx" --restart latest --max-steps "$to" -q || bad "scancel: restart from $(basename "$ck") failed"
+  "$mpiexec" -np 2 "$exe" run "$scene" --set time.end=100 $(printf -- '--set %s ' $base) --backend cpu \
+    --out "$tmp/cx_ref" --max-steps "$to" -q || bad "scancel: uninterrupted run to step $to failed"
+  f=$(printf 'step_%06d.h5' "$to")
+  [ -f "$tmp/cx/$f" ] || bad "scancel: the restart wrote no $f"
+  same_steps "$tmp/cx" "$tmp/cx_ref" 2 "scancel at step >= $st: restart from $(basename "$ck") to step $to == uninterrupted"
+fi
+
+# (4) the validation suite as a job array, assembled by the report job.
+suite="$src/configs/validation/suite_ci.toml"
+"$exe" validate "$suite" --out "$tmp/v_direct" >"$tmp/v_direct.log" 2>&1
+[ $? -eq 3 ] || bad "sph validate (direct): expected exit 3 (guard_trip fails on purpose)"
+out=$(bash "$slurmdir/validate_submit.sh" "$suite" "$tmp/v_array" --cpus-per-task=1 --time=10) ||
+  bad "validate_submit.sh failed: $out"
+echo "     $out"
+ids=$(grep -o '[0-9]\+' <<<"$out" | sed -n '1p;3p')
+for j in $ids; do
+  for i in $(seq 1 300); do [ -z "$(squeue -h -j "$j" 2>/dev/null)" ] && break; sleep 1; done
+done
+n=$("$exe" validate "$suite" --count-runs)
+[ "$(ls "$tmp"/v_array/runs/*.status 2>/dev/null | wc -l)" -eq "$n" ] || bad "job array: not $n runs in runs/"
+[ -f "$tmp/v_array/report.md" ] || bad "job array: no report.md ($(cat sph-report-*.log 2>/dev/null))"
+cmp -s "$tmp/v_direct/metrics.csv" "$tmp/v_array/metrics.csv" || bad "job array: metrics.csv differs from the direct run's"
+notimes() { cut -d, -f1-8,12- "$1"; }
+[ "$(notimes "$tmp/v_direct/summary.csv")" = "$(notimes "$tmp/v_array/summary.csv")" ] ||
+  bad "job array: summary.csv (without times) differs"
+verdicts() { grep -E '\*\*(met|missed)\*\*|no result' "$1" | sed 's/([0-9.]* s)//'; }
+[ "$(verdicts "$tmp/v_direct/report.md")" = "$(verdicts "$tmp/v_array/report.md")" ] ||
+  bad "job array: report.md targets differ"
+[ -n "$(verdicts "$tmp/v_array/report.md")" ] || bad "job array: report.md has no target lines"
+[ $fail -eq 0 ] && echo "ok   job array of $n runs + --reanalyse == sph validate: metrics, summary, targets ($(elapsed))"
+
+[ $fail -eq 0 ] && echo "ok: Slurm job scripts (1 node, nodes, requeue, scancel, job array) in $(elapsed)"
+exit $fail
