@@ -54,8 +54,9 @@ sph_script_test(cli.kill_checkpoint cli/kill_checkpoint.sh)
 sph_script_test(cli.hard_cases cli/hard_cases.sh)
 # sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
 sph_script_test(cli.validate cli/validate.sh OMP_NUM_THREADS=1)
+sph_script_test(cli.estimate cli/estimate.sh OMP_NUM_THREADS=1)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
-  cli.hard_cases cli.validate PROPERTIES LABELS cli)
+  cli.hard_cases cli.validate cli.estimate PROPERTIES LABELS cli)
 if(SPH_HAVE_EGL)
   sph_script_test(cli.render cli/render.sh)
   set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
