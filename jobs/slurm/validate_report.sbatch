@@ -10,7 +10,7 @@
 
 SPH=${SPH:-./build/sph}
 SUITE=${SUITE:?SUITE: the suite file of the array}
-REPORT=${REPORT:?REPORT: the array's report folder}
+REPORT=${REPORT:?REPORT: the report folder of the array}
 BACKEND=${BACKEND:-}
 args=(); [ -n "$BACKEND" ] && args=(--backend "$BACKEND")
 exec "$SPH" validate "$SUITE" --out "$REPORT" --reanalyse "${args[@]}"

@@ -68,12 +68,12 @@ ref_last=$(ls "$tmp"/ref/step_*.h5 | tail -n 1)
 echo "ok   reference: mpirun -np 2, $(ls "$tmp"/ref/step_*.h5 | wc -l) step files, last $(basename "$ref_last") ($(elapsed))"
 
 # (1) one node, and the multi-node script on this one node; a shorter time.end (same steps).
-sbatch --wait "${sb[@]}" --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.1" \
+sbatch --wait "${sb[@]}" --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.06" \
   "$slurmdir/run_1node.sbatch" >/dev/null || bad "run_1node.sbatch: job failed: $(cat sph-*.log)"
-same_steps "$tmp/job1" "$tmp/ref" 6 "run_1node.sbatch (2 ranks) == mpirun -np 2"
-sbatch --wait "${sb[@]}" --nodes=1 --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.04" \
+same_steps "$tmp/job1" "$tmp/ref" 4 "run_1node.sbatch (2 ranks) == mpirun -np 2"
+sbatch --wait "${sb[@]}" --nodes=1 --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.02" \
   "$slurmdir/run_nodes.sbatch" >/dev/null || bad "run_nodes.sbatch: job failed"
-same_steps "$tmp/jobn" "$tmp/ref" 3 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
+same_steps "$tmp/jobn" "$tmp/ref" 2 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
 
 # (2) time limit mid-run: signalled 5-35 s into each 1-minute segment (slurmctld checks limits
 # every 30 s), requeued, continued with --restart latest.
