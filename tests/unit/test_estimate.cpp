@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/estimate.h"
@@ -76,14 +77,17 @@ max = [0.65, 0.6, 0.2]
 }
 
 TEST(Estimate, RefusesWhatBuildSceneRefuses) {
-  // Walls outside the domain, and a spacing larger than the fluid block.
-  for (const std::vector<std::string>& sets :
-       {std::vector<std::string>{"domain.min=[-0.05,-0.3,-0.3]"},
-        std::vector<std::string>{"particles.spacing=0.9", "domain.max=[4,4,4]",
-                                 "domain.min=[-3,-3,-3]"}}) {
-    const SceneConfig cfg = sph::parseScene(kTank, "estimate_test.toml", sets);
-    EXPECT_THROW(sph::buildScene(cfg), ConfigError) << sets[0];
-    EXPECT_THROW(countParticles(cfg), ConfigError) << sets[0];
+  // Walls outside the domain (below x, above the lid), and an obstacle that covers all fluid.
+  const std::string covered = std::string(kTank) + "[[obstacle]]\nmin = [-0.01, -0.01, -0.01]\n"
+                                                   "max = [0.41, 0.61, 0.81]\n";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases{
+      {kTank, {"domain.min=[-0.05,-0.3,-0.3]"}},
+      {kTank, {"domain.max=[1.9,0.9,1.05]"}},
+      {covered, {}}};
+  for (const auto& [text, sets] : cases) {
+    const SceneConfig cfg = sph::parseScene(text, "estimate_test.toml", sets);
+    EXPECT_THROW(sph::buildScene(cfg), ConfigError) << (sets.empty() ? "covered" : sets[0]);
+    EXPECT_THROW(countParticles(cfg), ConfigError) << (sets.empty() ? "covered" : sets[0]);
   }
 }
 
