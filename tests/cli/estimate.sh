@@ -16,8 +16,9 @@ attr() { h5dump -a particles "$1" | sed -n 's/^ *(0): *\([0-9]*\).*/\1/p'; }
 [ -x /usr/bin/time ] || { echo "FAIL: /usr/bin/time (package time) is needed"; exit 1; }
 
 for dx in 0.04 0.02 0.01; do
-  est=$(cd "$tmp" && "$exe" estimate "$scene" --set particles.spacing=$dx) || bad "estimate at $dx: exit $?"
-  [ -z "$(ls -A "$tmp")" ] || bad "estimate at $dx wrote files: $(ls "$tmp")"
+  mkdir -p "$tmp/cwd"
+  est=$(cd "$tmp/cwd" && "$exe" estimate "$scene" --set particles.spacing=$dx) || bad "estimate at $dx: exit $?"
+  [ -z "$(ls -A "$tmp/cwd")" ] || bad "estimate at $dx wrote files: $(ls "$tmp/cwd")"
   fluid=$(sed -n 's/^particles: \([0-9]*\) fluid + \([0-9]*\) wall.*/\1/p' <<<"$est")
   wall=$(sed -n 's/^particles: \([0-9]*\) fluid + \([0-9]*\) wall.*/\2/p' <<<"$est")
   host=$(sed -n 's/^host memory per rank: \([0-9.]*\) MiB.*/\1/p' <<<"$est")
@@ -37,19 +38,19 @@ for dx in 0.04 0.02 0.01; do
 done
 
 # Refusals before anything is allocated: exit 2, the figures named.
-msg=$("$exe" estimate "$scene" --set particles.spacing=0.0004 2>&1); rc=$?
+msg=$("$exe" estimate "$scene" --set particles.spacing=0.00035 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "32-bit particle id range" <<<"$msg" && echo "ok   id range refused: $(grep -o '[0-9]* particles ([^)]*)' <<<"$msg")" ||
-  bad "spacing 0.0004 (billions of particles): exit $rc, $msg"
+  bad "spacing 0.00035 (4.5e9 fluid particles): exit $rc, $msg"
 avail=$(awk '/MemAvailable/ { print $2 }' /proc/meminfo)
-# Spacing for ~2x the available memory at ~180 B a particle, 40% of them fluid in 0.192 m^3.
-dx=$(awk -v kb="$avail" 'BEGIN { n = 2 * kb * 1024 / 180 * 0.4; printf "%.5f", (0.192 / n) ^ (1 / 3) }')
+# Spacing for twice the available memory at 180 B a particle in the fluid's 0.192 m^3 alone.
+dx=$(awk -v kb="$avail" 'BEGIN { n = 2 * kb * 1024 / 180; printf "%.5f", (0.192 / n) ^ (1 / 3) }')
 msg=$("$exe" estimate "$scene" --set particles.spacing=$dx 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "of host memory per rank" <<<"$msg" && echo "ok   host memory refused at dx $dx" ||
   bad "dx $dx (twice the host memory): exit $rc, $msg"
-msg=$("$exe" estimate "$scene" --backend cuda --device-memory 0.01 2>&1); rc=$?
+msg=$("$exe" estimate "$scene" --backend cuda --device-memory 0.001 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "of device memory per rank" <<<"$msg" && grep -q "104.2 B" <<<"$msg" &&
   echo "ok   device memory refused: $(grep -o 'needs about [^,]*' <<<"$msg" | head -1)" ||
-  bad "--device-memory 0.01: exit $rc, $msg"
+  bad "--device-memory 0.001: exit $rc, $msg"
 msg=$("$exe" estimate "$scene" --set particles.spacing=-1 2>&1); rc=$?
 [ $rc -eq 2 ] && grep -q "particles.spacing" <<<"$msg" || bad "bad spacing: exit $rc, $msg"
 msg=$("$exe" estimate "$scene" --bench "$tmp/none.json" 2>&1); rc=$?
