@@ -54,9 +54,8 @@ sph_script_test(cli.kill_checkpoint cli/kill_checkpoint.sh)
 sph_script_test(cli.hard_cases cli/hard_cases.sh)
 # sph validate over the tiny CI suite (one OpenMP thread per run: CTest runs two tests at once).
 sph_script_test(cli.validate cli/validate.sh OMP_NUM_THREADS=1)
-sph_script_test(cli.estimate cli/estimate.sh OMP_NUM_THREADS=1)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
-  cli.hard_cases cli.validate cli.estimate PROPERTIES LABELS cli)
+  cli.hard_cases cli.validate PROPERTIES LABELS cli)
 if(SPH_HAVE_EGL)
   sph_script_test(cli.render cli/render.sh)
   set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
@@ -121,6 +120,10 @@ endif()
 
 # Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
 # signals and the wall limit stopping every rank together. Killing one rank ends the job.
+# sph estimate against real runs at 1 and 2 ranks (particle counts, peak RSS).
+sph_script_test(cli.estimate cli/estimate.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.estimate PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 sph_script_test(mpi.restart_np2 mpi/restart_dist.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 sph_script_test(mpi.kill_rank_np2 mpi/kill_rank.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(mpi.restart_np2 mpi.kill_rank_np2 PROPERTIES PROCESSORS 2 LABELS mpi

@@ -30,43 +30,16 @@ int doEstimate(const EstimateArgs& a) {
     logError(fmt::format("sph estimate: --ranks {}: expected at least 1", a.ranks));
     return 2;
   }
-  RunEstimate e;
   SceneConfig cfg;
-  MemoryLimits lim;
-  lim.ranks_per_node = a.ranks_per_node > 0 ? std::min(a.ranks_per_node, a.ranks) : a.ranks;
-  lim.host_available = hostAvailableBytes();
-  lim.device_free = uint64_t(a.device_gib * double(1ull << 30));
   try {
     cfg = loadScene(a.scene, a.sets);
-    e = estimateRun(cfg, a.ranks, a.backend == "cuda");
   } catch (const ConfigError& err) {
     logError(err.what());
     return 2;
   }
-  std::string text = estimateText(cfg, e, lim);
-  const std::string bench = !a.bench.empty() ? a.bench
-                            : std::getenv("SPH_BENCH_JSON") ? std::getenv("SPH_BENCH_JSON") : "";
-  if (!bench.empty()) {
-    double lo = 0, hi = 0;
-    std::string basis, why;
-    if (estimateWallSeconds(bench, e, cfg.solver, &lo, &hi, &basis, &why))
-      text += fmt::format("wall time: {:.3g} to {:.3g} s ({})\n", lo, hi, basis);
-    else {
-      logError(why);
-      return 2;
-    }
-  } else {
-    text += "wall time: no bench figures (give --bench FILE from `sph bench --json FILE` on this "
-            "machine)\n";
-  }
-  std::fputs(text.c_str(), stdout);
-  try {
-    checkRunFits(e, lim, a.scene);
-  } catch (const ConfigError& err) {
-    logError(err.what());
-    return 2;
-  }
-  return 0;
+  const char* env = std::getenv("SPH_BENCH_JSON");
+  return printEstimate(cfg, a.scene, a.ranks, a.ranks_per_node, a.backend == "cuda", a.device_gib,
+                       !a.bench.empty() ? a.bench : env ? env : "");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <regex>
@@ -14,6 +15,7 @@
 #include <omp.h>
 
 #include "core/config.h"
+#include "core/log.h"
 #include "core/scene.h"
 #include "io/hdf5_writer.h"
 
@@ -168,7 +170,7 @@ double hostBytesPerParticle(const SceneConfig& cfg, bool cuda, int ranks) {
   double b = 44 + 44 + 16 + 44 + 32;
   if (pcisph && !cuda) b += 24;  // predicted positions and non-pressure accelerations
   if (cuda) b = 44 + 44 + 32 + 60;  // store, snapshot, buffers, pinned staging (x1.5 growth)
-  if (ranks > 1) b += 24;        // merge of owned + ghosts, export/import plans
+  (void)ranks;  // a rank's owned + ghost particles cost what one rank's particles cost
   return b;
 }
 
@@ -201,8 +203,9 @@ RunEstimate estimateRun(const SceneConfig& cfg, int ranks, bool cuda) {
   }
   e.host_base_bytes = processResidentBytes();
   e.host_particle_bytes = uint64_t(hostBytesPerParticle(cfg, cuda, e.ranks) * double(e.particles_per_rank));
-  // Rank 0 gathers the global state for output and checkpoints (44 B a particle, and a copy).
-  if (e.ranks > 1) e.host_particle_bytes += uint64_t(88.0 * n);
+  // Rank 0 gathers the global state for output and checkpoints (a ParticleStore, 44 B a particle).
+  // Measured at 2 ranks (dam break, 77k and 393k particles): rank 0's peak within 3% of this.
+  if (e.ranks > 1) e.host_particle_bytes += uint64_t(44.0 * n);
   e.device_bytes = cuda ? uint64_t(deviceBytesPerParticle(cfg) * double(e.particles_per_rank)) : 0;
 
   // Time step (solver.cpp): acoustic CFL and the force criterion at gravity, at most dt_max.
@@ -393,6 +396,42 @@ std::string estimateText(const SceneConfig& cfg, const RunEstimate& e, const Mem
   t += fmt::format("steps to time.end = {} s: {} to {}{}\n", cfg.end_time, e.steps_min, e.steps_max,
                    cfg.max_steps > 0 ? fmt::format(" (time.max_steps = {})", cfg.max_steps) : "");
   return t;
+}
+
+int printEstimate(const SceneConfig& cfg, const std::string& scene, int ranks, int ranks_per_node,
+                  bool cuda, double device_free_gib, const std::string& bench) {
+  MemoryLimits lim;
+  lim.ranks_per_node = ranks_per_node > 0 ? std::min(ranks_per_node, ranks) : ranks;
+  lim.host_available = hostAvailableBytes();
+  lim.device_free = uint64_t(std::max(device_free_gib, 0.0) * double(1ull << 30));
+  RunEstimate e;
+  try {
+    e = estimateRun(cfg, ranks, cuda);
+  } catch (const ConfigError& err) {
+    logError(err.what());
+    return 2;
+  }
+  std::string text = estimateText(cfg, e, lim);
+  if (!bench.empty()) {
+    double lo = 0, hi = 0;
+    std::string basis, why;
+    if (!estimateWallSeconds(bench, e, cfg.solver, &lo, &hi, &basis, &why)) {
+      logError(why);
+      return 2;
+    }
+    text += fmt::format("wall time: {:.3g} to {:.3g} s ({})\n", lo, hi, basis);
+  } else {
+    text += "wall time: no bench figures (give --bench FILE from `sph bench --json FILE` on this "
+            "machine)\n";
+  }
+  std::fputs(text.c_str(), stdout);
+  try {
+    checkRunFits(e, lim, scene);
+  } catch (const ConfigError& err) {
+    logError(err.what());
+    return 2;
+  }
+  return 0;
 }
 
 }  // namespace sph::app

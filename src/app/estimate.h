@@ -73,4 +73,10 @@ bool estimateWallSeconds(const std::string& bench_json, const RunEstimate& e,
 // The estimate as printed by `sph estimate` (and usable by `sph run --dry-run`).
 std::string estimateText(const SceneConfig& cfg, const RunEstimate& e, const MemoryLimits& limits);
 
+// `sph estimate` / `sph run --dry-run` in one call: prints the estimate of cfg (scene = its file,
+// for messages) at `ranks` ranks, the wall time when bench_json is not empty, and returns the
+// exit code: 0 fits, 2 would not fit or bad input (message logged). Allocates nothing.
+int printEstimate(const SceneConfig& cfg, const std::string& scene, int ranks, int ranks_per_node,
+                  bool cuda, double device_free_gib, const std::string& bench_json);
+
 }  // namespace sph::app

@@ -32,9 +32,25 @@ for dx in 0.04 0.02 0.01; do
   peak=$(sed -n 's/.*Maximum resident set size (kbytes): \([0-9]*\)/\1/p' "$tmp/time_$dx")
   peak_mib=$(awk -v k="$peak" 'BEGIN { printf "%.1f", k / 1024 }')
   rel=$(awk -v e="$host" -v m="$peak_mib" 'BEGIN { printf "%.1f", 100 * (e - m) / m }')
-  awk -v r="$rel" 'BEGIN { exit !(r <= 10 && r >= -10) }' ||
-    bad "dx $dx: host memory estimate $host MiB, the run's peak $peak_mib MiB ($rel%)"
+  awk -v r="$rel" -v p="$peak" 'BEGIN { exit !(p > 0 && r <= 10 && r >= -10) }' ||
+    { bad "dx $dx: host memory estimate $host MiB, the run's peak $peak_mib MiB ($rel%)"; continue; }
   echo "ok   dx $dx: $fluid fluid + $wall wall exact; host $host MiB estimated, $peak_mib MiB peak RSS ($rel%)"
+done
+
+# Two ranks: the largest rank's peak (rank 0 also gathers the global state for output).
+mpiexec=${MPIEXEC:-mpirun}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
+for dx in 0.02 0.01; do
+  host=$("$exe" estimate "$scene" --set particles.spacing=$dx --ranks 2 | sed -n 's/^host memory per rank: \([0-9.]*\) MiB.*/\1/p')
+  peak=$("$mpiexec" -np 2 /usr/bin/time -f "peak %M" "$exe" run "$scene" --backend cpu --set particles.spacing=$dx \
+    --max-steps 3 --out "$tmp/np2_$dx" -q 2>&1 | sed -n 's/^peak \([0-9]*\)$/\1/p' | sort -n | tail -n 1)
+  peak_mib=$(awk -v k="$peak" 'BEGIN { printf "%.1f", k / 1024 }')
+  rel=$(awk -v e="$host" -v m="$peak_mib" 'BEGIN { printf "%.1f", 100 * (e - m) / m }')
+  if awk -v r="$rel" -v p="$peak" 'BEGIN { exit !(p > 0 && r <= 10 && r >= -10) }'; then
+    echo "ok   2 ranks, dx $dx: host $host MiB per rank estimated, largest rank's peak $peak_mib MiB ($rel%)"
+  else
+    bad "2 ranks, dx $dx: host memory estimate $host MiB per rank, the largest rank's peak $peak_mib MiB ($rel%)"
+  fi
 done
 
 # Refusals before anything is allocated: exit 2, the figures named.

@@ -54,10 +54,10 @@ same_steps() {
 job_state() { scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | cut -d= -f2; }
 wait_job() {  # id, seconds: until the job has left the queue (COMPLETED/FAILED/...)
   local i s
-  for i in $(seq 1 "$2"); do
+  for i in $(seq 1 $(($2 * 2))); do
     s=$(job_state "$1")
     case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|OUT_OF_MEMORY|NODE_FAIL|"") echo "$s"; return 0;; esac
-    sleep 1
+    sleep 0.5
   done
   echo "STILL_$s"
 }
@@ -68,11 +68,18 @@ ref_last=$(ls "$tmp"/ref/step_*.h5 | tail -n 1)
 echo "ok   reference: mpirun -np 2, $(ls "$tmp"/ref/step_*.h5 | wc -l) step files, last $(basename "$ref_last") ($(elapsed))"
 
 # (1) one node, and the multi-node script on this one node; a shorter time.end (same steps).
-sbatch --wait "${sb[@]}" --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.06" \
-  "$slurmdir/run_1node.sbatch" >/dev/null || bad "run_1node.sbatch: job failed: $(cat sph-*.log)"
+# (sbatch --wait polls at growing intervals: a job state poll every second is faster.)
+submit_wait() {  # what, sbatch arguments...: the job must end COMPLETED (exit 0)
+  local what=$1 id s; shift
+  id=$(sbatch --parsable "$@") || { bad "$what: sbatch failed"; return 1; }
+  s=$(wait_job "$id" 300)
+  [ "$s" = COMPLETED ] || { bad "$what: job $id ended $s: $(cat "sph-$id.log")"; return 1; }
+}
+submit_wait run_1node.sbatch "${sb[@]}" --time=10 \
+  --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.06" "$slurmdir/run_1node.sbatch"
 same_steps "$tmp/job1" "$tmp/ref" 4 "run_1node.sbatch (2 ranks) == mpirun -np 2"
-sbatch --wait "${sb[@]}" --nodes=1 --time=10 --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.02" \
-  "$slurmdir/run_nodes.sbatch" >/dev/null || bad "run_nodes.sbatch: job failed"
+submit_wait run_nodes.sbatch "${sb[@]}" --nodes=1 --time=10 \
+  --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.02" "$slurmdir/run_nodes.sbatch"
 same_steps "$tmp/jobn" "$tmp/ref" 2 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
 
 # (2) time limit mid-run: signalled 5-35 s into each 1-minute segment (slurmctld checks limits
@@ -108,6 +115,7 @@ done
 scancel "$id"
 s=$(wait_job "$id" 60)
 [ "$s" = CANCELLED ] || bad "scancel: job state $s"
+grep -q "requeueing" "$tmp/cancel.log" && bad "scancel: the cancelled job requeued itself"
 ck=$(ls "$tmp"/cx/checkpoint_*.h5 2>/dev/null | tail -n 1)
 if [ -z "$ck" ]; then
   bad "scancel: no checkpoint left"
