@@ -13,6 +13,11 @@ slurm_start() {
     command -v "$b" >/dev/null || [ -x "/usr/sbin/$b" ] ||
       { echo "slurm: '$b' not found: install slurmctld slurmd slurm-client munge (jobs/setup.sh)"; return 1; }
   done
+  # Never beside another Slurm (a site's, or one a killed test left): the ports are taken.
+  if pgrep -x slurmctld >/dev/null || pgrep -x slurmd >/dev/null; then
+    echo "slurm: a slurmctld/slurmd already runs (pids $(pgrep -x -d, 'slurmctld|slurmd')); stop it first"
+    return 1
+  fi
   # munged runs as user munge with its socket in /run/munge; reuse one that already runs.
   SLURM_STARTED_MUNGE=""
   if ! pgrep -x munged >/dev/null; then
@@ -23,7 +28,8 @@ slurm_start() {
     runuser -u munge -- /usr/sbin/munged || { echo "slurm: munged did not start"; return 1; }
     SLURM_STARTED_MUNGE=$(cat /run/munge/munged.pid 2>/dev/null)
   fi
-  local cpus; cpus=$(nproc)
+  # Not nproc: it follows OMP_NUM_THREADS (1 in the tests), and a 1-CPU node fits no 2-rank job.
+  local cpus; cpus=$(getconf _NPROCESSORS_ONLN)
   cat >"$dir/slurm.conf" <<EOF
 ClusterName=sphtest
 SlurmctldHost=localhost

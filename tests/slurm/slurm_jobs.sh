@@ -25,6 +25,10 @@ fail=0
 bad() { echo "FAIL: $*"; fail=1; }
 t_start=$(date +%s)
 elapsed() { echo "$(( $(date +%s) - t_start )) s"; }
+# Every wait gives up at this many seconds in (well inside CTest's TIMEOUT, which kills without
+# running the trap), so that Slurm is always stopped.
+deadline=${SLURM_TEST_DEADLINE:-720}
+late() { [ $(( $(date +%s) - t_start )) -ge "$deadline" ]; }
 
 slurm_start "$tmp/slurm" || { echo "FAIL: could not start Slurm"; exit 1; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
@@ -57,6 +61,7 @@ wait_job() {  # id, seconds: until the job has left the queue (COMPLETED/FAILED/
   for i in $(seq 1 $(($2 * 2))); do
     s=$(job_state "$1")
     case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|OUT_OF_MEMORY|NODE_FAIL|"") echo "$s"; return 0;; esac
+    late && break
     sleep 0.5
   done
   echo "STILL_$s"
@@ -92,6 +97,7 @@ for i in $(seq 1 400); do
     scontrol update JobId="$id" StartTime=now && echo "     requeued job $id released (was held for BeginTime)"
   fi
   case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|"") break;; esac
+  late && { bad "requeue: past the test's deadline ($deadline s), job $id $s"; break; }
   sleep 1
 done
 restarts=$(scontrol show job "$id" | grep -o 'Restarts=[0-9]*' | cut -d= -f2)
@@ -140,7 +146,7 @@ out=$(bash "$slurmdir/validate_submit.sh" "$suite" "$tmp/v_array" --cpus-per-tas
 echo "     $out"
 ids=$(grep -o '[0-9]\+' <<<"$out" | sed -n '1p;3p')
 for j in $ids; do
-  for i in $(seq 1 300); do [ -z "$(squeue -h -j "$j" 2>/dev/null)" ] && break; sleep 1; done
+  for i in $(seq 1 300); do [ -z "$(squeue -h -j "$j" 2>/dev/null)" ] && break; late && break; sleep 1; done
 done
 n=$("$exe" validate "$suite" --count-runs)
 [ "$(ls "$tmp"/v_array/runs/*.status 2>/dev/null | wc -l)" -eq "$n" ] || bad "job array: not $n runs in runs/"
