@@ -35,7 +35,7 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS
 export SPH=$exe BACKEND=cpu SPH_ARGS=-q
 scene="$src/configs/dam_break.toml"
 base="particles.spacing=0.04 output.interval=0.02"
-long="$base time.end=0.3"
+long="$base time.end=0.5"  # > 35 s of stepping on 2 cores: the limit signal comes 5-35 s in
 sets=(); for kv in $long; do sets+=(--set "$kv"); done
 slurmdir="$src/jobs/slurm"
 sb=(--ntasks-per-node=2 --cpus-per-task=1)
