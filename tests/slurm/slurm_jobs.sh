@@ -35,8 +35,8 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS
 export SPH=$exe BACKEND=cpu SPH_ARGS=-q
 scene="$src/configs/dam_break.toml"
 base="particles.spacing=0.04 output.interval=0.02"
-long="$base time.end=0.5"  # > 35 s of stepping on 2 cores: the limit signal comes 5-35 s in
-sets=(); for kv in $long; do sets+=(--set "$kv"); done
+short="$base time.end=0.1"
+sets=(); for kv in $short; do sets+=(--set "$kv"); done
 slurmdir="$src/jobs/slurm"
 sb=(--ntasks-per-node=2 --cpus-per-task=1)
 cd "$tmp" || exit 1
@@ -67,12 +67,16 @@ wait_job() {  # id, seconds: until the job has left the queue (COMPLETED/FAILED/
   echo "STILL_$s"
 }
 
-# Reference: the uninterrupted 2-rank run.
+# Reference: the uninterrupted 2-rank run; its speed sizes the requeue run below.
+t0=$(date +%s.%N)
 "$mpiexec" -np 2 "$exe" run "$scene" "${sets[@]}" --backend cpu --out "$tmp/ref" -q || bad "reference mpirun run"
-ref_last=$(ls "$tmp"/ref/step_*.h5 | tail -n 1)
-echo "ok   reference: mpirun -np 2, $(ls "$tmp"/ref/step_*.h5 | wc -l) step files, last $(basename "$ref_last") ($(elapsed))"
+t1=$(date +%s.%N)
+ref_steps=$(sed -n 's/.*"step": \([0-9]*\).*/\1/p' "$tmp/ref/diagnostics.json" | tail -n 1)
+# The limit's signal comes 5-35 s into each 1-minute segment (slurmctld checks limits every 30 s):
+# a run of ~80 s at this machine's speed (startup included) is signalled at least once.
+rq_steps=$(awk -v n="${ref_steps:-100}" -v a="$t0" -v b="$t1" 'BEGIN { m = int(80 * n / (b - a)); print (m < 300 ? 300 : m) }')
+echo "ok   reference: mpirun -np 2, $ref_steps steps in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s; requeue run: $rq_steps steps ($(elapsed))"
 
-# (1) one node, and the multi-node script on this one node; a shorter time.end (same steps).
 # (sbatch --wait polls at growing intervals: a job state poll every second is faster.)
 submit_wait() {  # what, sbatch arguments...: the job must end COMPLETED (exit 0)
   local what=$1 id s; shift
@@ -87,10 +91,15 @@ submit_wait run_nodes.sbatch "${sb[@]}" --nodes=1 --time=10 \
   --export=ALL,SCENE="$scene",OUT="$tmp/jobn",SETS="$base time.end=0.02" "$slurmdir/run_nodes.sbatch"
 same_steps "$tmp/jobn" "$tmp/ref" 2 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
 
-# (2) time limit mid-run: signalled 5-35 s into each 1-minute segment (slurmctld checks limits
-# every 30 s), requeued, continued with --restart latest.
+# (2) time limit mid-run: signalled 5-35 s into each 1-minute segment, requeued, continued with
+# --restart latest, until --max-steps (time.end is out of reach).
+rq_sets="$base time.end=100"
+"$mpiexec" -np 2 "$exe" run "$scene" $(printf -- '--set %s ' $rq_sets) --backend cpu --max-steps "$rq_steps" \
+  --out "$tmp/ref_rq" -q || bad "requeue reference mpirun run"
+ref_last=$(ls "$tmp"/ref_rq/step_*.h5 | tail -n 1)
 id=$(sbatch --parsable "${sb[@]}" --time=1 --signal=USR1@55 --output="$tmp/requeue.log" \
-  --export=ALL,SCENE="$scene",OUT="$tmp/rq",SETS="$long",CKPT_STEPS=50 "$slurmdir/run_requeue.sbatch")
+  --export=ALL,SCENE="$scene",OUT="$tmp/rq",SETS="$rq_sets",CKPT_STEPS=50,SPH_ARGS="-q --max-steps $rq_steps" \
+  "$slurmdir/run_requeue.sbatch")
 for i in $(seq 1 400); do
   s=$(job_state "$id")
   if [ "$s" = PENDING ] && scontrol show job "$id" | grep -q 'Reason=BeginTime'; then
@@ -107,7 +116,7 @@ grep -q "requeueing job $id" "$tmp/requeue.log" || bad "requeue: the log does no
 grep -q "received SIGUSR1" "$tmp/rq/diagnostics.json" && bad "requeue: the last segment did not complete"
 grep -q '"outcome": "completed"' "$tmp/rq/diagnostics.json" || bad "requeue: diagnostics.json outcome is not completed"
 [ -f "$tmp/rq/$(basename "$ref_last")" ] || bad "requeue: the final step $(basename "$ref_last") is missing"
-same_steps "$tmp/rq" "$tmp/ref" "$(ls "$tmp"/ref/step_*.h5 | wc -l)" \
+same_steps "$tmp/rq" "$tmp/ref_rq" "$(ls "$tmp"/ref_rq/step_*.h5 | wc -l)" \
   "run_requeue.sbatch: signalled, requeued $restarts time(s), finished == uninterrupted"
 grep -E "segment|requeue|continuing" "$tmp/requeue.log" | sed 's/^/     log: /'
 
