@@ -16,7 +16,8 @@ add_executable(sph_unit_tests
   unit/test_block_overflow.cpp
   unit/test_validate_checks.cpp ${CMAKE_SOURCE_DIR}/src/app/validate_checks.cpp
   unit/test_reliability.cpp ${CMAKE_SOURCE_DIR}/src/app/run_messages.cpp
-  ${CMAKE_SOURCE_DIR}/src/app/run_control.cpp)
+  ${CMAKE_SOURCE_DIR}/src/app/run_control.cpp
+  unit/test_estimate.cpp ${CMAKE_SOURCE_DIR}/src/app/estimate.cpp)
 target_link_libraries(sph_unit_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_include_directories(sph_unit_tests PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sph_unit_tests PRIVATE ${HDF5_C_LIBRARIES})
@@ -122,7 +123,17 @@ endif()
 
 # Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
 # signals and the wall limit stopping every rank together. Killing one rank ends the job.
+# sph estimate against real runs at 1 and 2 ranks (particle counts, peak RSS).
+sph_script_test(cli.estimate cli/estimate.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.estimate PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 sph_script_test(mpi.restart_np2 mpi/restart_dist.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 sph_script_test(mpi.kill_rank_np2 mpi/kill_rank.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(mpi.restart_np2 mpi.kill_rank_np2 PROPERTIES PROCESSORS 2 LABELS mpi
   TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
+# The Slurm job scripts (jobs/slurm/) on a real one-node Slurm that the test starts and stops
+# (Debian's slurmctld, slurmd, munge; jobs/setup.sh installs them); needs root.
+sph_script_test(slurm.jobs slurm/slurm_jobs.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(slurm.jobs PROPERTIES PROCESSORS 2 LABELS "slurm;mpi" TIMEOUT 900
+  RESOURCE_LOCK slurm ENVIRONMENT "${SPH_MPI_TEST_ENV}")

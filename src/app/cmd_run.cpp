@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include "app/commands.h"
 #include "app/frames.h"
 #include "app/run_control.h"
+#include "app/estimate.h"
 #include "app/run_setup.h"
 #include "core/build_info.h"
 #include "core/config.h"
@@ -43,6 +45,7 @@ struct RunArgs {
   bool gpu_debug = false;
   bool overwrite = false;
   bool quiet = false;
+  bool dry_run = false;  // the estimate only (app/estimate.h): nothing allocated or written
   std::string restart;  // "latest" or a checkpoint file; "" = a new run
 };
 
@@ -119,6 +122,42 @@ int doRun(const RunArgs& a) {
   }
   if (a.max_steps >= 0) cfg.max_steps = a.max_steps;
   const std::string out = a.out.empty() ? fmt::format("out/{}", cfg.name) : a.out;
+  // Particles and memory from the lattice before anything is allocated or written: --dry-run
+  // prints the estimate; a run that cannot fit (ids, host memory) is refused with the figures.
+  std::string why_no_gpu;
+  const bool cuda = a.backend != "cpu" && cudaDeviceCount(&why_no_gpu) > 0;
+  int ranks_on_node = 1;
+  {
+    MPI_Comm node;
+    MPI_CHECK(MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, mpiRank(), MPI_INFO_NULL,
+                                  &node));
+    MPI_CHECK(MPI_Comm_size(node, &ranks_on_node));
+    MPI_CHECK(MPI_Comm_free(&node));
+  }
+  if (a.dry_run) {
+    const char* bench = std::getenv("SPH_BENCH_JSON");
+    int code = 0;
+    if (mpiRank() == 0)
+      code = printEstimate(cfg, a.scene, mpiSize(), ranks_on_node, cuda, 0.0, bench ? bench : "");
+    MPI_CHECK(MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD));
+    return code;
+  }
+  {
+    int refuse = 0, any = 0;
+    std::string msg;
+    try {
+      const RunEstimate e = estimateRun(cfg, mpiSize(), cuda);
+      checkRunFits(e, MemoryLimits{hostAvailableBytes(), ranks_on_node, 0}, a.scene);
+    } catch (const ConfigError& e) {
+      refuse = 1;
+      msg = e.what();
+    }
+    MPI_CHECK(MPI_Allreduce(&refuse, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD));
+    if (any) {
+      if (refuse) logError(msg);
+      return 2;
+    }
+  }
   if (cfg.render_interval > 0 && mpiSize() > 1) {
     if (mpiRank() == 0)
       logError(fmt::format("{}: render.interval = {}: frames are not rendered in runs with more "
@@ -151,6 +190,9 @@ std::function<int()> addRunCommand(CLI::App& app) {
   cmd->add_flag("--gpu-debug", a->gpu_debug, "Synchronise and check after every GPU launch");
   cmd->add_flag("--overwrite", a->overwrite, "Replace the results in an existing output folder");
   cmd->add_flag("-q,--quiet", a->quiet, "Print only errors");
+  cmd->add_flag("--dry-run", a->dry_run,
+                "Print the estimate (particles, memory per rank, time step, steps, wall time with "
+                "SPH_BENCH_JSON=bench.json) and exit; allocates and writes nothing");
   cmd->add_option("--restart", a->restart,
                   "Continue from a checkpoint in the existing --out folder: 'latest' or a "
                   "checkpoint file (written at any MPI rank count)");

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     auto bench = sph::app::addBenchCommand(app);
     auto render = sph::app::addRenderCommand(app);
     auto validate = sph::app::addValidateCommand(app);
+    auto estimate = sph::app::addEstimateCommand(app);
     try {
       if (argc <= 1) {
         // A bare `sph`: the usage, and the exit code of a usage error.
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
         else if (app.got_subcommand("bench")) code = bench();
         else if (app.got_subcommand("render")) code = render();
         else if (app.got_subcommand("validate")) code = validate();
+        else if (app.got_subcommand("estimate")) code = estimate();
       }
     } catch (const CLI::ParseError& e) {
       // --help and --version are "parse errors" with exit code 0; every other one is a usage
