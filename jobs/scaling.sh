@@ -95,38 +95,45 @@ if bytes_rows:
                  f"{r['pcie_ghost'] / max(r['model_ghost'], 1):.3f} | {r['pcie_refresh']:,.0f} | {mr:,.0f} | "
                  f"{r['pcie_refresh'] / max(mr, 1):.3f} | {r['pcie_mig']:,.0f} | {96 * r['migrants']:,.0f} | "
                  f"{r['pcie_control']:,.0f} | {r['mpi_ghost'] + r['mpi_refresh'] + r['mpi_mig'] + r['mpi_control']:,.0f} |")
-# Weak-scaling model from the largest size: one rank's device step T1 at n per rank, the
-# measured 2-rank ghost volume per rank (interface of a Z-order range), a fixed latency per step
-# from the 2-rank exchange time, and link bandwidths.
+# Weak-scaling model from the largest size: one rank's step T1 at n particles per rank (measured),
+# the ghosts per rank (measured at 2 ranks, scaled to n per rank as an interface ~ (n/P)^(2/3);
+# a rank inside the Z-order chain has neighbours on two faces from 4 ranks on), and explicit
+# per-step costs: PCIe for the records and refreshes, the copy of received records into pinned
+# staging, MPI through host memory or the network, a latency per synchronisation and message,
+# and the load imbalance of the 2-rank run (fluid per rank against the mean).
 big = sizes[-1]
 r1, r2 = parse(f"n{big}_np1"), parse(f"n{big}_np2")
-if r1 and r2 and r2.get("ghosts") and r2["parts"]:
+if r1 and r2 and r2.get("ghosts"):
+    t = open(os.path.join(out, f"n{big}_np2.log")).read()
+    fl = [int(x) for x in re.findall(r"particles \((\d+) fluid\)", t)]
+    imb = max(fl) / (sum(fl) / len(fl)) if fl else 1.0
     n = r1["fluid"] + r1["boundary"]
     T1 = r1["ms"]
-    g2 = r2["ghosts"] / 2  # per rank, one neighbour face
-    bytes_per_ghost = 2 * 48 + 2 * 8  # PCIe down+up of the record and of its refresh
-    mpi_per_ghost = 48 + 8
-    # Fixed cost per step: the 2-rank exchange time minus what its PCIe bytes take at 25 GB/s.
-    ex2 = sum(r2["parts"]) - r2["parts"][2]  # migrate + halo + refresh (sort is device work)
-    lat = max(ex2 - (r2["pcie_ghost"] + r2["pcie_refresh"]) / 2 / 25e9 * 1e3, 0.0)
-    L += ["", f"## Weak-scaling model ({n:,} particles per rank, T1 = {T1:.2f} ms)", "",
-          f"Measured at 2 ranks on one GPU: {g2:,.0f} ghosts per rank ({100 * g2 / (n / 2):.2f}% of its particles at {n // 2:,}), "
-          f"exchange (migrate + halo + refresh) {ex2:.2f} ms per step, of which about {lat:.2f} ms is not bandwidth (synchronisations, messages, host packing).",
-          "Assumptions: a rank inside a Z-order chain has neighbours on two faces from 4 ranks on (ghosts = 2 x the 2-rank face, scaled by (n per rank)^(2/3));",
-          "the ghosts add their share to the device passes (T1 x ghosts / n); PCIe 25 GB/s per GPU each way; the MPI payload through host memory at 10 GB/s in a node",
-          "(Open MPI not CUDA-aware; 150 GB/s if it were, over NVLink), over InfiniBand at 12.5 GB/s (100 Gb/s) or 25 GB/s (200 Gb/s) between nodes; fixed cost as measured, x 1.5 from 4 ranks (more peers).", "",
-          "| configuration | ghosts per rank | device ms | PCIe ms | MPI ms | fixed ms | step ms | efficiency |",
-          "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    g_half = r2["ghosts"] / 2  # per rank at n/2 particles per rank, one face
+    syncs, msgs, lat = 25, 12, 15e-6  # device synchronisations and MPI messages per step, s each
+    L += ["", f"## Weak-scaling model ({n:,} particles per rank, T1 = {T1:.2f} ms measured at one rank)", "",
+          f"Inputs measured here: {g_half:,.0f} ghosts per rank at 2 ranks and {n // 2:,} particles per rank "
+          f"({100 * g_half / (n / 2):.2f}%); fluid load of the busiest rank {imb:.3f} x the mean (distribution.wall_weight as run).",
+          f"Assumed: ghosts per rank at n per rank = {2 ** (2 / 3):.2f} x that (interface ~ (n/P)^(2/3)), x 2 from 4 ranks on (two faces);",
+          "device time T1 x (1 + ghosts/n) x imbalance; PCIe 25 GB/s each way (records 48 B down + 48 B up per ghost, refresh 8 B + 8 B);",
+          "received records copied into pinned staging at 10 GB/s; MPI payload (56 B per ghost) through host memory at 10 GB/s in a node",
+          f"(Open MPI not CUDA-aware), at 150 GB/s with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs} synchronisations",
+          f"and {msgs} messages per step at {lat * 1e6:.0f} us each. No overlap of the exchange with interior work (sph does not overlap yet).", "",
+          "| configuration | ghosts per rank | device ms | PCIe ms | staging ms | MPI ms | latency ms | step ms | efficiency | with balance 1.0 and overlap |",
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for label, p, link in [("2 GPUs, one node", 2, 10e9), ("4 GPUs, one node", 4, 10e9),
                            ("8 GPUs, one node", 8, 10e9), ("8 GPUs, one node, CUDA-aware NVLink", 8, 150e9),
                            ("2 nodes x 8 GPUs, IB 100 Gb/s", 16, 12.5e9), ("2 nodes x 8 GPUs, IB 200 Gb/s", 16, 25e9)]:
-        g = g2 * (1 if p == 2 else 2) * (n / (n / 2)) ** (2 / 3)  # per-rank interface at n per rank
-        dev = T1 * (1 + g / n)
-        pcie = g * bytes_per_ghost / 2 / 25e9 * 1e3
-        mpi = g * mpi_per_ghost / link * 1e3
-        fixed = lat * (1 if p == 2 else 1.5)
-        step = dev + pcie + mpi + fixed
-        L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {mpi:.2f} | {fixed:.2f} | {step:.2f} | {T1 / step:.1%} |")
+        g = g_half * 2 ** (2 / 3) * (1 if p == 2 else 2)
+        dev = T1 * (1 + g / n) * imb
+        pcie = g * (96 + 16) / 25e9 * 1e3
+        staging = g * 48 / 10e9 * 1e3
+        mpi = g * 56 / link * 1e3
+        latency = (syncs + msgs) * lat * 1e3
+        step = dev + pcie + staging + mpi + latency
+        ideal = T1 * (1 + g / n) + latency  # balanced, exchange hidden behind interior work
+        L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {staging:.2f} | {mpi:.2f} | {latency:.2f} | "
+                 f"{step:.2f} | {T1 / step:.1%} | {T1 / ideal:.1%} |")
 open(os.path.join(out, "scaling.md"), "w").write("\n".join(L) + "\n")
 print("\n".join(L))
 PY
