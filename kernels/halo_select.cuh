@@ -26,20 +26,29 @@ SPH_HD int ownerOfSortKey(const uint64_t* split, int num_ranks, uint64_t k) {
   return lo - 1;
 }
 
+// The sort keys [*a, *b) of the particles in the t-th (0..26, neighbourRange's order) block
+// around block_key; false when that block is off the grid.
+SPH_HD bool neighbourSortKeys(uint32_t block_key, int block_shift, int t, uint64_t* a,
+                              uint64_t* b) {
+  const uint32_t nk =
+      neighbourBlockKey(block_key, block_shift, t % 3 - 1, (t / 3) % 3 - 1, t / 9 - 1);
+  if (nk == 0xFFFFFFFFu) return false;
+  const int bits = 3 * block_shift;
+  *a = (uint64_t)nk << bits << 32;
+  *b = ((uint64_t)nk + 1) << bits << 32;
+  return true;
+}
+
 // The ranks other than `me` with a non-empty key range meeting one of the 27 blocks around
 // block_key (itself included): *lo and *hi receive the lowest and highest of them; returns false
 // when there is none (the block is interior to this rank).
 SPH_HD bool neighbourRankSpan(const uint64_t* split, int num_ranks, uint32_t block_key,
                               int block_shift, int me, int* lo, int* hi) {
-  const int bits = 3 * block_shift;
   bool any = false;
   int l = num_ranks, h = -1;
+  uint64_t a = 0, b = 0;
   for (int t = 0; t < 27; ++t) {
-    const uint32_t nk = neighbourBlockKey(block_key, block_shift, t % 3 - 1, (t / 3) % 3 - 1,
-                                          t / 9 - 1);
-    if (nk == 0xFFFFFFFFu) continue;
-    const uint64_t a = (uint64_t)nk << bits << 32;
-    const uint64_t b = ((uint64_t)nk + 1) << bits << 32;
+    if (!neighbourSortKeys(block_key, block_shift, t, &a, &b)) continue;
     const int first = ownerOfSortKey(split, num_ranks, a);
     const int last = ownerOfSortKey(split, num_ranks, b - 1);
     for (int r = first; r <= last; ++r) {
@@ -58,15 +67,10 @@ SPH_HD bool neighbourRankSpan(const uint64_t* split, int num_ranks, uint32_t blo
 SPH_HD bool blockFacesRank(const uint64_t* split, int num_ranks, uint32_t block_key,
                            int block_shift, int r) {
   if (split[r] >= split[r + 1]) return false;
-  const int bits = 3 * block_shift;
-  for (int t = 0; t < 27; ++t) {
-    const uint32_t nk = neighbourBlockKey(block_key, block_shift, t % 3 - 1, (t / 3) % 3 - 1,
-                                          t / 9 - 1);
-    if (nk == 0xFFFFFFFFu) continue;
-    const uint64_t a = (uint64_t)nk << bits << 32;
-    const uint64_t b = ((uint64_t)nk + 1) << bits << 32;
-    if (a < split[r + 1] && split[r] < b) return true;
-  }
+  uint64_t a = 0, b = 0;
+  for (int t = 0; t < 27; ++t)
+    if (neighbourSortKeys(block_key, block_shift, t, &a, &b) && a < split[r + 1] && split[r] < b)
+      return true;
   return false;
 }
 

@@ -181,7 +181,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   }
   if (!all_cuda) {  // every rank runs the same backend
     if (o.backend != "cpu" && rank == 0)
-      logInfo(fmt::format("no usable GPU ({}); using the CPU backend", why.empty() ? "not on every rank" : why));
+      logNotice(fmt::format("no usable GPU ({}); using the CPU backend", why.empty() ? "not on every rank" : why));
     backend = makeCpuBackend(bopt);
     device_name = "cpu";
   }

@@ -50,7 +50,12 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
   const double imb = m_decomp->imbalance(load(b.ownedCount()));
   if (imb > rebalance_threshold) {
-    // Rare: the owned sort keys come to the host once for the bisection of the splitters.
+    // Rare: the owned sort keys come to the host once for the bisection of the splitters. The
+    // migrants that just left are still in the backend's arrays: compact first (the sort), so
+    // that the second assignment sees the owned particles only (owners under the old ranges are
+    // all this rank: no migrants).
+    b.sortParticles();
+    b.assignOwners(m_decomp->splitters(), m_rank);
     std::vector<SortKey> keys;
     std::vector<std::uint8_t> wall;
     b.ownedSortKeys(keys, wall);

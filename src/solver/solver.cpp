@@ -99,10 +99,8 @@ void Simulation::initialise() {
     // redistribute moves every particle to its owner.
     const ParticleStore& all = m_scene.particles;
     const std::size_t n = all.size(), r = std::size_t(rank()), p = std::size_t(ranks());
-    std::vector<uint32_t> mine;
-    for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) mine.push_back(uint32_t(i));
-    ParticleStore part = all;
-    part.permute(mine);
+    ParticleStore part;  // the slice alone (no copy of the whole scene)
+    for (std::size_t i = n * r / p; i < n * (r + 1) / p; ++i) part.pushRecord(all.record(i));
     MortonTables tables;
     fillMortonTables(tables);
     std::vector<uint32_t> keys;
@@ -384,19 +382,23 @@ ParticleStore Simulation::gather(int root) {
   ParticleStore mine = snapshot();
   const Domain& d = *m_domain;
   if (!d.distributed()) return mine;
-  // As records (every field of the store, kernels/particle_record.cuh), concatenated by rank.
-  std::vector<ParticleRecord> send(mine.size()), recv;
-  for (std::size_t i = 0; i < mine.size(); ++i) send[i] = mine.record(i);
   const int size = d.size();
-  const int n = int(send.size() * kRecordWords);
+  int n = int(mine.size());
   std::vector<int> counts(size), displs(size + 1, 0);
   MPI_CHECK(MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, root, d.comm()));
   for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
-  if (d.rank() == root) recv.resize(std::size_t(displs[size]) / kRecordWords);
-  MPI_CHECK(MPI_Gatherv(send.data(), n, MPI_UINT32_T, recv.data(), counts.data(), displs.data(),
-                        MPI_UINT32_T, root, d.comm()));
   ParticleStore all;
-  for (const ParticleRecord& r : recv) all.pushRecord(r);
+  if (d.rank() == root) all.resize(std::size_t(displs[size]));
+  // Field by field (ParticleStore::forEachField, 4-byte words each) straight into the store:
+  // the root holds the gathered state once.
+  std::vector<const void*> src;
+  mine.forEachField([&](const char*, const auto& v) { src.push_back(v.data()); });
+  std::size_t f = 0;
+  all.forEachField([&](const char*, auto& dst) {
+    static_assert(sizeof(dst[0]) == 4, "fields are 4-byte words");
+    MPI_CHECK(MPI_Gatherv(src[f++], n, MPI_UINT32_T, dst.data(), counts.data(), displs.data(),
+                          MPI_UINT32_T, root, d.comm()));
+  });
   return all;
 }
 

@@ -275,9 +275,13 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
 }
 
 // `steps` steps of cfg on all ranks against one rank (on rank 0), bitwise, by particle id.
-void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu) {
+void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu,
+                                 std::uint64_t min_rebalances = 0) {
   auto sim = makeDist(cfg, gpu);
   for (int i = 0; i < steps; ++i) sim->step();
+  if (sizeOf() > 1) {
+    EXPECT_GE(sim->domain().stats().rebalances, min_rebalances);
+  }
   const ParticleStore dist = sim->gather(0);
   const std::size_t n = sim->globalCount();
   if (rankOf() != 0) return;
@@ -306,6 +310,13 @@ void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu) {
 
 TEST(DamBreak, HundredStepsBitwiseEqualToOneRank) {
   expectBitwiseEqualToOneRank(coarseDamBreak(), 100, false);
+}
+
+TEST(DamBreak, BitwiseEqualToOneRankThroughRebalances) {
+  // A tight threshold re-splits the key ranges during the run: the particles that migrate in
+  // the step of a rebalance must move once, not twice.
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.rebalance_threshold=0.0001"}), 100,
+                              false, 1);
 }
 
 TEST(DamBreak, PcisphBitwiseEqualToOneRank) {

@@ -85,7 +85,12 @@ TEST(Estimate, RefusesWhatBuildSceneRefuses) {
       {kTank, {"domain.max=[1.9,0.9,1.05]"}},
       {covered, {}}};
   for (const auto& [text, sets] : cases) {
-    const SceneConfig cfg = sph::parseScene(text, "estimate_test.toml", sets);
+    SceneConfig cfg;
+    try {
+      cfg = sph::parseScene(text, "estimate_test.toml", sets);
+    } catch (const ConfigError&) {
+      continue;  // refused by the scene's validation already, before either
+    }
     EXPECT_THROW(sph::buildScene(cfg), ConfigError) << (sets.empty() ? "covered" : sets[0]);
     EXPECT_THROW(countParticles(cfg), ConfigError) << (sets.empty() ? "covered" : sets[0]);
   }

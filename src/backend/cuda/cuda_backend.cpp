@@ -429,11 +429,8 @@ class CudaBackend final : public Backend {
     m_alloc_bytes -= bytes;
   }
 
-  // Particle buffers for `n` particles; grows only (no allocation in the step loop).
-  void ensureCapacity(std::size_t n) {
-    if (n <= m_cap && m_pos[0]) return;
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
-    const std::size_t old = std::max<std::size_t>(m_cap, 1);
+  // Frees both copies of every particle array and the sort buffers, `old` particles each.
+  void releaseParticleBuffers(std::size_t old) {
     for (int b = 0; b < 2; ++b) {
       release(m_pos[b], old * sizeof(float4));
       release(m_vel[b], old * sizeof(float4));
@@ -442,6 +439,14 @@ class CudaBackend final : public Backend {
       release(m_keys[b], (old + 1) * sizeof(uint32_t));
       release(m_vals[b], (old + 1) * sizeof(uint32_t));
     }
+  }
+
+  // Particle buffers for `n` particles; grows only (no allocation in the step loop).
+  void ensureCapacity(std::size_t n) {
+    if (n <= m_cap && m_pos[0]) return;
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    const std::size_t old = std::max<std::size_t>(m_cap, 1);
+    releaseParticleBuffers(old);
     m_cap = std::max<std::size_t>(n, 1);
     for (int b = 0; b < 2; ++b) {
       m_pos[b] = alloc<float4>(m_cap);
@@ -810,14 +815,7 @@ class CudaBackend final : public Backend {
     CUDA_CHECK(cudaMemcpyAsync(id, m_id[m_cur], m_n * sizeof(uint32_t), cudaMemcpyDeviceToDevice, m_stream));
     CUDA_CHECK(cudaStreamSynchronize(m_stream));
     const std::size_t old = m_cap;
-    for (int b = 0; b < 2; ++b) {
-      release(m_pos[b], old * sizeof(float4));
-      release(m_vel[b], old * sizeof(float4));
-      release(m_rhop[b], old * sizeof(float2));
-      release(m_id[b], old * sizeof(uint32_t));
-      release(m_keys[b], (old + 1) * sizeof(uint32_t));
-      release(m_vals[b], (old + 1) * sizeof(uint32_t));
-    }
+    releaseParticleBuffers(old);
     m_cap = c;
     m_pos[0] = pos, m_vel[0] = vel, m_rhop[0] = rhop, m_id[0] = id;
     m_pos[1] = alloc<float4>(c), m_vel[1] = alloc<float4>(c);
