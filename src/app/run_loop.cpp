@@ -355,9 +355,10 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
         const std::string reason = stopReason(any[0], cfg.checkpoint_wall_limit);
         progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
         diagnose("stopped", reason);
-        logInfo(fmt::format("{} at step {} (t = {:.6g} s): all {} ranks stopped; checkpoint "
+        logInfo(fmt::format("{} at step {} (t = {:.6g} s): {} stopped; checkpoint "
                             "written to {}{}; continue (at any rank count) with: {}",
-                            reason, sim.stepCount(), sim.time(), size, cp,
+                            reason, sim.stepCount(), sim.time(),
+                            size == 1 ? std::string("the run") : fmt::format("all {} ranks", size), cp,
                             step_file.empty() ? "" : ", output step to " + step_file,
                             restartCommand(o.out)));
         return 0;

@@ -10,6 +10,10 @@
 #   exit_codes              every usage error exits 2 (run, bench, a bare sph); the "no usable
 #                           GPU" notice goes to stderr
 #   mpi_one_message         (with MPIEXEC) one bad-key message under mpirun -np 2, not one per rank
+#   dt_underflow            a time step that cannot advance time: exit 3 naming time.dt_max
+#   splash_exit             a particle leaving the domain: exit 3 naming the face and domain.max
+#   restart_hint            the printed "continue with" command works with --set overrides, and
+#                           the restarted run's summary and diagnostics count from step 0
 set -u
 exe=$(readlink -f "${SPH_EXE:?}"); src=${SPH_SOURCE_DIR:?}
 tmp=$(mktemp -d)
@@ -151,5 +155,43 @@ if [ -n "${MPIEXEC:-}" ]; then
     || bad "mpi_one_usage_message: exit $code, $n messages: $out"
 else
   echo "skip mpi_one_message: MPIEXEC not set"
+fi
+# ---- dt_underflow: a step that does not advance time ------------------------------------------
+out=$("$exe" run "$base" "${small[@]}" --set time.dt_max=1e-30 --set output.interval=0 \
+      --out "$tmp/dt" 2>&1); code=$?
+if [ $code -eq 3 ] && grep -q "time.dt_max" <<<"$out"; then
+  ok "dt_underflow (exit 3): $(grep -m1 "time.dt_max" <<<"$out" | cut -c1-160)"
+else
+  bad "dt_underflow: exit $code: $(tail -3 <<<"$out")"
+fi
+
+# ---- splash_exit: a jet through the open top of a small domain ---------------------------------
+out=$("$exe" run "$base" "${small[@]}" --set container.open_top=true \
+      --set 'fluid[0].velocity=[0,0,8]' --set output.interval=0 --out "$tmp/splash" 2>&1); code=$?
+if [ $code -eq 3 ] && grep -q "domain.max\[2\]" <<<"$out" && grep -q "particle id" <<<"$out"; then
+  ok "splash_exit (exit 3): $(grep -m1 "left the domain" <<<"$out" | cut -c1-160)"
+else
+  bad "splash_exit: exit $code: $(tail -3 <<<"$out")"
+fi
+
+# ---- restart_hint: stop with a signal, follow the printed command ------------------------------
+d="$tmp/rh"
+"$exe" run "$base" --backend cpu --set particles.spacing=0.05 --set output.interval=0.005 \
+  --set checkpoint.wall_limit=0.2 --set time.end=0.3 --out "$d" >"$tmp/rh1.log" 2>&1
+hint=$(grep -o "continue (at any rank count) with: .*" "$tmp/rh1.log" | sed 's/continue (at any rank count) with: //')
+if [ -z "$hint" ]; then
+  bad "restart_hint: no hint printed: $(tail -3 "$tmp/rh1.log")"
+else
+  cmd=${hint/#sph /\"$exe\" }
+  eval "$cmd --set checkpoint.wall_limit=0 --set time.end=0.02" >"$tmp/rh2.log" 2>&1; code=$?
+  if [ $code -ne 0 ]; then
+    bad "restart_hint: '$hint' exited $code: $(tail -3 "$tmp/rh2.log")"
+  elif ! grep -q "this run: .* steps from step" "$tmp/rh2.log"; then
+    bad "restart_hint: the summary does not say what the restarted run did: $(grep done: "$tmp/rh2.log")"
+  elif ! grep -q '"energy_drift_run": [-0-9.e]' "$d/diagnostics.json"; then
+    bad "restart_hint: diagnostics.json lacks the whole-run drift: $(grep drift "$d/diagnostics.json")"
+  else
+    ok "restart_hint: '$(cut -c1-80 <<<"$hint")...' continued; $(grep -o 'done: .*steps from step [0-9]*)' "$tmp/rh2.log")"
+  fi
 fi
 exit $fail
