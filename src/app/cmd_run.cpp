@@ -126,19 +126,29 @@ int doRun(const RunArgs& a) {
   // prints the estimate; a run that cannot fit (ids, host memory) is refused with the figures.
   std::string why_no_gpu;
   const bool cuda = a.backend != "cpu" && cudaDeviceCount(&why_no_gpu) > 0;
-  int ranks_on_node = 1;
+  int ranks_on_node = 1, local_rank = 0;
   {
     MPI_Comm node;
     MPI_CHECK(MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, mpiRank(), MPI_INFO_NULL,
                                   &node));
     MPI_CHECK(MPI_Comm_size(node, &ranks_on_node));
+    MPI_CHECK(MPI_Comm_rank(node, &local_rank));
     MPI_CHECK(MPI_Comm_free(&node));
+  }
+  // The free memory of this rank's GPU (chosen from the node-local rank as the run does); ranks
+  // sharing a GPU each need their share of it.
+  std::size_t device_free = 0;
+  if (cuda) {
+    const int gpus = cudaDeviceCount(&why_no_gpu);
+    const int sharing = (ranks_on_node + gpus - 1) / std::max(gpus, 1);
+    device_free = cudaFreeMemory(local_rank % std::max(gpus, 1)) / std::size_t(std::max(sharing, 1));
   }
   if (a.dry_run) {
     const char* bench = std::getenv("SPH_BENCH_JSON");
     int code = 0;
     if (mpiRank() == 0)
-      code = printEstimate(cfg, a.scene, mpiSize(), ranks_on_node, cuda, 0.0, bench ? bench : "");
+      code = printEstimate(cfg, a.scene, mpiSize(), ranks_on_node, cuda,
+                           double(device_free) / (1024.0 * 1024.0 * 1024.0), bench ? bench : "");
     MPI_CHECK(MPI_Bcast(&code, 1, MPI_INT, 0, MPI_COMM_WORLD));
     return code;
   }
@@ -147,7 +157,7 @@ int doRun(const RunArgs& a) {
     std::string msg;
     try {
       const RunEstimate e = estimateRun(cfg, mpiSize(), cuda);
-      checkRunFits(e, MemoryLimits{hostAvailableBytes(), ranks_on_node, 0}, a.scene);
+      checkRunFits(e, MemoryLimits{hostAvailableBytes(), ranks_on_node, device_free}, a.scene);
     } catch (const ConfigError& e) {
       refuse = 1;
       msg = e.what();

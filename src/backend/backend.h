@@ -191,5 +191,8 @@ std::unique_ptr<Backend> makeCudaBackend(const BackendOptions& opt, std::string*
 int cudaDeviceCount(std::string* why_not);
 // "NVIDIA H100 80GB HBM3 (sm_90, 79.1 GiB, UUID ...)" for `sph info` and logs.
 std::string cudaDeviceName(int device);
+// Free memory of a CUDA device in bytes (cudaMemGetInfo; 0 when unknown), for the estimate's
+// refusal before a run allocates anything.
+std::size_t cudaFreeMemory(int device);
 
 }  // namespace sph

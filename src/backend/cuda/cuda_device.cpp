@@ -23,4 +23,13 @@ std::string cudaDeviceName(int device) {
                      prop.multiProcessorCount, uuid);
 }
 
+std::size_t cudaFreeMemory(int device) {
+  std::size_t free_bytes = 0, total = 0;
+  if (cudaSetDevice(device) != cudaSuccess || cudaMemGetInfo(&free_bytes, &total) != cudaSuccess) {
+    cudaGetLastError();
+    return 0;
+  }
+  return free_bytes;
+}
+
 }  // namespace sph

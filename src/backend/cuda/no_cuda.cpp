@@ -18,4 +18,5 @@ int cudaDeviceCount(std::string* why_not) {
 
 namespace sph {
 std::string cudaDeviceName(int) { return "none"; }
+std::size_t cudaFreeMemory(int) { return 0; }
 }  // namespace sph
