@@ -73,8 +73,9 @@ t0=$(date +%s.%N)
 t1=$(date +%s.%N)
 ref_steps=$(sed -n 's/.*"step": \([0-9]*\).*/\1/p' "$tmp/ref/diagnostics.json" | tail -n 1)
 # The limit's signal comes 5-35 s into each 1-minute segment (slurmctld checks limits every 30 s):
-# a run of ~80 s at this machine's speed (startup included) is signalled at least once.
-rq_steps=$(awk -v n="${ref_steps:-100}" -v a="$t0" -v b="$t1" 'BEGIN { m = int(80 * n / (b - a)); print (m < 300 ? 300 : m) }')
+# a run of ~45 s at this machine's speed (plus startup) is signalled at least once, and needs
+# few segments (each one costs a requeue hold and a restart).
+rq_steps=$(awk -v n="${ref_steps:-100}" -v a="$t0" -v b="$t1" 'BEGIN { m = int(45 * n / (b - a)); print (m < 300 ? 300 : m) }')
 echo "ok   reference: mpirun -np 2, $ref_steps steps in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s; requeue run: $rq_steps steps ($(elapsed))"
 
 # (sbatch --wait polls at growing intervals: a job state poll every second is faster.)
