@@ -226,17 +226,12 @@ class CpuBackend final : public Backend {
     const std::vector<uint32_t>& list = wall ? m_exp_wall : m_exp_fluid;
     const int w = haloFieldWords(f);
     m_words.resize(list.size() * std::size_t(w));
+    if (f == HaloField::kFluidPredicted) requirePredictor("the predicted-position refresh");
     for (std::size_t k = 0; k < list.size(); ++k) {
-      const float* v = nullptr;
-      float buf[4];
       const uint32_t i = list[k];
-      if (f == HaloField::kFluidPredicted) {
-        requirePredictor("the predicted-position refresh");
-        buf[0] = m_xp[i], buf[1] = m_yp[i], buf[2] = m_zp[i], buf[3] = m_s.mass[i];
-      } else {
-        buf[0] = m_s.rho[i], buf[1] = m_s.p[i];
-      }
-      v = buf;
+      float v[4];
+      if (f == HaloField::kFluidPredicted) v[0] = m_xp[i], v[1] = m_yp[i], v[2] = m_zp[i], v[3] = m_s.mass[i];
+      else v[0] = m_s.rho[i], v[1] = m_s.p[i];
       std::memcpy(&m_words[k * std::size_t(w)], v, std::size_t(w) * 4);
     }
     *words = m_words.size();
