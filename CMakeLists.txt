@@ -147,6 +147,7 @@ if(SPH_HAVE_CUDA)
     kernels/surface.cu
     kernels/distribution.cu
     src/backend/cuda/cuda_backend.cpp
+    src/backend/cuda/cuda_distribution.cpp
     src/backend/cuda/cuda_device.cpp)
   set_target_properties(sph_backend_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
   target_compile_options(sph_backend_cuda PRIVATE

@@ -1,0 +1,315 @@
+// CUDA backend, distribution stages (backend.h; the order is src/dist/domain.h's): owners,
+// migrants, the halo, ghosts, the compacting sort's lists and the ghost refreshes, on the device;
+// only packed records, refresh words, block lists and counts cross PCIe (pinned staging).
+#include "backend/cuda/cuda_backend.h"
+
+namespace sph {
+
+std::size_t CudaBackend::assignOwners(const std::vector<uint64_t>& split, int me) {
+  ensureDist();
+  beginStage("distribution");
+  const int P = int(split.size()) - 1;
+  m_dist.num_ranks = P;
+  m_dist.me = me;
+  growDevice(m_dist.split, m_dist.split_cap, split.size(), false, 0);
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.split, split.data(), split.size() * sizeof(split[0]),
+                             cudaMemcpyHostToDevice, m_stream));
+  m_xfer["control"] += split.size() * sizeof(split[0]);
+  const uint32_t n = uint32_t(m_n);
+  const std::size_t ghosts = m_dist.n_imp_fluid + m_dist.n_imp_wall;
+  launchComputeKeys(m_pos[m_cur], m_dist.keys, m_dist.scratch, n, m_phys.grid, m_stream);
+  launchAssignOwners(m_vel[m_cur], m_id[m_cur], m_dist.keys, n, m_dist.split, P, me,
+                     m_dist.live, m_dist.flag, m_stream);
+  debugSync();
+  m_dist.n_mig = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.idx) : 0;
+  m_dist.n_owned = m_n - ghosts - m_dist.n_mig;
+  m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
+  m_dist.n_exp_fluid = m_dist.n_exp_wall = 0;
+  m_dist.n_cand = 0;
+  endStage();
+  return m_dist.n_mig;
+}
+
+const ParticleRecord* CudaBackend::packMigrants() {
+  beginStage("distribution");
+  const ParticleRecord* h =
+      packRecords(m_dist.idx, m_dist.n_mig, m_dist.split, m_dist.num_ranks, "migrants");
+  endStage();
+  return h;
+}
+
+void CudaBackend::appendOwned(const ParticleRecord* r, std::size_t n) {
+  beginStage("distribution");
+  appendRecords(r, n, 0u, "migrants");
+  m_dist.n_owned += n;
+  endStage();
+}
+
+void CudaBackend::ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>& wall) {
+  const std::vector<uint32_t> keys = fetch(m_dist.keys, m_n), ids = fetch(m_id[m_cur], m_n);
+  std::vector<uint8_t> live(m_n);
+  std::vector<float4> vel(m_n);
+  if (m_n > 0) {
+    CUDA_CHECK(cudaMemcpyAsync(live.data(), m_dist.live, m_n, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], m_n * sizeof(float4),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+  m_xfer["control"] += m_n * (9 + sizeof(float4));
+  out.clear();
+  wall.clear();
+  for (std::size_t i = 0; i < m_n; ++i)
+    if (live[i]) {
+      out.push_back(sortKeyHD(keys[i], ids[i]));
+      wall.push_back(baseKind(floatToBits(vel[i].w)) != kFluid);
+    }
+}
+
+std::size_t CudaBackend::haloCandidates(int* lo, int* hi) {
+  beginStage("distribution");
+  const uint32_t n = uint32_t(m_n);
+  const int init[2] = {m_dist.num_ranks, -1};
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.ints, init, sizeof init, cudaMemcpyHostToDevice, m_stream));
+  launchHaloCandidates(m_dist.keys, m_dist.live, n, m_phys.grid.block_shift, m_dist.split,
+                       m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.ints, m_stream);
+  debugSync();
+  m_dist.n_cand = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.cand) : 0;
+  int span[2];
+  CUDA_CHECK(cudaMemcpyAsync(span, m_dist.ints, sizeof span, cudaMemcpyDeviceToHost, m_stream));
+  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  m_xfer["control"] += 2 * sizeof span;
+  *lo = m_dist.n_cand > 0 ? span[0] : -1;
+  *hi = m_dist.n_cand > 0 ? span[1] : -1;
+  endStage();
+  return m_dist.n_cand;
+}
+
+void CudaBackend::facingBlocks(int peer, std::vector<uint32_t>& blocks) {
+  blocks.clear();
+  const uint32_t nc = uint32_t(m_dist.n_cand);
+  if (nc == 0) return;
+  beginStage("distribution");
+  launchFacingFlags(m_dist.cand, nc, m_dist.keys, m_phys.grid.block_shift, m_dist.split,
+                    m_dist.num_ranks, peer, m_dist.cand_block, m_dist.flag2, m_stream);
+  debugSync();
+  const uint32_t m = uint32_t(selectCount(m_dist.cand_block, m_dist.flag2, nc, m_dist.sel));
+  if (m > 0) {
+    ensureTemp(uniqueTempBytes(m));
+    launchSortUnique(m_temp, m_temp_bytes, m_dist.sel, m_dist.scratch, m, m_dist.cand_block,
+                     &m_scalars->num_selected, m_stream);
+    debugSync();
+    const int u = readScalar(&m_scalars->num_selected);
+    uint32_t* h = staging<uint32_t>(6, std::size_t(u));
+    CUDA_CHECK(cudaMemcpyAsync(h, m_dist.cand_block, std::size_t(u) * sizeof(uint32_t),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_xfer["control"] += std::size_t(u) * sizeof(uint32_t);
+    blocks.assign(h, h + u);
+  }
+  endStage();
+}
+
+std::pair<std::size_t, std::size_t> CudaBackend::selectExports(
+    const std::vector<uint32_t>& peer_blocks) {
+  const uint32_t nc = uint32_t(m_dist.n_cand);
+  const std::size_t nb = peer_blocks.size();
+  if (nc == 0 || nb == 0) return {0, 0};
+  beginStage("distribution");
+  growDevice(m_dist.blocks, m_dist.blocks_cap, nb, false, 0);
+  uint32_t* h = staging<uint32_t>(6, nb);
+  std::memcpy(h, peer_blocks.data(), nb * sizeof(uint32_t));
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.blocks, h, nb * sizeof(uint32_t), cudaMemcpyHostToDevice,
+                             m_stream));
+  m_xfer["control"] += nb * sizeof(uint32_t);
+  launchTouchFlags(m_dist.cand, nc, m_dist.keys, m_vel[m_cur], m_phys.grid.block_shift,
+                   m_dist.blocks, int(nb), m_dist.flag, m_dist.flag2, m_stream);
+  debugSync();
+  growDevice(m_dist.exp_fluid, m_dist.exp_fluid_cap, m_dist.n_exp_fluid + nc, true,
+             m_dist.n_exp_fluid);
+  growDevice(m_dist.exp_wall, m_dist.exp_wall_cap, m_dist.n_exp_wall + nc, true,
+             m_dist.n_exp_wall);
+  const std::size_t f =
+      selectCount(m_dist.cand, m_dist.flag, nc, m_dist.exp_fluid + m_dist.n_exp_fluid);
+  const std::size_t w =
+      selectCount(m_dist.cand, m_dist.flag2, nc, m_dist.exp_wall + m_dist.n_exp_wall);
+  m_dist.n_exp_fluid += f;
+  m_dist.n_exp_wall += w;
+  endStage();
+  return {f, w};
+}
+
+const ParticleRecord* CudaBackend::packExports() {
+  beginStage("distribution");
+  const std::size_t nf = m_dist.n_exp_fluid, nw = m_dist.n_exp_wall;
+  growDevice(m_dist.rec, m_dist.rec_cap, nf + nw, false, 0);
+  launchPackRecords(particles(m_cur), m_dist.keys, m_dist.exp_fluid, uint32_t(nf), nullptr, 0,
+                    m_dist.rec, m_stream);
+  launchPackRecords(particles(m_cur), m_dist.keys, m_dist.exp_wall, uint32_t(nw), nullptr, 0,
+                    m_dist.rec + nf, m_stream);
+  debugSync();
+  const ParticleRecord* out = downloadRecords(nf + nw, "ghosts");
+  endStage();
+  return out;
+}
+
+void CudaBackend::appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) {
+  beginStage("distribution");
+  m_dist.ghost_base = m_n;
+  appendRecords(r, n_fluid + n_wall, kGhostFlag, "ghosts");
+  m_dist.n_imp_fluid = n_fluid;
+  m_dist.n_imp_wall = n_wall;
+  growDevice(m_dist.imp, m_dist.imp_cap, n_fluid + n_wall, false, 0);
+  endStage();
+}
+
+const uint32_t* CudaBackend::packRefresh(HaloField f, std::size_t* words) {
+  beginStage("halo refresh");
+  const bool wall = f == HaloField::kWallRhoP;
+  const std::size_t n = wall ? m_dist.n_exp_wall : m_dist.n_exp_fluid;
+  const int w = haloFieldWords(f);
+  *words = n * std::size_t(w);
+  uint32_t* h = staging<uint32_t>(5, *words);
+  if (n > 0) {
+    growDevice(m_dist.words, m_dist.words_cap, *words, false, 0);
+    launchGatherWords(refreshBase(f), w, wall ? m_dist.exp_wall : m_dist.exp_fluid,
+                      uint32_t(n), m_dist.words, m_stream);
+    debugSync();
+    CUDA_CHECK(cudaMemcpyAsync(h, m_dist.words, *words * 4, cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_xfer["refresh"] += *words * 4;
+  }
+  endStage();
+  return h;
+}
+
+void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) {
+  const bool wall = f == HaloField::kWallRhoP;
+  const std::size_t n = wall ? m_dist.n_imp_wall : m_dist.n_imp_fluid;
+  const int w = haloFieldWords(f);
+  if (words != n * std::size_t(w))
+    throw std::logic_error("cuda backend: refresh of " + std::to_string(words) + " words for " +
+                           std::to_string(n) + " ghosts");
+  if (n == 0) return;
+  beginStage("halo refresh");
+  uint32_t* h = staging<uint32_t>(5, words);
+  if (h != in) std::memcpy(h, in, words * 4);
+  growDevice(m_dist.words, m_dist.words_cap, words, false, 0);
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.words, h, words * 4, cudaMemcpyHostToDevice, m_stream));
+  m_xfer["refresh"] += words * 4;
+  launchScatterWords(refreshBase(f), w, m_dist.imp + (wall ? m_dist.n_imp_fluid : 0),
+                     uint32_t(n), m_dist.words, m_stream);
+  debugSync();
+  CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+  endStage();
+}
+
+void CudaBackend::ensureDist() {
+  if (m_dist.keys && m_dist.cap >= m_cap) return;
+  const std::size_t keep = m_dist.keys ? m_n : 0;
+  std::size_t c = m_dist.cap;
+  growDevice(m_dist.keys, c, m_cap, true, keep);
+  c = m_dist.cap;
+  growDevice(m_dist.live, c, m_cap, true, keep);
+  for (uint8_t** f : {&m_dist.flag, &m_dist.flag2}) {
+    c = m_dist.cap;
+    growDevice(*f, c, m_cap, false, 0);
+  }
+  for (uint32_t** l : {&m_dist.idx, &m_dist.cand, &m_dist.cand_block, &m_dist.sel,
+                       &m_dist.scratch, &m_dist.inv}) {
+    c = m_dist.cap;
+    growDevice(*l, c, m_cap, false, 0);
+  }
+  m_dist.cap = c;
+  if (!m_dist.ints) m_dist.ints = alloc<int>(4);
+}
+
+void CudaBackend::reserveParticles(std::size_t need) {
+  if (need <= m_cap) return;
+  if (need >= (std::size_t(1) << 31))
+    throw std::runtime_error("CUDA backend: " + std::to_string(need) +
+                             " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
+  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  const std::size_t c = std::max(need, m_cap * 3 / 2);
+  float4 *pos = alloc<float4>(c), *vel = alloc<float4>(c);
+  float2* rhop = alloc<float2>(c);
+  uint32_t* id = alloc<uint32_t>(c);
+  CUDA_CHECK(cudaMemcpyAsync(pos, m_pos[m_cur], m_n * sizeof(float4), cudaMemcpyDeviceToDevice, m_stream));
+  CUDA_CHECK(cudaMemcpyAsync(vel, m_vel[m_cur], m_n * sizeof(float4), cudaMemcpyDeviceToDevice, m_stream));
+  CUDA_CHECK(cudaMemcpyAsync(rhop, m_rhop[m_cur], m_n * sizeof(float2), cudaMemcpyDeviceToDevice, m_stream));
+  CUDA_CHECK(cudaMemcpyAsync(id, m_id[m_cur], m_n * sizeof(uint32_t), cudaMemcpyDeviceToDevice, m_stream));
+  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  const std::size_t old = m_cap;
+  releaseParticleBuffers(old);
+  m_cap = c;
+  m_pos[0] = pos, m_vel[0] = vel, m_rhop[0] = rhop, m_id[0] = id;
+  m_pos[1] = alloc<float4>(c), m_vel[1] = alloc<float4>(c);
+  m_rhop[1] = alloc<float2>(c), m_id[1] = alloc<uint32_t>(c);
+  for (int b = 0; b < 2; ++b) {
+    m_keys[b] = alloc<uint32_t>(c + 1);
+    m_vals[b] = alloc<uint32_t>(c + 1);
+  }
+  m_cur = 0;
+  m_key_sel = m_val_sel = 0;
+  m_blocks_valid = false;
+  ensureTemp(std::max({sortTempBytes(uint32_t(c), kKeyBits), blocksTempBytes(uint32_t(c)),
+                       compactTempBytes(uint32_t(c))}));
+  ensurePredictor();
+  ensureDist();
+}
+
+std::size_t CudaBackend::selectCount(const uint32_t* in, const uint8_t* flags, uint32_t n, uint32_t* out) {
+  ensureTemp(selectTempBytes(n));
+  launchSelectFlagged(m_temp, m_temp_bytes, in, flags, n, out, &m_scalars->num_selected,
+                      m_stream);
+  debugSync();
+  return std::size_t(readScalar(&m_scalars->num_selected));
+}
+
+const ParticleRecord* CudaBackend::packRecords(const uint32_t* idx, std::size_t n,
+                                  const uint64_t* split, int num_ranks,
+                                  const char* part) {
+  growDevice(m_dist.rec, m_dist.rec_cap, n, false, 0);
+  launchPackRecords(particles(m_cur), m_dist.keys, idx, uint32_t(n), split, num_ranks,
+                    m_dist.rec, m_stream);
+  debugSync();
+  return downloadRecords(n, part);
+}
+
+const ParticleRecord* CudaBackend::downloadRecords(std::size_t n, const char* part) {
+  ParticleRecord* h = staging<ParticleRecord>(3, n);
+  if (n > 0) {
+    CUDA_CHECK(cudaMemcpyAsync(h, m_dist.rec, n * sizeof(ParticleRecord),
+                               cudaMemcpyDeviceToHost, m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    m_xfer[part] += n * sizeof(ParticleRecord);
+  }
+  return h;
+}
+
+void CudaBackend::appendRecords(const ParticleRecord* r, std::size_t n, uint32_t kind_or, const char* part) {
+  if (n == 0) return;
+  reserveParticles(m_n + n);
+  ParticleRecord* h = staging<ParticleRecord>(4, n);
+  std::memcpy(h, r, n * sizeof(ParticleRecord));
+  growDevice(m_dist.rec, m_dist.rec_cap, n, false, 0);
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.rec, h, n * sizeof(ParticleRecord), cudaMemcpyHostToDevice,
+                             m_stream));
+  m_xfer[part] += n * sizeof(ParticleRecord);
+  launchUnpackRecords(m_dist.rec, uint32_t(n), particles(m_cur), uint32_t(m_n), kind_or,
+                      m_dist.live, m_stream);
+  launchComputeKeys(m_pos[m_cur] + m_n, m_dist.keys + m_n, m_dist.scratch, uint32_t(n),
+                    m_phys.grid, m_stream);
+  debugSync();
+  CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+  m_n += n;
+}
+
+uint32_t* CudaBackend::refreshBase(HaloField f) {
+  if (f == HaloField::kFluidPredicted) {
+    requirePredictor("the predicted-position refresh");
+    return reinterpret_cast<uint32_t*>(m_xstar);
+  }
+  return reinterpret_cast<uint32_t*>(m_rhop[m_cur]);
+}
+
+}  // namespace sph
