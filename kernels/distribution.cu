@@ -147,6 +147,34 @@ __global__ void scatterWordsKernel(uint32_t* __restrict__ base, int w,
   base[std::size_t(idx[k]) * w + c] = in[t];
 }
 
+__global__ void markPiecesKernel(const uint32_t* __restrict__ piece_start, uint32_t num_pieces,
+                                 const uint32_t* __restrict__ idx, uint32_t n,
+                                 uint8_t* __restrict__ flag) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= n) return;
+  flag[pieceOfIndex(piece_start, num_pieces, idx[k])] = 1;  // benign race: all write 1
+}
+
+__global__ void gatherPiecesKernel(const uint32_t* __restrict__ order, uint32_t m,
+                                   const uint32_t* __restrict__ piece_start,
+                                   const uint32_t* __restrict__ piece_count,
+                                   const uint32_t* __restrict__ piece_block,
+                                   uint32_t* __restrict__ out_start,
+                                   uint32_t* __restrict__ out_count,
+                                   uint32_t* __restrict__ out_block) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k >= m) return;
+  const uint32_t p = order[k];
+  out_start[k] = piece_start[p];
+  out_count[k] = piece_count[p];
+  out_block[k] = piece_block[p];
+}
+
+__global__ void invertFlagsKernel(uint8_t* __restrict__ flag, uint32_t n) {
+  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+  if (k < n) flag[k] = !flag[k];
+}
+
 }  // namespace
 
 void launchAssignOwners(const float4* vel, const uint32_t* id, const uint32_t* keys, uint32_t n,
@@ -274,6 +302,30 @@ void launchScatterWords(uint32_t* base, int w, const uint32_t* idx, uint32_t n,
                         const uint32_t* in, cudaStream_t stream) {
   if (n == 0) return;
   scatterWordsKernel<<<gridFor(n * uint32_t(w)), kThreads, 0, stream>>>(base, w, idx, n, in);
+  CUDA_CHECK_LAUNCH();
+}
+
+void launchMarkPieces(const uint32_t* piece_start, uint32_t num_pieces, const uint32_t* idx,
+                      uint32_t n, uint8_t* flag, cudaStream_t stream) {
+  if (n == 0 || num_pieces == 0) return;
+  markPiecesKernel<<<gridFor(n), kThreads, 0, stream>>>(piece_start, num_pieces, idx, n, flag);
+  CUDA_CHECK_LAUNCH();
+}
+
+void launchGatherPieces(const uint32_t* order, uint32_t m, const uint32_t* piece_start,
+                        const uint32_t* piece_count, const uint32_t* piece_block,
+                        uint32_t* out_start, uint32_t* out_count, uint32_t* out_block,
+                        cudaStream_t stream) {
+  if (m == 0) return;
+  gatherPiecesKernel<<<gridFor(m), kThreads, 0, stream>>>(order, m, piece_start, piece_count,
+                                                          piece_block, out_start, out_count,
+                                                          out_block);
+  CUDA_CHECK_LAUNCH();
+}
+
+void launchInvertFlags(uint8_t* flag, uint32_t n, cudaStream_t stream) {
+  if (n == 0) return;
+  invertFlagsKernel<<<gridFor(n), kThreads, 0, stream>>>(flag, n);
   CUDA_CHECK_LAUNCH();
 }
 

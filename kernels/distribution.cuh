@@ -75,4 +75,16 @@ void launchGatherWords(const uint32_t* base, int w, const uint32_t* idx, uint32_
 void launchScatterWords(uint32_t* base, int w, const uint32_t* idx, uint32_t n,
                         const uint32_t* in, cudaStream_t stream);
 
+// Split passes (backend.h, Pieces): flag[p] = piece p holds one of idx[0 .. n) (flags zeroed
+// by the caller; pieceOfIndex of halo_select.cuh), and the pieces listed in order[0 .. m) copied
+// into out_start / out_count / out_block (piece arrays of the same layout).
+void launchMarkPieces(const uint32_t* piece_start, uint32_t num_pieces, const uint32_t* idx,
+                      uint32_t n, uint8_t* flag, cudaStream_t stream);
+void launchGatherPieces(const uint32_t* order, uint32_t m, const uint32_t* piece_start,
+                        const uint32_t* piece_count, const uint32_t* piece_block,
+                        uint32_t* out_start, uint32_t* out_count, uint32_t* out_block,
+                        cudaStream_t stream);
+// flag[k] = !flag[k] for k < n.
+void launchInvertFlags(uint8_t* flag, uint32_t n, cudaStream_t stream);
+
 }  // namespace sph

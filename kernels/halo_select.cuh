@@ -86,4 +86,17 @@ SPH_HD bool blockTouchesAny(const uint32_t* blocks, int n, uint32_t block_key, i
   return false;
 }
 
+// The piece (paper B') holding sorted index i: the last piece whose first index is <= i
+// (piece_start ascending, num_pieces > 0, i inside the pieces). Marks the pieces a split pass
+// runs first (backend.h, Pieces::kExporting).
+SPH_HD uint32_t pieceOfIndex(const uint32_t* piece_start, uint32_t num_pieces, uint32_t i) {
+  uint32_t lo = 0, hi = num_pieces;  // piece_start[lo] <= i < piece_start[hi]
+  while (hi - lo > 1) {
+    const uint32_t mid = lo + (hi - lo) / 2;
+    if (piece_start[mid] <= i) lo = mid;
+    else hi = mid;
+  }
+  return lo;
+}
+
 }  // namespace sph

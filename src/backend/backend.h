@@ -66,6 +66,11 @@ struct BackendOptions {
   int device = 0;
 };
 
+// The pieces a neighbour pass covers. Under MPI a pass whose results other ranks wait for is run
+// in two launches around the ghost refresh (src/dist/domain.h): the pieces that hold exports
+// first, so that their values can be sent while the rest are computed.
+enum class Pieces { kAll, kExporting, kRest };
+
 // What a ghost refresh moves: (rho, p) of the fluid or of the wall ghosts, or the PCISPH
 // predicted positions (x*, mass) of the fluid ghosts.
 enum class HaloField { kFluidRhoP, kWallRhoP, kFluidPredicted };
@@ -83,12 +88,18 @@ class Backend {
   virtual std::size_t size() const = 0;
 
   virtual void buildNeighbours() = 0;
-  virtual void computeDensity() = 0;
+  // Both density passes over every piece (no refresh between them: one rank).
+  void computeDensity() {
+    computeFluidDensity(Pieces::kAll);
+    computeWallPressure(Pieces::kAll);
+  }
   virtual StepStatus computeForces() = 0;
   // The two passes of computeDensity(): fluid density + Tait pressure, then the wall pressure of
   // boundary particles from their fluid neighbours (a ghost refresh runs between them under MPI).
-  virtual void computeFluidDensity() { computeDensity(); }
-  virtual void computeWallPressure() {}
+  // `part` selects the pieces (kExporting / kRest split the pass at the export list of the last
+  // sortParticles; they cover every piece once between them, and results do not depend on it).
+  virtual void computeFluidDensity(Pieces part) = 0;
+  virtual void computeWallPressure(Pieces part) = 0;
 
   // ---- distribution stages (src/dist/domain.h runs them, in this order, every step) ---------
   // split: the P + 1 sort-key splitters (dist/decomposition.h); me: this rank.
@@ -122,10 +133,19 @@ class Backend {
   // 9. Sort of owned + ghosts by (key, id) and the block list (as buildNeighbours); the export
   //    and ghost lists follow the particles to their sorted indices.
   virtual void sortParticles() = 0;
-  // 10. Ghost refresh: the words of `f` of the exports of its kind, in export order (pointer
-  //     valid until the next stage call), and their import into the ghosts of that kind.
+  // 10. Ghost refresh: the words of `f` of the exports of its kind, in export order, and their
+  //     import into the ghosts of that kind. The words are in the returned buffer once
+  //     refreshPacked() has returned (CUDA copies them on a second stream while the kernels
+  //     queued after packRefresh run); valid until the next stage call. unpackRefresh may
+  //     return before the ghosts are written: the backend's next pass waits for them.
   virtual const uint32_t* packRefresh(HaloField f, std::size_t* words) = 0;
+  virtual void refreshPacked() {}
+  //     Whether packRefresh returns before its words are ready (then the sends wait for
+  //     refreshPacked(); otherwise they can leave before the rest of the pass runs).
+  virtual bool packsAsync() const { return false; }
   virtual void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) = 0;
+  //     Pieces holding exports after the last sortParticles (0 on one rank), for the stats.
+  virtual std::size_t exportingPieces() const { return 0; }
   // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",
   // "refresh", "control" (counts and block lists), "state" (upload/download of everything).
   virtual std::map<std::string, std::uint64_t> transferBytes() const { return {}; }

@@ -94,6 +94,8 @@ struct SceneConfig {
                                      // key range when max/mean load - 1 exceeds it, (0, 10]
   double wall_weight = 0.1;          // distribution.wall_weight (1): the load of a wall particle
                                      // against a fluid one's, [0, 1]
+  bool overlap_exchange = true;       // distribution.overlap: split the density passes around their
+                                     // ghost refresh (src/dist/domain.h)
 
   // [render] (paper section 4): frames of the free surface through the headless EGL raycaster.
   long long render_interval = 0;     // render.interval (1): a PNG frame every k steps, 0 = off

@@ -329,6 +329,11 @@ const std::vector<Key>& keys() {
        "load of a wall particle relative to a fluid particle when the ranks' key ranges are "
        "balanced (walls only take part in the wall-pressure pass)",
        setD<&C::wall_weight>, getD<&C::wall_weight>},
+      {"distribution", "overlap", T::Bool, "", false, nullptr, none, kNone,
+       "MPI: run each density pass over the pieces holding ghost exports first and send their "
+       "refresh while the rest of the pass runs; false runs the whole pass, then the refresh "
+       "(results are bitwise the same)",
+       setB<&C::overlap_exchange>, getB<&C::overlap_exchange>},
       // checkpoint
       {"checkpoint", "interval_steps", T::Integer, "1", false, nullptr, closed(0, 1e9), kNone,
        "write a restart checkpoint every this many steps (0 = off)",

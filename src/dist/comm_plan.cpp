@@ -109,29 +109,44 @@ void CommPlan::exchangePacked(const std::vector<std::uint32_t>& send, int words,
 }
 
 void CommPlan::exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* recv) const {
-  const double t0 = commClock();
-  std::vector<MPI_Request> req;
+  Pending x;
+  postReceives(words, recv, x);
+  postSends(send, words, x);
+  wait(x);
+}
+
+void CommPlan::postReceives(int words, std::uint32_t* recv, Pending& x) const {
+  x.t0 = commClock();
   const int size = int(m_send_counts.size());
   for (int r = 0; r < size; ++r) {
     if (m_recv_counts[r] == 0) continue;
-    req.emplace_back();
+    x.requests.emplace_back();
     MPI_CHECK(MPI_Irecv(recv + m_recv_offsets[r] * words,
                         mpiCount(m_recv_counts[r] * words), MPI_UINT32_T, r, kPlanTag, m_comm,
-                        &req.back()));
+                        &x.requests.back()));
   }
+}
+
+void CommPlan::postSends(const std::uint32_t* send, int words, Pending& x) const {
+  const int size = int(m_send_counts.size());
   for (int r = 0; r < size; ++r) {
     if (m_send_counts[r] == 0) continue;
-    req.emplace_back();
+    x.requests.emplace_back();
     MPI_CHECK(MPI_Isend(send + m_send_offsets[r] * words,
                         mpiCount(m_send_counts[r] * words), MPI_UINT32_T, r, kPlanTag, m_comm,
-                        &req.back()));
+                        &x.requests.back()));
     if (m_stats) {
       m_stats->bytes_sent += std::uint64_t(m_send_counts[r]) * words * 4;
       m_stats->messages += 1;
     }
   }
-  if (!req.empty()) MPI_CHECK(MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE));
-  if (m_stats) m_stats->seconds += commClock() - t0;
+}
+
+void CommPlan::wait(Pending& x) const {
+  if (!x.requests.empty())
+    MPI_CHECK(MPI_Waitall(int(x.requests.size()), x.requests.data(), MPI_STATUSES_IGNORE));
+  x.requests.clear();
+  if (m_stats) m_stats->seconds += commClock() - x.t0;
 }
 
 void CommPlan::exchange(const FieldSet& fields) const {

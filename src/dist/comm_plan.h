@@ -77,6 +77,16 @@ class CommPlan {
   // The same over raw buffers (e.g. a backend's pinned staging): send holds numExport() x words
   // grouped by destination rank, recv has room for numImport() x words.
   void exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* recv) const;
+  // exchangeRaw in three calls, for work between them (the rest of a pass while a refresh is in
+  // flight): the receives are posted first, the sends once the buffer is ready, then one wait.
+  // The buffers must stay untouched until wait() returns.
+  struct Pending {
+    std::vector<MPI_Request> requests;
+    double t0 = 0;
+  };
+  void postReceives(int words, std::uint32_t* recv, Pending& x) const;
+  void postSends(const std::uint32_t* send, int words, Pending& x) const;
+  void wait(Pending& x) const;
 
  private:
   MPI_Comm m_comm = MPI_COMM_NULL;

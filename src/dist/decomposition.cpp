@@ -58,9 +58,12 @@ void Decomposition::balance(const std::vector<SortKey>& local,
 
 double Decomposition::imbalance(std::uint64_t local_count) const {
   const double t0 = commClock();
-  long long c = (long long)local_count, mx = 0, sum = 0;
-  MPI_CHECK(MPI_Allreduce(&c, &mx, 1, MPI_LONG_LONG, MPI_MAX, m_comm));
-  MPI_CHECK(MPI_Allreduce(&c, &sum, 1, MPI_LONG_LONG, MPI_SUM, m_comm));
+  // One collective per step: every rank's load, then max and sum here (same on every rank).
+  const long long c = (long long)local_count;
+  std::vector<long long> all(std::size_t(m_size), 0);
+  MPI_CHECK(MPI_Allgather(&c, 1, MPI_LONG_LONG, all.data(), 1, MPI_LONG_LONG, m_comm));
+  long long mx = 0, sum = 0;
+  for (long long v : all) mx = std::max(mx, v), sum += v;
   if (m_stats) m_stats->seconds += commClock() - t0;
   if (sum == 0) return 0.0;
   return double(mx) / (double(sum) / double(m_size)) - 1.0;

@@ -74,6 +74,7 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   m_stats.t_halo += t2 - t1;
   b.sortParticles();
   m_stats.t_sort += commClock() - t2;
+  m_stats.exporting_pieces += b.exportingPieces();
 }
 
 void Domain::migrate(Backend& b, std::size_t num_migrants) {
@@ -148,8 +149,11 @@ void Domain::buildHalo(Backend& b) {
   b.appendGhosts(m_recv.data(), nf, nw);
 }
 
-void Domain::refresh(Backend& b, HaloField f) {
-  if (!distributed()) return;
+void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest) {
+  if (!distributed()) {
+    if (rest) rest();
+    return;
+  }
   const double t0 = commClock();
   const CommPlan& plan = f == HaloField::kWallRhoP ? m_wall_plan : m_fluid_plan;
   const int w = haloFieldWords(f);
@@ -157,10 +161,24 @@ void Domain::refresh(Backend& b, HaloField f) {
   const std::uint32_t* send = b.packRefresh(f, &words);
   m_refresh.resize(plan.numImport() * std::size_t(w));
   const std::uint64_t before = m_comm_stats.bytes_sent;
-  plan.exchangeRaw(send, w, m_refresh.data());
+  CommPlan::Pending x;
+  plan.postReceives(w, m_refresh.data(), x);
+  const bool async = b.packsAsync();
+  if (!async) plan.postSends(send, w, x);
+  double t_rest = 0;
+  if (rest) {
+    const double r0 = commClock();
+    rest();
+    t_rest = commClock() - r0;
+  }
+  if (async) {
+    b.refreshPacked();
+    plan.postSends(send, w, x);
+  }
+  plan.wait(x);
   m_stats.mpi_refresh += m_comm_stats.bytes_sent - before;
   b.unpackRefresh(f, m_refresh.data(), m_refresh.size());
-  m_stats.t_refresh += commClock() - t0;
+  m_stats.t_refresh += commClock() - t0 - t_rest;
 }
 
 void Domain::maxAll(float* v, int n) const {

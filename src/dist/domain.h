@@ -19,6 +19,13 @@
 //   then, from the solver: density passes with refresh(kFluidRhoP) after the fluid density and
 //   refresh(kWallRhoP) after the wall pressure; PCISPH also refresh(kFluidPredicted) after each
 //   predict; dt and the guards are global decisions (maxAll, firstFlagged).
+// Overlap (distribution.overlap, default on): a pass whose values the peers wait for runs over
+// the pieces holding exports first (Pieces::kExporting); their refresh words are packed and
+// sent, and the rest of the pass (Pieces::kRest) runs while the messages are in flight
+// (refresh(b, f, rest)). On CUDA the words leave on a second stream while the rest's kernels run;
+// on the CPU the sends are posted before the rest is computed. A rank then waits only for the
+// peers' exporting pieces, not for their whole pass: a pass that loads the ranks unevenly (walls)
+// no longer makes the others wait, only the step's total does.
 // Only packed records, refresh words, block lists and counts cross PCIe and MPI. Plans are
 // counts per peer (CommPlan::buildFromCounts) over buffers the backend packed in rank order.
 #pragma once
@@ -26,6 +33,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -62,8 +70,12 @@ class Domain {
   void balance(const std::vector<SortKey>& local, const std::vector<std::uint8_t>& wall);
   // Steps 1-5 on b. `step` names the step in the rebalance log line.
   void redistribute(Backend& b, double rebalance_threshold, long long step);
-  // Ghost refresh of f after a pass (no-op on one rank).
-  void refresh(Backend& b, HaloField f);
+  // Ghost refresh of f after a pass (no-op on one rank). With `rest`, the pass ran over
+  // Pieces::kExporting only, and rest() runs the other pieces while the messages are in flight.
+  void refresh(Backend& b, HaloField f, const std::function<void()>& rest = {});
+  // Whether passes are split around their refresh (distributed and distribution.overlap).
+  bool overlap() const { return distributed() && m_overlap; }
+  void setOverlap(bool on) { m_overlap = on; }
 
   // max/mean load - 1 over the ranks of b's owned particles (collective; 0 on one rank).
   double loadImbalance(const Backend& b) const {
@@ -81,7 +93,8 @@ class Domain {
   struct Stats {
     std::uint64_t migrants = 0, ghosts = 0, steps = 0, rebalances = 0;
     std::uint64_t mpi_migrants = 0, mpi_ghosts = 0, mpi_refresh = 0, mpi_control = 0;
-    double t_migrate = 0, t_halo = 0, t_sort = 0, t_refresh = 0;
+    double t_migrate = 0, t_halo = 0, t_sort = 0, t_refresh = 0;  // t_refresh: not rest()
+    std::uint64_t exporting_pieces = 0;  // summed over steps (pieces run before the refresh)
   };
   const Stats& stats() const { return m_stats; }
   std::size_t numGhosts() const { return m_num_ghosts; }
@@ -98,6 +111,7 @@ class Domain {
   std::vector<ParticleRecord> m_send, m_recv;
   std::vector<std::uint32_t> m_refresh;
   std::size_t m_num_ghosts = 0;
+  bool m_overlap = true;
   std::uint32_t m_fluid_weight = 1000, m_wall_weight = 100;
   std::size_t m_owned_walls = 0;  // wall particles among the owned (walls migrate only on a rebalance)
   std::vector<std::uint32_t> weights(const std::vector<std::uint8_t>& wall) const;

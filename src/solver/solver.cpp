@@ -112,6 +112,7 @@ void Simulation::initialise() {
       wall[i] = baseKind(part.kind[i]) != kFluid;
     }
     m_domain->setWallWeight(m_scene.cfg.wall_weight);
+    m_domain->setOverlap(m_scene.cfg.overlap_exchange);
     m_domain->balance(sk, wall);
     m_backend->upload(part);
   } else {
@@ -143,12 +144,24 @@ void Simulation::prepareForces() {
     d.refresh(*m_backend, HaloField::kFluidRhoP);
     m_status = globalMotion(m_backend->computeNonPressureForces());
   } else {
-    m_backend->computeFluidDensity();
-    d.refresh(*m_backend, HaloField::kFluidRhoP);
-    m_backend->computeWallPressure();
-    d.refresh(*m_backend, HaloField::kWallRhoP);
+    passThenRefresh(&Backend::computeFluidDensity, HaloField::kFluidRhoP);
+    passThenRefresh(&Backend::computeWallPressure, HaloField::kWallRhoP);
     m_status = globalMotion(m_backend->computeForces());
   }
+}
+
+void Simulation::passThenRefresh(void (Backend::*pass)(Pieces), HaloField f) {
+  // Split around the refresh when the domain overlaps (domain.h): the exporting pieces, then
+  // the rest while the refresh is in flight. Per-particle results do not depend on the split.
+  Backend& b = *m_backend;
+  Domain& d = *m_domain;
+  if (!d.overlap()) {
+    (b.*pass)(Pieces::kAll);
+    d.refresh(b, f);
+    return;
+  }
+  (b.*pass)(Pieces::kExporting);
+  d.refresh(b, f, [&] { (b.*pass)(Pieces::kRest); });
 }
 
 void Simulation::prepareStep() {
@@ -230,8 +243,7 @@ void Simulation::stepPcisph() {
       err = m_backend->predictedDensity(q);
       m_domain->maxAll(&err, 1);
       d.refresh(*m_backend, HaloField::kFluidRhoP);
-      m_backend->computeWallPressure();
-      d.refresh(*m_backend, HaloField::kWallRhoP);
+      passThenRefresh(&Backend::computeWallPressure, HaloField::kWallRhoP);
       st = globalMotion(m_backend->pressureForces());
       ++it;
       if (it >= c.max_iterations) break;

@@ -139,6 +139,8 @@ class Simulation {
   void prepareForces();  // the passes before dt: redistribute, density, forces of the state
   void finishStep(const StepStatus& guards);  // advance time and step; throw on a guard
   StepStatus globalMotion(StepStatus st) const;  // max |v|, max |a| over the ranks
+  // A density pass, then the ghost refresh of f (split around it when the domain overlaps).
+  void passThenRefresh(void (Backend::*pass)(Pieces), HaloField f);
   // Throws SimulationError when m_dt does not advance time (naming which bound set it).
   void checkDt(double acoustic, double flow) const;
 

@@ -36,6 +36,11 @@
 namespace sph {
 namespace {
 
+uint32_t floatBits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
 
 std::unique_ptr<Backend> gpu(int n_max = 64, bool timing = false) {
   BackendOptions opt;
@@ -351,12 +356,51 @@ TEST(GpuBackend, DistributionStagesMatchCpu) {
     ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "sorted particle " << i;
   }
   expectSameBlocks(c->blockList(), g->blockList());
+  // Split passes (the overlap of src/dist/domain.h): the same pieces hold exports on both
+  // backends, the exporting pieces alone give every export its value, and with the rest the
+  // whole pass's result, in the solver's order (fluid split, then wall split).
+  const std::size_t np = c->blockList().piece_start.size();
+  EXPECT_EQ(c->exportingPieces(), g->exportingPieces());
+  EXPECT_GT(c->exportingPieces(), 0u);
+  EXPECT_LT(c->exportingPieces(), np);
+  auto words = [](Backend& b, HaloField f) {
+    std::size_t w = 0;
+    const uint32_t* p = b.packRefresh(f, &w);
+    b.refreshPacked();
+    return std::vector<uint32_t>(p, p + w);
+  };
+  ParticleStore split_c, split_g;
+  for (Backend* b : {c.get(), g.get()}) {
+    b->computeFluidDensity(Pieces::kExporting);
+    const auto fluid_early = words(*b, HaloField::kFluidRhoP);
+    b->computeFluidDensity(Pieces::kRest);
+    b->computeWallPressure(Pieces::kExporting);
+    const auto wall_early = words(*b, HaloField::kWallRhoP);
+    b->computeWallPressure(Pieces::kRest);
+    ParticleStore split, whole;
+    b->download(split);
+    b->computeDensity();
+    b->download(whole);
+    EXPECT_EQ(fluid_early, words(*b, HaloField::kFluidRhoP)) << b->name();
+    EXPECT_EQ(wall_early, words(*b, HaloField::kWallRhoP)) << b->name();
+    ASSERT_EQ(split.size(), whole.size());
+    for (std::size_t i = 0; i < split.size(); ++i) {
+      ASSERT_EQ(floatBits(split.rho[i]), floatBits(whole.rho[i])) << b->name() << " index " << i;
+      ASSERT_EQ(floatBits(split.p[i]), floatBits(whole.p[i])) << b->name() << " index " << i;
+    }
+    (b == c.get() ? split_c : split_g) = split;
+  }
+  for (std::size_t i = 0; i < split_c.size(); ++i) {
+    ASSERT_EQ(floatBits(split_c.rho[i]), floatBits(split_g.rho[i])) << "index " << i;
+    ASSERT_EQ(floatBits(split_c.p[i]), floatBits(split_g.p[i])) << "index " << i;
+  }
   // Refresh: pack equal; unpack writes exactly the ghosts of that kind.
   for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
     std::size_t wc = 0, wg = 0;
     const uint32_t* pc = c->packRefresh(f, &wc);
     const std::vector<uint32_t> vc(pc, pc + wc);
     const uint32_t* pg = g->packRefresh(f, &wg);
+    g->refreshPacked();
     ASSERT_EQ(wc, wg);
     ASSERT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0);
     const std::size_t count = f == HaloField::kWallRhoP ? nw : nf;

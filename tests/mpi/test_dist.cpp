@@ -274,6 +274,73 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
   }
 }
 
+// The overlap's split passes on ranks (domain.h): after the stages of a step in motion, the
+// pieces holding exports alone give every export its density and wall pressure (what the
+// refresh sends while the rest is computed), and the two parts give the whole pass bitwise.
+void expectSplitPassesEqualTheWholePass(bool gpu) {
+  const SceneConfig cfg = coarseDamBreak();
+  ParticleStore part;
+  std::vector<SortKey> sk;
+  std::vector<uint8_t> wall;
+  const Scene scene = buildScene(cfg);
+  {
+    auto sim = makeDist(cfg);
+    for (int i = 0; i < 30; ++i) sim->step();
+    part = sim->snapshot();
+  }
+  MortonTables tables;
+  fillMortonTables(tables);
+  std::vector<uint32_t> keys;
+  computeKeys(tables, scene.phys.grid, part, keys);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    sk.push_back(sortKey(keys[i], part.id[i]));
+    wall.push_back(part.kind[i] != kFluid);
+  }
+  // Stale densities: the passes must write every value the refresh reads.
+  for (std::size_t i = 0; i < part.size(); ++i) part.rho[i] = part.p[i] = -1.0f;
+  Domain d(MPI_COMM_WORLD);
+  d.balance(sk, wall);
+  auto b = makeBackend(cfg, gpu);
+  b->setParams(scene.phys, scene.surf);
+  b->upload(part);
+  d.redistribute(*b, 1e9, 0);
+  const std::size_t np = b->blockList().piece_start.size();
+  auto words = [&](HaloField f) {
+    std::size_t w = 0;
+    const uint32_t* p = b->packRefresh(f, &w);
+    b->refreshPacked();
+    return std::vector<uint32_t>(p, p + w);
+  };
+  b->computeFluidDensity(Pieces::kExporting);
+  const auto fluid_early = words(HaloField::kFluidRhoP);
+  b->computeFluidDensity(Pieces::kRest);
+  b->computeWallPressure(Pieces::kExporting);
+  const auto wall_early = words(HaloField::kWallRhoP);
+  b->computeWallPressure(Pieces::kRest);
+  ParticleStore split, whole;
+  b->download(split);
+  b->computeDensity();
+  b->download(whole);
+  EXPECT_EQ(fluid_early, words(HaloField::kFluidRhoP)) << "rank " << rankOf();
+  EXPECT_EQ(wall_early, words(HaloField::kWallRhoP)) << "rank " << rankOf();
+  ASSERT_EQ(split.size(), whole.size());
+  EXPECT_EQ(std::memcmp(split.rho.data(), whole.rho.data(), 4 * split.size()), 0);
+  EXPECT_EQ(std::memcmp(split.p.data(), whole.p.data(), 4 * split.size()), 0);
+  std::size_t stale = 0;
+  for (std::size_t i = 0; i < whole.size(); ++i)
+    stale += !isGhost(whole.kind[i]) && whole.rho[i] == -1.0f;
+  EXPECT_EQ(stale, 0u) << "owned particles the passes did not reach";
+  if (sizeOf() > 1) {
+    EXPECT_GT(b->exportingPieces(), 0u);
+    EXPECT_LT(b->exportingPieces(), np);
+    EXPECT_FALSE(fluid_early.empty());
+  } else {
+    EXPECT_EQ(b->exportingPieces(), 0u);
+  }
+}
+
+TEST(Halo, SplitPassesEqualTheWholePass) { expectSplitPassesEqualTheWholePass(false); }
+
 // `steps` steps of cfg on all ranks against one rank (on rank 0), bitwise, by particle id.
 void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu,
                                  std::uint64_t min_rebalances = 0) {
@@ -317,6 +384,11 @@ TEST(DamBreak, BitwiseEqualToOneRankThroughRebalances) {
   // the step of a rebalance must move once, not twice.
   expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.rebalance_threshold=0.0001"}), 100,
                               false, 1);
+}
+
+TEST(DamBreak, WithoutOverlapBitwiseEqualToOneRank) {
+  // distribution.overlap = false: whole passes, then the refresh.
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.overlap=false"}), 60, false);
 }
 
 TEST(DamBreak, PcisphBitwiseEqualToOneRank) {
@@ -503,12 +575,18 @@ TEST(DeviceStages, MigrantsAndHaloEqualCpuBackend) {
     const uint32_t* pc = cpu->packRefresh(f, &wc);
     const std::vector<uint32_t> vc(pc, pc + wc);
     const uint32_t* pg = gpu->packRefresh(f, &wg);
+    gpu->refreshPacked();
     ASSERT_EQ(wc, wg);
     EXPECT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0) << "refresh words of field " << int(f);
   }
   if (sizeOf() > 1) {
     EXPECT_TRUE(anyRank(!ghosts.empty()));
   }
+}
+
+TEST(DeviceStages, SplitPassesEqualTheWholePass) {
+  SPH_NEED_GPU();
+  expectSplitPassesEqualTheWholePass(true);
 }
 
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {

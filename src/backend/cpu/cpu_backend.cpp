@@ -56,21 +56,19 @@ class CpuBackend final : public Backend {
     m_keys.swap(sorted);
     t.next("blocks");
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
+    m_piece_exporting.assign(m_blocks.piece_start.size(), 0);
+    m_n_exporting_pieces = 0;
   }
 
-  void computeDensity() override {
-    computeFluidDensity();
-    computeWallPressure();
-  }
-  void computeFluidDensity() override {
+  void computeFluidDensity(Pieces part) override {
     Timer t(this, "density");
-    if (m_phys.kernel == KernelType::kWendlandC2) densityImpl(WendlandC2::make(m_phys.h));
-    else densityImpl(CubicSpline::make(m_phys.h));
+    if (m_phys.kernel == KernelType::kWendlandC2) densityImpl(WendlandC2::make(m_phys.h), part);
+    else densityImpl(CubicSpline::make(m_phys.h), part);
   }
-  void computeWallPressure() override {
+  void computeWallPressure(Pieces part) override {
     Timer t(this, "density");
-    if (m_phys.kernel == KernelType::kWendlandC2) wallPressureImpl(WendlandC2::make(m_phys.h));
-    else wallPressureImpl(CubicSpline::make(m_phys.h));
+    if (m_phys.kernel == KernelType::kWendlandC2) wallPressureImpl(WendlandC2::make(m_phys.h), part);
+    else wallPressureImpl(CubicSpline::make(m_phys.h), part);
   }
 
   // ---- distribution stages (backend.h; the same decisions as kernels/distribution.cu) -------
@@ -220,7 +218,9 @@ class CpuBackend final : public Backend {
     allocatePredictor();
     t.next("blocks");
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
+    markExportingPieces();
   }
+  std::size_t exportingPieces() const override { return m_n_exporting_pieces; }
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
     const bool wall = f == HaloField::kWallRhoP;
     const std::vector<uint32_t>& list = wall ? m_exp_wall : m_exp_fluid;
@@ -429,12 +429,30 @@ class CpuBackend final : public Backend {
                      m_phys.grid.block_shift, t, rb[t], re[t]);
   }
 
+  // Pieces holding an export of either list (after the compacting sort), for split passes.
+  void markExportingPieces() {
+    const auto& B = m_blocks;
+    const uint32_t np = uint32_t(B.piece_start.size());
+    m_piece_exporting.assign(np, 0);
+    if (np > 0)
+      for (const auto* list : {&m_exp_fluid, &m_exp_wall})
+        for (uint32_t e : *list) m_piece_exporting[pieceOfIndex(B.piece_start.data(), np, e)] = 1;
+    m_n_exporting_pieces =
+        std::size_t(std::count(m_piece_exporting.begin(), m_piece_exporting.end(), uint8_t(1)));
+  }
+  bool covers(Pieces part, int pc) const {
+    const bool exporting =
+        std::size_t(pc) < m_piece_exporting.size() && m_piece_exporting[std::size_t(pc)] != 0;
+    return part == Pieces::kAll || exporting == (part == Pieces::kExporting);
+  }
+
   template <class K>
-  void densityImpl(const K& k) {
+  void densityImpl(const K& k, Pieces part) {
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
+      if (!covers(part, pc)) continue;
       uint32_t rb[27], re[27];
       ranges(pc, rb, re);
       for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
@@ -455,11 +473,12 @@ class CpuBackend final : public Backend {
 
   // Second pass, owned boundary particles only: wall pressure from the fluid just computed.
   template <class K>
-  void wallPressureImpl(const K& k) {
+  void wallPressureImpl(const K& k, Pieces part) {
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
+      if (!covers(part, pc)) continue;
       uint32_t rb[27], re[27];
       bool have = false;
       for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i)
@@ -638,6 +657,8 @@ class CpuBackend final : public Backend {
   std::vector<uint32_t> m_dkeys;
   std::vector<uint8_t> m_live;
   std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
+  std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes)
+  std::size_t m_n_exporting_pieces = 0;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::vector<ParticleRecord> m_rec;
   std::vector<uint32_t> m_words;

@@ -20,6 +20,8 @@ void CudaBackend::upload(const ParticleStore& s) {
   m_dist.n_owned = n;
   m_dist.n_mig = m_dist.n_cand = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
+  m_dist.pieces_split = false;
+  m_dist.n_exp_pieces = 0;
   if (n == 0) return;
   float4* pos = staging<float4>(0, n);
   float4* vel = staging<float4>(1, n);
@@ -131,6 +133,9 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_num_pieces = readScalar(&m_scalars->num_pieces);
   }
   endStage();
+  m_dist.pieces_split = false;
+  m_dist.n_exp_pieces = 0;
+  if (compact) partitionPieces();
 }
 
 StepStatus CudaBackend::computeForces() {

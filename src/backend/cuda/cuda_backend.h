@@ -81,6 +81,9 @@ class CudaBackend final : public Backend {
     for (void* p : m_allocs) cudaFree(p);
     for (void* p : m_stage)
       if (p) cudaFreeHost(p);
+    if (m_dist.packed) cudaEventDestroy(m_dist.packed);
+    if (m_dist.unpacked) cudaEventDestroy(m_dist.unpacked);
+    if (m_dist.copy) cudaStreamDestroy(m_dist.copy);
     if (m_stream) cudaStreamDestroy(m_stream);
   }
 
@@ -118,21 +121,17 @@ class CudaBackend final : public Backend {
   // and the export and ghost lists are moved to the sorted indices.
   void sortAndBlocks(bool compact);
 
-  void computeDensity() override {
-    computeFluidDensity();
-    computeWallPressure();
-  }
-  void computeFluidDensity() override {
+  void computeFluidDensity(Pieces part) override {
     beginStage("density");
-    launchFluidDensity(particles(m_cur), neighbours(), uint32_t(m_num_pieces), pairThreads(),
-                       m_phys, m_stream, tpp());
+    const PieceView v = pieces(part);
+    launchFluidDensity(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp());
     debugSync();
     endStage();
   }
-  void computeWallPressure() override {
+  void computeWallPressure(Pieces part) override {
     beginStage("density");
-    launchWallPressure(particles(m_cur), neighbours(), uint32_t(m_num_pieces), pairThreads(),
-                       m_phys, m_stream, tpp());
+    const PieceView v = pieces(part);
+    launchWallPressure(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp());
     debugSync();
     endStage();
   }
@@ -242,6 +241,9 @@ class CudaBackend final : public Backend {
   void sortParticles() override { sortAndBlocks(true); }
 
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override;
+  void refreshPacked() override;
+  bool packsAsync() const override { return true; }
+  std::size_t exportingPieces() const override { return m_dist.n_exp_pieces; }
   void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override;
   std::map<std::string, std::uint64_t> transferBytes() const override { return m_xfer; }
 
@@ -270,9 +272,26 @@ class CudaBackend final : public Backend {
     std::size_t ghost_base = 0, n_imp_fluid = 0, n_imp_wall = 0;
     ParticleRecord* rec = nullptr;
     std::size_t rec_cap = 0;
-    uint32_t* words = nullptr;
+    uint32_t* words = nullptr;     // refresh words packed (sent)
     std::size_t words_cap = 0;
+    uint32_t* words_in = nullptr;  // refresh words received
+    std::size_t words_in_cap = 0;
+    // Split passes (Pieces): the pieces holding exports, then the rest, as piece arrays.
+    bool pieces_split = false;
+    std::size_t n_exp_pieces = 0;
+    uint32_t *pc_start = nullptr, *pc_count = nullptr, *pc_block = nullptr;
+    std::size_t pc_start_cap = 0, pc_count_cap = 0, pc_block_cap = 0;
+    // Refresh copies run on their own stream, ordered by events against m_stream.
+    cudaStream_t copy = nullptr;
+    cudaEvent_t packed = nullptr, unpacked = nullptr;
   };
+  // The pieces of a split pass: a neighbour view over them and their number.
+  struct PieceView {
+    DeviceNeighbours nb;
+    uint32_t count;
+  };
+  PieceView pieces(Pieces part) const;
+  void partitionPieces();
 
   // A device array that only grows; preserve keeps its first `keep` elements.
   template <class T>
@@ -374,8 +393,8 @@ class CudaBackend final : public Backend {
   float4* m_pos[2] = {nullptr, nullptr};
   float4* m_vel[2] = {nullptr, nullptr};
   float2* m_rhop[2] = {nullptr, nullptr};
-  // Pinned host staging: pos, vel, rho/p (upload/download), records out, records in, refresh
-  // words, block lists.
+  // Pinned host staging: 0-2 pos, vel, rho/p (upload/download), 3 records out, 4 records in,
+  // 5 refresh words out, 6 block lists, 7 refresh words in.
   static constexpr int kStageSlots = 8;
   void* m_stage[kStageSlots] = {};
   std::size_t m_stage_bytes[kStageSlots] = {};

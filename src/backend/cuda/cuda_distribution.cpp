@@ -163,6 +163,8 @@ void CudaBackend::appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std
 }
 
 const uint32_t* CudaBackend::packRefresh(HaloField f, std::size_t* words) {
+  // Gathered on m_stream after the pass that wrote the values; copied out on the copy stream,
+  // so that kernels queued next on m_stream (the rest of a split pass) run meanwhile.
   beginStage("halo refresh");
   const bool wall = f == HaloField::kWallRhoP;
   const std::size_t n = wall ? m_dist.n_exp_wall : m_dist.n_exp_fluid;
@@ -174,15 +176,23 @@ const uint32_t* CudaBackend::packRefresh(HaloField f, std::size_t* words) {
     launchGatherWords(refreshBase(f), w, wall ? m_dist.exp_wall : m_dist.exp_fluid,
                       uint32_t(n), m_dist.words, m_stream);
     debugSync();
-    CUDA_CHECK(cudaMemcpyAsync(h, m_dist.words, *words * 4, cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    CUDA_CHECK(cudaEventRecord(m_dist.packed, m_stream));
+    CUDA_CHECK(cudaStreamWaitEvent(m_dist.copy, m_dist.packed, 0));
+    CUDA_CHECK(cudaMemcpyAsync(h, m_dist.words, *words * 4, cudaMemcpyDeviceToHost,
+                               m_dist.copy));
     m_xfer["refresh"] += *words * 4;
   }
   endStage();
   return h;
 }
 
+void CudaBackend::refreshPacked() {
+  if (m_dist.copy) CUDA_CHECK(cudaStreamSynchronize(m_dist.copy));
+}
+
 void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) {
+  // Copied in and scattered on the copy stream; m_stream waits for it (an event), so the next
+  // pass sees the ghosts' values and the host does not wait.
   const bool wall = f == HaloField::kWallRhoP;
   const std::size_t n = wall ? m_dist.n_imp_wall : m_dist.n_imp_fluid;
   const int w = haloFieldWords(f);
@@ -191,15 +201,62 @@ void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t wor
                            std::to_string(n) + " ghosts");
   if (n == 0) return;
   beginStage("halo refresh");
-  uint32_t* h = staging<uint32_t>(5, words);
+  refreshPacked();  // the last copy in is done: its staging and device words are free again
+  uint32_t* h = staging<uint32_t>(7, words);
   if (h != in) std::memcpy(h, in, words * 4);
-  growDevice(m_dist.words, m_dist.words_cap, words, false, 0);
-  CUDA_CHECK(cudaMemcpyAsync(m_dist.words, h, words * 4, cudaMemcpyHostToDevice, m_stream));
+  growDevice(m_dist.words_in, m_dist.words_in_cap, words, false, 0);
+  CUDA_CHECK(cudaMemcpyAsync(m_dist.words_in, h, words * 4, cudaMemcpyHostToDevice,
+                             m_dist.copy));
   m_xfer["refresh"] += words * 4;
   launchScatterWords(refreshBase(f), w, m_dist.imp + (wall ? m_dist.n_imp_fluid : 0),
-                     uint32_t(n), m_dist.words, m_stream);
+                     uint32_t(n), m_dist.words_in, m_dist.copy);
+  CUDA_CHECK(cudaEventRecord(m_dist.unpacked, m_dist.copy));
+  CUDA_CHECK(cudaStreamWaitEvent(m_stream, m_dist.unpacked, 0));
   debugSync();
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+  endStage();
+}
+
+CudaBackend::PieceView CudaBackend::pieces(Pieces part) const {
+  // Without a split (one rank, or before the first compacting sort) no piece holds an export.
+  PieceView v{neighbours(), uint32_t(m_num_pieces)};
+  if (part == Pieces::kAll) return v;
+  if (!m_dist.pieces_split) {
+    if (part == Pieces::kExporting) v.count = 0;
+    return v;
+  }
+  const std::size_t first = part == Pieces::kExporting ? 0 : m_dist.n_exp_pieces;
+  v.nb.piece_start = m_dist.pc_start + first;
+  v.nb.piece_count = m_dist.pc_count + first;
+  v.nb.piece_block = m_dist.pc_block + first;
+  v.count = uint32_t(part == Pieces::kExporting ? m_dist.n_exp_pieces
+                                                : std::size_t(m_num_pieces) - m_dist.n_exp_pieces);
+  return v;
+}
+
+void CudaBackend::partitionPieces() {
+  // The pieces holding an export of either list first (pieceOfIndex), then the others, both in
+  // piece order, copied into piece arrays of their own: the block list stays as it is.
+  const uint32_t np = uint32_t(m_num_pieces);
+  m_dist.pieces_split = true;
+  m_dist.n_exp_pieces = 0;
+  if (np == 0) return;
+  beginStage("blocks");
+  growDevice(m_dist.pc_start, m_dist.pc_start_cap, np, false, 0);
+  growDevice(m_dist.pc_count, m_dist.pc_count_cap, np, false, 0);
+  growDevice(m_dist.pc_block, m_dist.pc_block_cap, np, false, 0);
+  CUDA_CHECK(cudaMemsetAsync(m_dist.flag, 0, np, m_stream));
+  launchMarkPieces(pieceStart(), np, m_dist.exp_fluid, uint32_t(m_dist.n_exp_fluid), m_dist.flag,
+                   m_stream);
+  launchMarkPieces(pieceStart(), np, m_dist.exp_wall, uint32_t(m_dist.n_exp_wall), m_dist.flag,
+                   m_stream);
+  debugSync();
+  const std::size_t ne = selectCount(nullptr, m_dist.flag, np, m_dist.sel);
+  launchInvertFlags(m_dist.flag, np, m_stream);
+  selectCount(nullptr, m_dist.flag, np, m_dist.sel + ne);
+  launchGatherPieces(m_dist.sel, np, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
+                     m_dist.pc_count, m_dist.pc_block, m_stream);
+  debugSync();
+  m_dist.n_exp_pieces = ne;
   endStage();
 }
 
@@ -221,6 +278,11 @@ void CudaBackend::ensureDist() {
   }
   m_dist.cap = c;
   if (!m_dist.ints) m_dist.ints = alloc<int>(4);
+  if (!m_dist.copy) {
+    CUDA_CHECK(cudaStreamCreateWithFlags(&m_dist.copy, cudaStreamNonBlocking));
+    CUDA_CHECK(cudaEventCreateWithFlags(&m_dist.packed, cudaEventDisableTiming));
+    CUDA_CHECK(cudaEventCreateWithFlags(&m_dist.unpacked, cudaEventDisableTiming));
+  }
 }
 
 void CudaBackend::reserveParticles(std::size_t need) {
