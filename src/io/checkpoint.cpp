@@ -109,19 +109,20 @@ void writeString(hid_t obj, const std::string& label, const std::string& name,
   writeAttr(obj, label, name, type.get(), type.get(), value.c_str());
 }
 
+// The dataset /name with v and its checksum; the HDF5 type follows from T (h5::Type).
 template <typename T>
 void writeArray(hid_t file, const std::string& label, const std::string& name,
-                const std::vector<T>& v, hid_t file_type, hid_t mem_type) {
+                const std::vector<T>& v) {
   const std::string ds = "/" + name;
   const hsize_t n = v.size();
   Handle space(check(H5Screate_simple(1, &n, nullptr), label, "cannot create dataspace for " + ds),
                H5Sclose);
-  Handle dset(check(H5Dcreate2(file, ds.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT,
-                               H5P_DEFAULT),
+  Handle dset(check(H5Dcreate2(file, ds.c_str(), h5::Type<T>::file(), space.get(), H5P_DEFAULT,
+                               H5P_DEFAULT, H5P_DEFAULT),
                     label, "cannot create dataset " + ds),
               H5Dclose);
   if (n > 0)
-    check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), label,
+    check(H5Dwrite(dset.get(), h5::Type<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), label,
           "cannot write dataset " + ds);
   const uint64_t sum = fnv1a64(v.data(), v.size() * sizeof(T));
   writeAttr(dset.get(), label, kChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &sum);
@@ -170,9 +171,10 @@ std::string readString(hid_t obj, const std::string& path, const std::string& na
   return std::string(buf.data(), strnlen(buf.data(), size));
 }
 
+// Reads /name (n elements of T's type class and size, h5::Type) into v and verifies its checksum.
 template <typename T>
 void readArray(hid_t file, const std::string& path, const std::string& name, std::vector<T>& v,
-               hsize_t n, H5T_class_t cls, hid_t mem_type) {
+               hsize_t n) {
   const std::string ds = "/" + name;
   htri_t r = H5Lexists(file, name.c_str(), H5P_DEFAULT);
   if (r < 0) fail(path, "cannot look up dataset " + ds);
@@ -180,7 +182,7 @@ void readArray(hid_t file, const std::string& path, const std::string& name, std
   Handle dset(check(H5Dopen2(file, ds.c_str(), H5P_DEFAULT), path, "cannot open dataset " + ds),
               H5Dclose);
   Handle type(check(H5Dget_type(dset.get()), path, "cannot get type of dataset " + ds), H5Tclose);
-  if (H5Tget_class(type.get()) != cls || H5Tget_size(type.get()) != sizeof(T))
+  if (H5Tget_class(type.get()) != h5::Type<T>::cls || H5Tget_size(type.get()) != sizeof(T))
     bad(path, "dataset " + ds + " has the wrong element type");
   Handle space(check(H5Dget_space(dset.get()), path, "cannot get dataspace of dataset " + ds),
                H5Sclose);
@@ -191,7 +193,7 @@ void readArray(hid_t file, const std::string& path, const std::string& name, std
                   "] (rank " + std::to_string(rank) + "), expected [" + std::to_string(n) + "]");
   v.assign(std::size_t(n), T{});
   if (n > 0)
-    check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), path,
+    check(H5Dread(dset.get(), h5::Type<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), path,
           "cannot read dataset " + ds + " (truncated or corrupted file?)");
   const uint64_t stored =
       readScalar<uint64_t>(dset.get(), path, kChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64,
@@ -253,10 +255,12 @@ uint64_t fnv1a64(const void* data, std::size_t bytes) {
 void writeCheckpoint(const std::string& path, const CheckpointState& st) {
   const ParticleStore& s = st.particles;
   const std::size_t n = s.size();
-  for (const auto* v : {&s.y, &s.z, &s.vx, &s.vy, &s.vz, &s.rho, &s.p, &s.mass})
-    if (v->size() != n) throw std::invalid_argument("writeCheckpoint: arrays have different sizes");
-  if (s.id.size() != n || s.kind.size() != n)
-    throw std::invalid_argument("writeCheckpoint: arrays have different sizes");
+  s.forEachField([n](const char* name, const auto& v) {
+    if (v.size() != n)
+      throw std::invalid_argument(std::string("writeCheckpoint: array '") + name + "' holds " +
+                                  std::to_string(v.size()) + " values, x holds " +
+                                  std::to_string(n));
+  });
   const std::string tmp = path + ".tmp";
   std::remove(tmp.c_str());  // a stale temporary left by a crashed run
   try {
@@ -266,12 +270,9 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
                       "cannot create file '" + tmp + "'"),
                 H5Fclose);
     const hid_t f = file.get();
-    const std::pair<const char*, const std::vector<float>*> floats[] = {
-        {"x", &s.x},   {"y", &s.y},     {"z", &s.z}, {"vx", &s.vx},    {"vy", &s.vy},
-        {"vz", &s.vz}, {"rho", &s.rho}, {"p", &s.p}, {"mass", &s.mass}};
-    for (const auto& [name, v] : floats) writeArray(f, path, name, *v, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT);
-    writeArray(f, path, "id", s.id, H5T_STD_U32LE, H5T_NATIVE_UINT32);
-    writeArray(f, path, "kind", s.kind, H5T_STD_U32LE, H5T_NATIVE_UINT32);
+    // Every particle array, named as in the store, in its order (the order of the datasets in
+    // the file): float32 and uint32, little-endian.
+    s.forEachField([&](const char* name, const auto& v) { writeArray(f, path, name, v); });
     writeString(f, path, "format", kFormat);
     writeAttr(f, path, "format_version", H5T_STD_I64LE, H5T_NATIVE_INT64, &kFormatVersion);
     const int64_t count = int64_t(n), step = st.step, outputs = st.outputs;
@@ -286,7 +287,7 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
       bad(path, "the scene text is " + std::to_string(st.scene_toml.size()) + " bytes, more than "
                 "the " + std::to_string(kMaxCheckpointSceneBytes) + " a checkpoint holds");
     const std::vector<uint8_t> text(st.scene_toml.begin(), st.scene_toml.end());
-    writeArray(f, path, "scene_toml", text, H5T_STD_U8LE, H5T_NATIVE_UINT8);
+    writeArray(f, path, "scene_toml", text);
     writeAttr(f, path, "start_kinetic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_kinetic);
     writeAttr(f, path, "start_potential", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_potential);
     writeString(f, path, "scene_hash", st.scene_hash);
@@ -323,12 +324,7 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path, std::size_t
   if (count < 0) bad(path, "negative particle count");
   const hsize_t n = hsize_t(count);
   ParticleStore& s = st.particles;
-  const std::pair<const char*, std::vector<float>*> floats[] = {
-      {"x", &s.x},   {"y", &s.y},     {"z", &s.z}, {"vx", &s.vx},    {"vy", &s.vy},
-      {"vz", &s.vz}, {"rho", &s.rho}, {"p", &s.p}, {"mass", &s.mass}};
-  for (const auto& [name, v] : floats) readArray(f, path, name, *v, n, H5T_FLOAT, H5T_NATIVE_FLOAT);
-  readArray(f, path, "id", s.id, n, H5T_INTEGER, H5T_NATIVE_UINT32);
-  readArray(f, path, "kind", s.kind, n, H5T_INTEGER, H5T_NATIVE_UINT32);
+  s.forEachField([&](const char* name, auto& v) { readArray(f, path, name, v, n); });
   st.step = readScalar<int64_t>(f, path, "step", H5T_INTEGER, H5T_NATIVE_INT64);
   st.outputs = readScalar<int64_t>(f, path, "outputs", H5T_INTEGER, H5T_NATIVE_INT64);
   st.time = readScalar<double>(f, path, "time", H5T_FLOAT, H5T_NATIVE_DOUBLE);
@@ -337,8 +333,8 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path, std::size_t
   st.next_output = readScalar<double>(f, path, "next_output", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   {
     std::vector<uint8_t> text;
-    readArray(f, path, "scene_toml", text, datasetLength(f, path, "scene_toml", std::min(kMaxCheckpointSceneBytes, image_size)),
-              H5T_INTEGER, H5T_NATIVE_UINT8);
+    readArray(f, path, "scene_toml", text,
+              datasetLength(f, path, "scene_toml", std::min(kMaxCheckpointSceneBytes, image_size)));
     st.scene_toml.assign(text.begin(), text.end());
   }
   st.start_kinetic = readScalar<double>(f, path, "start_kinetic", H5T_FLOAT, H5T_NATIVE_DOUBLE);

@@ -1,6 +1,9 @@
 // Restart checkpoints: the complete particle state of a run (every array, native precision, the
 // backend's current sorted order) plus the time-stepping and output counters and the resolved
-// scene (a dataset: format 4), in one HDF5 file. Other format versions are refused, naming theirs. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
+// scene (a dataset: format 4), in one HDF5 file. Other format versions are refused, naming
+// theirs. The particle arrays are the datasets /x, /y, ..., /kind: one per field of
+// ParticleStore::forEachField, named and ordered as there, so a field added to the store is
+// checkpointed without a change here. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
 // the root attributes (counters, times, scene text and hash) one more; readCheckpoint verifies
 // them all, so a damaged checkpoint is refused instead of silently resumed.
 // Files are written to "<path>.tmp", fsync'ed, renamed into place and the folder fsync'ed: a

@@ -6,10 +6,42 @@
 
 #include <hdf5.h>
 
+#include <cstdint>
 #include <string>
 #include <utility>
 
 namespace sph::h5 {
+
+// The HDF5 types of a C++ element type: file() the little-endian type stored in the file, mem()
+// the native type in memory, cls the type class a reader expects. Arrays are written and read
+// through these (checkpoint fields through ParticleStore::forEachField), so the type of a dataset
+// follows from the vector it comes from; a type without a specialisation does not compile.
+template <class T>
+struct Type;
+template <>
+struct Type<float> {
+  static hid_t file() { return H5T_IEEE_F32LE; }
+  static hid_t mem() { return H5T_NATIVE_FLOAT; }
+  static constexpr H5T_class_t cls = H5T_FLOAT;
+};
+template <>
+struct Type<uint8_t> {
+  static hid_t file() { return H5T_STD_U8LE; }
+  static hid_t mem() { return H5T_NATIVE_UINT8; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+};
+template <>
+struct Type<uint32_t> {
+  static hid_t file() { return H5T_STD_U32LE; }
+  static hid_t mem() { return H5T_NATIVE_UINT32; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+};
+template <>
+struct Type<int64_t> {
+  static hid_t file() { return H5T_STD_I64LE; }
+  static hid_t mem() { return H5T_NATIVE_INT64; }
+  static constexpr H5T_class_t cls = H5T_INTEGER;
+};
 
 // Turns off HDF5's automatic error-stack printing for its lifetime (restores the old handler).
 class ErrorSilencer {

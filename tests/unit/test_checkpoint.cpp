@@ -14,6 +14,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common.cuh"
@@ -116,6 +117,65 @@ TEST(Checkpoint, RoundTripIsBitwise) {
   EXPECT_EQ(r.outputs, st.outputs);
   EXPECT_EQ(r.scene_toml, st.scene_toml);
   EXPECT_EQ(r.scene_hash, st.scene_hash);
+}
+
+// Every ParticleStore field is a dataset of its own name and type and comes back bitwise: each
+// field holds values that no other field and no default holds, so a field the checkpoint skipped,
+// swapped or left at its default fails here by name.
+TEST(Checkpoint, EveryStoreFieldRoundTripsUnderItsName) {
+  // A member added to the store without a place in forEachField changes its size.
+  static_assert(sizeof(ParticleStore) == ParticleStore::kNumFields * sizeof(std::vector<float>),
+                "a ParticleStore member is missing from forEachField (and kNumFields)");
+  TempDir dir;
+  CheckpointState st;
+  const std::size_t n = 37;
+  st.particles.resize(n);
+  std::vector<std::string> names;
+  st.particles.forEachField([&](const char* name, auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    const std::size_t f = names.size();
+    for (std::size_t i = 0; i < n; ++i) v[i] = T(1000 * (f + 1) + 3 * i + 1);  // never 0
+    if constexpr (std::is_floating_point_v<T>) v[f] = T(0.25 + double(f));  // a fraction too
+    names.push_back(name);
+  });
+  ASSERT_EQ(names.size(), std::size_t(ParticleStore::kNumFields));
+  for (std::size_t a = 0; a < names.size(); ++a)
+    for (std::size_t b = a + 1; b < names.size(); ++b) EXPECT_NE(names[a], names[b]);
+  st.scene_toml = "x";
+  const std::string path = dir.file("checkpoint_00000001.h5");
+  writeCheckpoint(path, st);
+  const CheckpointState r = readCheckpoint(path);
+  ASSERT_EQ(r.particles.size(), n);
+  std::size_t compared = 0;
+  st.particles.forEachField([&](const char* name, const auto& v) {
+    r.particles.forEachField([&](const char* rname, const auto& w) {
+      if (std::strcmp(name, rname) != 0) return;
+      if constexpr (std::is_same_v<decltype(v), decltype(w)>) {
+        EXPECT_TRUE(sameBits(v, w)) << "field " << name;
+        ++compared;
+      } else {
+        ADD_FAILURE() << "field " << name << " changed its type";
+      }
+    });
+  });
+  EXPECT_EQ(compared, std::size_t(ParticleStore::kNumFields));
+
+  // On disk: the datasets are the fields (float32 / uint32, little-endian) and the scene text.
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5G_info_t info{};
+  H5Gget_info(f, &info);
+  EXPECT_EQ(info.nlinks, hsize_t(ParticleStore::kNumFields) + 1);
+  st.particles.forEachField([&](const char* name, const auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
+    ASSERT_GE(d, 0) << name;
+    hid_t t = H5Dget_type(d);
+    EXPECT_GT(H5Tequal(t, std::is_same_v<T, float> ? H5T_IEEE_F32LE : H5T_STD_U32LE), 0) << name;
+    H5Tclose(t);
+    H5Dclose(d);
+  });
+  H5Fclose(f);
 }
 
 TEST(Checkpoint, EmptyStoreRoundTrips) {
