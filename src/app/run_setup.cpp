@@ -49,10 +49,8 @@ OutputFields outputFields(const SceneConfig& cfg) {
     return std::find(cfg.fields.begin(), cfg.fields.end(), f) != cfg.fields.end();
   };
   OutputFields fields;
-  fields.velocity = has("velocity");
-  fields.density = has("density");
-  fields.pressure = has("pressure");
-  fields.id = has("id");
+  for (const StepField& f : kStepFields)
+    if (f.enabled) fields.*f.enabled = has(f.name);
   return fields;
 }
 

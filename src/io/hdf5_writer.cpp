@@ -24,6 +24,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <type_traits>
 #include <utility>
 
 #include "common.cuh"
@@ -120,9 +121,6 @@ class H5Out {
     check(dset.close(), m_label, "cannot close dataset " + ds);
   }
 
-  void floats(const std::string& name, const std::vector<float>& v, hsize_t rows, hsize_t cols) {
-    dataset(name, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, v.data(), rows, cols);
-  }
   void int64s(const std::string& name, const std::vector<int64_t>& v) {
     dataset(name, H5T_STD_I64LE, H5T_NATIVE_INT64, v.data(), v.size(), 0);
   }
@@ -188,14 +186,87 @@ std::vector<std::size_t> selectById(const ParticleStore& s, uint32_t kind) {
   return idx;
 }
 
-void checkStore(const ParticleStore& s, const OutputFields& f) {
+// ---- the step fields (step_fields.h) ------------------------------------------------------------
+
+// Calls f(array) with the store array named `name` (a ParticleStore::forEachField name).
+template <class Store, class F>
+void withStoreArray(Store& s, const char* name, F&& f) {
+  bool found = false;
+  s.forEachField([&](const char* n, auto& v) {
+    if (!found && std::strcmp(n, name) == 0) {
+      found = true;
+      f(v);
+    }
+  });
+  if (!found)
+    throw std::logic_error(std::string("kStepFields names '") + name +
+                           "', which is not a ParticleStore field");
+}
+
+// Calls f(T{}) with the element type T of a step dataset of type t.
+template <class F>
+void withElementType(StepFieldType t, F&& f) {
+  if (t == StepFieldType::Int64) f(int64_t{});
+  else f(float{});
+}
+
+// Columns of a field's dataset as H5Out and H5In take them (0: one-dimensional).
+hsize_t columns(const StepField& f) { return f.components > 1 ? hsize_t(f.components) : 0; }
+
+// The fields of boundary.h5 (static particles): position and id.
+OutputFields boundaryFields() {
+  OutputFields on;
+  for (const StepField& f : kStepFields)
+    if (f.enabled) on.*f.enabled = f.enabled == &OutputFields::id;
+  return on;
+}
+
+void checkStore(const ParticleStore& s, const OutputFields& on) {
   const std::size_t n = s.size();
-  auto same = [n](std::size_t m) { return m == n; };
-  bool ok = same(s.y.size()) && same(s.z.size()) && same(s.id.size()) && same(s.kind.size());
-  if (f.velocity) ok = ok && same(s.vx.size()) && same(s.vy.size()) && same(s.vz.size());
-  if (f.density) ok = ok && same(s.rho.size());
-  if (f.pressure) ok = ok && same(s.p.size());
+  bool ok = s.id.size() == n && s.kind.size() == n;  // selectById
+  for (const StepField& f : kStepFields)
+    if (stepFieldEnabled(f, on))
+      for (int c = 0; c < f.components; ++c)
+        withStoreArray(s, f.store[c], [&](const auto& v) { ok = ok && v.size() == n; });
   if (!ok) throw std::invalid_argument("OutputWriter: ParticleStore arrays have different sizes");
+}
+
+// Writes the enabled fields of the particles idx of s in table order, each dataset followed by
+// its units attribute. rows == nullptr: this process writes the whole file, rows 0..n-1; else a
+// collective write (every rank calls it) of a file of `total` rows, these particles at `rows`.
+void writeStepFields(H5Out& out, const ParticleStore& s, const std::vector<std::size_t>& idx,
+                     const OutputFields& on, const std::vector<hsize_t>* rows, hsize_t total) {
+  const std::size_t n = idx.size();
+  for (const StepField& f : kStepFields) {
+    if (!stepFieldEnabled(f, on)) continue;
+    withElementType(f.type, [&](auto zero) {
+      using T = decltype(zero);
+      const std::size_t c = std::size_t(f.components);
+      std::vector<T> buf(n * c);
+      for (std::size_t j = 0; j < c; ++j)
+        withStoreArray(s, f.store[j], [&](const auto& v) {
+          for (std::size_t k = 0; k < n; ++k) buf[c * k + j] = static_cast<T>(v[idx[k]]);
+        });
+#ifdef SPH_HDF5_PARALLEL
+      if (rows) {
+        out.datasetRows(f.name, h5::Type<T>::file(), h5::Type<T>::mem(), buf.data(), total,
+                        columns(f), *rows);
+        return;
+      }
+#endif
+      out.dataset(f.name, h5::Type<T>::file(), h5::Type<T>::mem(), buf.data(), n, columns(f));
+    });
+    out.attrString(std::string("units/") + f.name, f.units);
+  }
+}
+
+// The XDMF attributes of a file of the enabled fields: all but position, the geometry.
+std::vector<XdmfAttribute> xdmfAttributes(const OutputFields& on) {
+  std::vector<XdmfAttribute> a;
+  for (const StepField& f : kStepFields)
+    if (stepFieldEnabled(f, on) && std::strcmp(f.name, "position") != 0)
+      a.push_back({f.name, f.components, f.type == StepFieldType::Int64});
+  return a;
 }
 
 // Root attributes every particle file carries: particle count and run metadata.
@@ -223,52 +294,14 @@ void writeParticleFile(const std::string& path, const ParticleStore& s,
     ErrorSilencer quiet;
     H5Out out(tmp, path);
     const std::size_t n = idx.size();
-    auto units = [&meta](const std::string& field) {
-      auto it = meta.units.find(field);
-      return it == meta.units.end() ? std::string() : it->second;
-    };
-
-    std::vector<float> buf(3 * n);
-    for (std::size_t k = 0; k < n; ++k) {
-      buf[3 * k] = s.x[idx[k]];
-      buf[3 * k + 1] = s.y[idx[k]];
-      buf[3 * k + 2] = s.z[idx[k]];
-    }
-    out.floats("position", buf, n, 3);
-    out.attrString("units/position", units("position"));
-    if (f.velocity) {
-      for (std::size_t k = 0; k < n; ++k) {
-        buf[3 * k] = s.vx[idx[k]];
-        buf[3 * k + 1] = s.vy[idx[k]];
-        buf[3 * k + 2] = s.vz[idx[k]];
-      }
-      out.floats("velocity", buf, n, 3);
-      out.attrString("units/velocity", units("velocity"));
-    }
-    buf.resize(n);
-    if (f.density) {
-      for (std::size_t k = 0; k < n; ++k) buf[k] = s.rho[idx[k]];
-      out.floats("density", buf, n, 0);
-      out.attrString("units/density", units("density"));
-    }
-    if (f.pressure) {
-      for (std::size_t k = 0; k < n; ++k) buf[k] = s.p[idx[k]];
-      out.floats("pressure", buf, n, 0);
-      out.attrString("units/pressure", units("pressure"));
-    }
-    std::vector<int64_t> ibuf(n);
-    if (f.id) {
-      for (std::size_t k = 0; k < n; ++k) ibuf[k] = static_cast<int64_t>(s.id[idx[k]]);
-      out.int64s("id", ibuf);
-      out.attrString("units/id", units("id"));
-    }
-    std::iota(ibuf.begin(), ibuf.end(), int64_t{0});
-    out.int64s("connectivity", ibuf);
-
+    writeStepFields(out, s, idx, f, nullptr, n);
+    std::vector<int64_t> conn(n);
+    std::iota(conn.begin(), conn.end(), int64_t{0});
+    out.int64s("connectivity", conn);
     if (info) {
       out.attrDouble("time", info->time);
       out.attrInt64("step", static_cast<int64_t>(info->step));
-      out.attrString("units/time", units("time"));
+      out.attrString("units/time", kStepTimeUnits);
     }
     writeRunAttributes(out, meta, n);
     out.close();
@@ -489,41 +522,12 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
   {
     ErrorSilencer quiet;
     H5Out out(tmp, path, comm);
-    auto units = [this](const std::string& field) {
-      auto it = m_meta.units.find(field);
-      return it == m_meta.units.end() ? std::string() : it->second;
-    };
-    const std::size_t n = idx.size();
-    std::vector<float> buf(3 * n);
-    auto vec3 = [&](const std::vector<float>& a, const std::vector<float>& b,
-                    const std::vector<float>& c, const char* field) {
-      for (std::size_t k = 0; k < n; ++k) {
-        buf[3 * k] = a[idx[k]];
-        buf[3 * k + 1] = b[idx[k]];
-        buf[3 * k + 2] = c[idx[k]];
-      }
-      out.datasetRows(field, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, buf.data(), total, 3, rows);
-      out.attrString(std::string("units/") + field, units(field));
-    };
-    auto scalar = [&](const std::vector<float>& a, const char* field) {
-      for (std::size_t k = 0; k < n; ++k) buf[k] = a[idx[k]];
-      out.datasetRows(field, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, buf.data(), total, 0, rows);
-      out.attrString(std::string("units/") + field, units(field));
-    };
-    vec3(owned.x, owned.y, owned.z, "position");
-    if (m_fields.velocity) vec3(owned.vx, owned.vy, owned.vz, "velocity");
-    if (m_fields.density) scalar(owned.rho, "density");
-    if (m_fields.pressure) scalar(owned.p, "pressure");
-    std::vector<int64_t> ibuf(n);
-    for (std::size_t k = 0; k < n; ++k) ibuf[k] = int64_t(rows[k]);
-    if (m_fields.id) {
-      out.datasetRows("id", H5T_STD_I64LE, H5T_NATIVE_INT64, ibuf.data(), total, 0, rows);
-      out.attrString("units/id", units("id"));
-    }
-    out.datasetRows("connectivity", H5T_STD_I64LE, H5T_NATIVE_INT64, ibuf.data(), total, 0, rows);
+    writeStepFields(out, owned, idx, m_fields, &rows, total);
+    std::vector<int64_t> conn(rows.begin(), rows.end());  // row r holds r
+    out.datasetRows("connectivity", H5T_STD_I64LE, H5T_NATIVE_INT64, conn.data(), total, 0, rows);
     out.attrDouble("time", time);
     out.attrInt64("step", static_cast<int64_t>(step));
-    out.attrString("units/time", units("time"));
+    out.attrString("units/time", kStepTimeUnits);
     writeRunAttributes(out, m_meta, total);
     out.close();
   }
@@ -540,9 +544,7 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
 }
 
 std::string OutputWriter::writeBoundary(const ParticleStore& s) {
-  OutputFields f;
-  f.velocity = f.density = f.pressure = false;
-  f.id = true;
+  const OutputFields f = boundaryFields();
   checkStore(s, f);
   const std::string path = joinPath(m_dir, kBoundaryName);
   const std::vector<std::size_t> idx = selectById(s, kBoundary);
@@ -588,18 +590,13 @@ void OutputWriter::adoptExisting(long long max_step) {
 }
 
 void OutputWriter::writeXdmf() const {
-  std::vector<std::string> scalars, vectors;
-  if (m_fields.density) scalars.push_back("density");
-  if (m_fields.pressure) scalars.push_back("pressure");
-  if (m_fields.id) scalars.push_back("id");
-  if (m_fields.velocity) vectors.push_back("velocity");
-
+  const std::vector<XdmfAttribute> attributes = xdmfAttributes(m_fields);
   std::vector<XdmfGridEntry> steps;
   steps.reserve(m_entries.size());
-  for (const auto& e : m_entries) steps.push_back({e.time, e.file, e.count, scalars, vectors});
+  for (const auto& e : m_entries) steps.push_back({e.time, e.file, e.count, attributes});
   // An empty boundary grid is left out: a zero-size Polyvertex grid only confuses readers.
   const bool with_boundary = !m_boundary_file.empty() && m_boundary_count > 0;
-  XdmfGridEntry boundary{0.0, m_boundary_file, m_boundary_count, {"id"}, {}};
+  XdmfGridEntry boundary{0.0, m_boundary_file, m_boundary_count, xdmfAttributes(boundaryFields())};
   const std::string text = xdmfSeries(steps, with_boundary ? &boundary : nullptr);
 
   const std::string path = joinPath(m_dir, kXdmfName);
@@ -626,43 +623,43 @@ void OutputWriter::writeXdmf() const {
 ParticleStore readStep(const std::string& path, double* time, long long* step) {
   ErrorSilencer quiet;
   H5In in(path);
-  if (!in.hasDataset("position"))
-    throw std::runtime_error("HDF5 file '" + path + "': dataset /position is missing");
+  // The particle count from the first field, which every file holds (position).
+  const StepField& first = kStepFields[0];
+  static_assert(kStepFields[0].enabled == nullptr, "the first step field must be required");
+  if (!in.hasDataset(first.name))
+    throw std::runtime_error("HDF5 file '" + path + "': dataset /" + first.name + " is missing");
   hsize_t n = 0;
-  in.read("position", H5T_FLOAT, H5T_NATIVE_FLOAT, nullptr, 0, 3, &n);
+  withElementType(first.type, [&](auto zero) {
+    using T = decltype(zero);
+    in.read(first.name, h5::Type<T>::cls, h5::Type<T>::mem(), nullptr, 0, columns(first), &n);
+  });
 
   ParticleStore s;
-  s.resize(static_cast<std::size_t>(n));  // kind = kFluid (0), mass = 0
-  std::vector<float> buf(3 * n);
-  in.read("position", H5T_FLOAT, H5T_NATIVE_FLOAT, buf.data(), n, 3);
-  for (std::size_t k = 0; k < n; ++k) {
-    s.x[k] = buf[3 * k];
-    s.y[k] = buf[3 * k + 1];
-    s.z[k] = buf[3 * k + 2];
-  }
-  if (in.hasDataset("velocity")) {
-    in.read("velocity", H5T_FLOAT, H5T_NATIVE_FLOAT, buf.data(), n, 3);
-    for (std::size_t k = 0; k < n; ++k) {
-      s.vx[k] = buf[3 * k];
-      s.vy[k] = buf[3 * k + 1];
-      s.vz[k] = buf[3 * k + 2];
-    }
-  }
-  if (in.hasDataset("density")) in.read("density", H5T_FLOAT, H5T_NATIVE_FLOAT, s.rho.data(), n, 0);
-  if (in.hasDataset("pressure")) in.read("pressure", H5T_FLOAT, H5T_NATIVE_FLOAT, s.p.data(), n, 0);
-  if (in.hasDataset("id")) {
-    std::vector<int64_t> ids(n);
-    in.read("id", H5T_INTEGER, H5T_NATIVE_INT64, ids.data(), n, 0);
-    for (std::size_t k = 0; k < n; ++k) {
-      if (ids[k] < 0 || ids[k] > static_cast<int64_t>(std::numeric_limits<uint32_t>::max()))
-        throw std::runtime_error("HDF5 file '" + path + "': dataset /id holds an out-of-range id " +
-                                 std::to_string(ids[k]));
-      s.id[k] = static_cast<uint32_t>(ids[k]);
-    }
-  } else {
-    std::iota(s.id.begin(), s.id.end(), 0u);
-  }
+  s.resize(static_cast<std::size_t>(n));  // mass = 0
+  std::iota(s.id.begin(), s.id.end(), 0u);  // where the file holds no ids
   for (auto& k : s.kind) k = kFluid;
+  for (const StepField& f : kStepFields) {
+    if (!in.hasDataset(f.name)) continue;
+    withElementType(f.type, [&](auto zero) {
+      using T = decltype(zero);
+      const std::size_t c = std::size_t(f.components);
+      std::vector<T> buf(std::size_t(n) * c);
+      in.read(f.name, h5::Type<T>::cls, h5::Type<T>::mem(), buf.data(), n, columns(f));
+      for (std::size_t j = 0; j < c; ++j)
+        withStoreArray(s, f.store[j], [&](auto& v) {
+          using S = typename std::decay_t<decltype(v)>::value_type;
+          for (std::size_t k = 0; k < n; ++k) {
+            const T x = buf[c * k + j];
+            if constexpr (std::is_integral_v<T> && std::is_integral_v<S>) {
+              if (x < 0 || uint64_t(x) > uint64_t(std::numeric_limits<S>::max()))
+                throw std::runtime_error("HDF5 file '" + path + "': dataset /" + f.name +
+                                         " holds an out-of-range value " + std::to_string(x));
+            }
+            v[k] = static_cast<S>(x);
+          }
+        });
+    });
+  }
   if (time) *time = in.numericAttribute<double>("time", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   if (step)
     *step = static_cast<long long>(in.numericAttribute<int64_t>("step", H5T_INTEGER, H5T_NATIVE_INT64));

@@ -6,24 +6,18 @@
 #include <mpi.h>
 
 #include <cstdint>
-#include <map>
 #include <string>
 #include <vector>
 
 #include "core/particle_store.h"
+#include "io/step_fields.h"
 
 namespace sph {
 
+// Root attributes of every particle file. The fields, their units and OutputFields (which of
+// them a scene writes) are the table of io/step_fields.h.
 struct RunMetadata {
   std::string version, git_hash, scene_hash, scene_name, backend;
-  // attribute name -> unit, written as "units/<name>" attributes
-  std::map<std::string, std::string> units{{"position", "m"},        {"velocity", "m/s"},
-                                           {"density", "kg/m^3"},    {"pressure", "Pa"},
-                                           {"time", "s"},            {"id", "1"}};
-};
-
-struct OutputFields {
-  bool velocity = true, density = true, pressure = true, id = true;  // position always
 };
 
 class OutputWriter {
@@ -68,7 +62,8 @@ class OutputWriter {
   void addEntry(const Entry& e);  // add or replace the step's entry, kept in step order
 };
 
-// Reads a step file back (for tests and `sph render`): fills x,y,z and whatever fields exist.
+// Reads a step file back (for tests and `sph render`): fills the store arrays of every field of
+// kStepFields the file holds (position required); ids default to 0..n-1, kinds to fluid.
 ParticleStore readStep(const std::string& path, double* time = nullptr, long long* step = nullptr);
 // "1.10.8 (parallel)": the HDF5 library this build links.
 std::string hdf5Description();

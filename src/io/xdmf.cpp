@@ -51,9 +51,6 @@ std::string relPath(const std::string& file) {
   return "./" + file;
 }
 
-// Datasets written as int64 by the HDF5 writer; everything else is float32.
-bool isInt64Field(const std::string& name) { return name == "id" || name == "connectivity"; }
-
 // Grid name from the file name: "step_000010.h5" -> "step_000010".
 std::string stem(const std::string& file) {
   std::string s = file;
@@ -84,16 +81,11 @@ void uniformGrid(std::string& out, const std::string& indent, const std::string&
   out += in1 + "<Geometry GeometryType=\"XYZ\">\n";
   dataItem(out, in2, n + " 3", false, e.file, "position");
   out += in1 + "</Geometry>\n";
-  for (const auto& f : e.vector_fields) {
-    out += in1 + "<Attribute Name=\"" + xmlEscape(f) +
-           "\" AttributeType=\"Vector\" Center=\"Node\">\n";
-    dataItem(out, in2, n + " 3", isInt64Field(f), e.file, f);
-    out += in1 + "</Attribute>\n";
-  }
-  for (const auto& f : e.scalar_fields) {
-    out += in1 + "<Attribute Name=\"" + xmlEscape(f) +
-           "\" AttributeType=\"Scalar\" Center=\"Node\">\n";
-    dataItem(out, in2, n, isInt64Field(f), e.file, f);
+  for (const auto& a : e.attributes) {
+    const bool vec = a.components == 3;
+    out += in1 + "<Attribute Name=\"" + xmlEscape(a.name) + "\" AttributeType=\"" +
+           (vec ? "Vector" : "Scalar") + "\" Center=\"Node\">\n";
+    dataItem(out, in2, vec ? n + " 3" : n, a.int64, e.file, a.name);
     out += in1 + "</Attribute>\n";
   }
   out += indent + "</Grid>\n";

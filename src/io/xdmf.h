@@ -8,12 +8,19 @@
 
 namespace sph {
 
+// One <Attribute> of a grid: the dataset of that name, n x 3 (an XDMF Vector) or n values (a
+// Scalar), float32 or int64 (the writer builds these from kStepFields, io/step_fields.h).
+struct XdmfAttribute {
+  std::string name;
+  int components;  // 3 or 1
+  bool int64;
+};
+
 struct XdmfGridEntry {
   double time;
   std::string file;  // file name relative to the XDMF file
   std::size_t count;
-  std::vector<std::string> scalar_fields;  // e.g. density, pressure, id
-  std::vector<std::string> vector_fields;  // e.g. velocity
+  std::vector<XdmfAttribute> attributes;  // in this order, after the geometry (/position)
 };
 
 std::string xdmfSeries(const std::vector<XdmfGridEntry>& steps, const XdmfGridEntry* boundary);

@@ -18,11 +18,15 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "common.cuh"
 #include "core/particle_store.h"
+#include "core/scene_config.h"
+#include "core/schema.h"
 #include "io/hdf5_writer.h"
+#include "io/step_fields.h"
 #include "io/xdmf.h"
 
 namespace fs = std::filesystem;
@@ -340,6 +344,122 @@ TEST_F(Hdf5Output, OnlyEnabledFieldsWritten) {
   for (const char* ds : {"/velocity", "/density", "/pressure", "/id"}) EXPECT_FALSE(h2.has(ds)) << ds;
 }
 
+// Every field of kStepFields (io/step_fields.h): a dataset of its name, shape, type and units,
+// read back bitwise into the store arrays it names, and an XDMF attribute of its type; the file
+// holds nothing else. Each store array holds values that no other array holds, so a component
+// written from the wrong array, or a field the writer or the reader leaves out, fails by name.
+TEST_F(Hdf5Output, EveryStepFieldRoundTripsThroughTheTable) {
+  const std::size_t n = 23;
+  ParticleStore s;
+  s.resize(n);
+  std::size_t f = 0;
+  s.forEachField([&](const char*, auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    for (std::size_t i = 0; i < n; ++i) v[i] = T(1000 * (f + 1) + 3 * i + 1);
+    if constexpr (std::is_floating_point_v<T>)
+      for (auto& x : v) x += T(0.25);
+    ++f;
+  });
+  for (std::size_t i = 0; i < n; ++i) {
+    s.kind[i] = kFluid;
+    s.id[i] = uint32_t((7 * i + 3) % n);  // a permutation: the file is ordered by id
+  }
+  // The raw bits of a store array, in the order `idx` (nullptr: as stored).
+  auto bitsOf = [](const ParticleStore& st, const char* name, const std::vector<std::size_t>* idx) {
+    std::vector<uint32_t> out;
+    bool found = false;
+    st.forEachField([&](const char* a, const auto& v) {
+      if (std::strcmp(a, name) != 0) return;
+      found = true;
+      static_assert(sizeof(v[0]) == 4, "float32 and uint32 arrays");
+      for (std::size_t k = 0; k < (idx ? idx->size() : v.size()); ++k) {
+        uint32_t u;
+        std::memcpy(&u, &v[idx ? (*idx)[k] : k], 4);
+        out.push_back(u);
+      }
+    });
+    EXPECT_TRUE(found) << "no store array " << name;
+    return out;
+  };
+
+  OutputWriter w(dir, testMeta(), OutputFields{});
+  const std::string file = w.writeStep(5, 0.5, s);
+  const ParticleStore r = readStep(file);
+  ASSERT_EQ(r.size(), n);
+  const auto idx = byId(s, kFluid);
+  std::map<std::string, std::string> units;  // before H5File holds the file open
+  for (const StepField& sf : kStepFields)
+    units[sf.name] = readAttribute(file, std::string("units/") + sf.name);
+  H5File h(file);
+  ASSERT_GE(h.id, 0);
+  std::vector<std::string> names, xdmf_expected;
+  for (const StepField& sf : kStepFields) {
+    SCOPED_TRACE(sf.name);
+    names.push_back(sf.name);
+    const std::string ds = std::string("/") + sf.name;
+    const auto comps = hsize_t(sf.components);
+    const std::vector<hsize_t> shape = comps > 1 ? std::vector<hsize_t>{n, comps}
+                                                 : std::vector<hsize_t>{n};
+    EXPECT_EQ(h.dims(ds), shape);
+    hid_t d = H5Dopen2(h.id, ds.c_str(), H5P_DEFAULT);
+    hid_t t = H5Dget_type(d);
+    EXPECT_GT(H5Tequal(t, sf.type == StepFieldType::Int64 ? H5T_STD_I64LE : H5T_IEEE_F32LE), 0);
+    H5Tclose(t);
+    H5Dclose(d);
+    EXPECT_EQ(units[sf.name], sf.units);
+    for (int c = 0; c < sf.components; ++c) {
+      EXPECT_EQ(bitsOf(r, sf.store[c], nullptr), bitsOf(s, sf.store[c], &idx)) << sf.store[c];
+      // and the file holds the store's value (ids widened to int64)
+      const std::vector<uint32_t> want = bitsOf(s, sf.store[c], &idx);
+      std::vector<int64_t> raw(n * comps);
+      d = H5Dopen2(h.id, ds.c_str(), H5P_DEFAULT);
+      if (sf.type == StepFieldType::Int64) {
+        H5Dread(d, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data());
+        for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(raw[k * comps + c], int64_t(want[k])) << k;
+      } else {
+        std::vector<float> fl(n * comps);
+        H5Dread(d, H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, fl.data());
+        for (std::size_t k = 0; k < n; ++k) EXPECT_EQ(bits(fl[k * comps + c]), want[k]) << k;
+      }
+      H5Dclose(d);
+    }
+    if (sf.enabled) xdmf_expected.push_back(sf.name);  // position is the geometry
+  }
+  H5G_info_t info{};
+  H5Gget_info(h.id, &info);
+  EXPECT_EQ(info.nlinks, std::size(kStepFields) + 1);  // and /connectivity
+  // No store array is written twice (a component named twice would round-trip unnoticed).
+  std::vector<std::string> arrays;
+  for (const StepField& sf : kStepFields)
+    for (int c = 0; c < sf.components; ++c) arrays.push_back(sf.store[c]);
+  std::sort(arrays.begin(), arrays.end());
+  EXPECT_EQ(std::adjacent_find(arrays.begin(), arrays.end()), arrays.end());
+
+  // The XDMF attributes: the fields, in table order, with their type.
+  const XmlNode doc = parseXml(slurp(path("series.xdmf")));
+  std::vector<std::string> xdmf_names;
+  for (const XmlNode* a : doc.all("Attribute")) {
+    const std::string name = a->attrs.at("Name");
+    xdmf_names.push_back(name);
+    const StepField* sf = nullptr;
+    for (const StepField& x : kStepFields)
+      if (name == x.name) sf = &x;
+    ASSERT_NE(sf, nullptr) << name;
+    EXPECT_EQ(a->attrs.at("AttributeType"), sf->components == 3 ? "Vector" : "Scalar") << name;
+    const XmlNode* item = a->child("DataItem");
+    ASSERT_NE(item, nullptr) << name;
+    EXPECT_EQ(item->attrs.at("NumberType"), sf->type == StepFieldType::Int64 ? "Int" : "Float");
+    EXPECT_EQ(item->attrs.at("Precision"), sf->type == StepFieldType::Int64 ? "8" : "4");
+  }
+  EXPECT_EQ(xdmf_names, xdmf_expected);
+
+  // The scene's output.fields choices and default are the table's fields.
+  const schema::Key* key = schema::findKey("output", "fields");
+  ASSERT_NE(key, nullptr);
+  EXPECT_EQ(key->allowed, names);
+  EXPECT_EQ(SceneConfig{}.fields, names);
+}
+
 TEST_F(Hdf5Output, XdmfSeriesReferencesExistingDatasets) {
   const ParticleStore a = randomStore(50, 12, 1);
   const ParticleStore b = randomStore(40, 12, 2);
@@ -557,13 +677,13 @@ TEST_F(Hdf5Output, WriteFailureThrowsNamingFile) {
 }
 
 TEST(Xdmf, TimesRoundTripAndPathsRelative) {
-  XdmfGridEntry e{0.1, "step_000001.h5", 3, {"density"}, {"velocity"}};
+  XdmfGridEntry e{0.1, "step_000001.h5", 3, {{"velocity", 3, false}, {"density", 1, false}}};
   const std::string x = xdmfSeries({e}, nullptr);
   EXPECT_NE(x.find("<Time Value=\"0.10000000000000001\"/>"), std::string::npos) << x;
   EXPECT_NE(x.find(">./step_000001.h5:/position<"), std::string::npos) << x;
   EXPECT_NE(x.find("CollectionType=\"Temporal\""), std::string::npos) << x;
   EXPECT_EQ(x.find("boundary"), std::string::npos) << x;
   EXPECT_NO_THROW(parseXml(x));
-  EXPECT_THROW(xdmfSeries({XdmfGridEntry{std::nan(""), "a.h5", 1, {}, {}}}, nullptr),
+  EXPECT_THROW(xdmfSeries({XdmfGridEntry{std::nan(""), "a.h5", 1, {}}}, nullptr),
                std::invalid_argument);
 }
