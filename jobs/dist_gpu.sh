@@ -3,7 +3,8 @@
 # commit's tree for the baseline): builds this tree and the baseline side by side, runs the
 # distribution tests on the GPU (backend stages against the CPU backend, CUDA runs on 1 and 2
 # ranks against one rank, SPH_REQUIRE_GPU=1), the GPU test suite, a memcheck of the stage
-# test, and jobs/scaling.sh (1 and 2 ranks sharing the GPU, baseline beside). Logs in $OUT.
+# test, and jobs/scaling.sh (1 and 2 ranks sharing the GPU, baseline beside); PROFILE=1 adds an
+# Nsight Systems summary of 2 ranks. Logs in $OUT.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 out=${OUT:-/tmp/sph-dist-gpu}
@@ -37,11 +38,22 @@ done
 timeout 300 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1
 stamp "gpu tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_tests.log" | tr '\n' ' ')"
 grep -E "FAILED \]|Failure" "$out/gpu_tests.log" | head -10
+if [ -x $b/tests/sph_gpu_render_tests ]; then
+  timeout 200 $b/tests/sph_gpu_render_tests >"$out/gpu_render_tests.log" 2>&1
+  stamp "gpu render tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_render_tests.log" | tr '\n' ' ')"
+  grep -E "FAILED \]|Failure" "$out/gpu_render_tests.log" | head -10
+fi
 fi
 if [ "${SCALING:-1}" = 1 ]; then
   OUT="$out/scaling" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
     timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
   stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
+fi
+if [ "${NOOVERLAP:-0}" = 1 ]; then
+  # The same 2-rank runs without the overlap of the refresh (whole passes, then the refresh).
+  OUT="$out/scaling_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+    RANKS="2" SETS="distribution.overlap=false" timeout 200 bash jobs/scaling.sh $b >"$out/scaling_nooverlap.log" 2>&1
+  stamp "scaling without overlap rc=$?"; grep -E "^\|" "$out/scaling_nooverlap/scaling.md" 2>/dev/null | head -12
 fi
 if [ "${MPS:-0}" = 1 ]; then
   # The same 2-rank runs with the CUDA Multi-Process Service (a user-space daemon; the card's
@@ -52,9 +64,33 @@ if [ "${MPS:-0}" = 1 ]; then
     OUT="$out/scaling_mps" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
       RANKS="1 2" timeout 240 bash jobs/scaling.sh $b >"$out/scaling_mps.log" 2>&1
     stamp "scaling with MPS rc=$?"; grep -E "^\|" "$out/scaling_mps/scaling.md" 2>/dev/null | head -12
+    if [ "${NOOVERLAP:-0}" = 1 ]; then
+      OUT="$out/scaling_mps_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+        RANKS="2" SETS="distribution.overlap=false" timeout 200 bash jobs/scaling.sh $b >"$out/scaling_mps_nooverlap.log" 2>&1
+      stamp "scaling with MPS, without overlap rc=$?"; grep -E "^\|" "$out/scaling_mps_nooverlap/scaling.md" 2>/dev/null | head -12
+    fi
     echo quit | nvidia-cuda-mps-control
   else
     stamp "no MPS daemon could be started"
+  fi
+fi
+if [ "${PROFILE:-0}" = 1 ]; then
+  # Nsight Systems over 2 ranks sharing the GPU at the largest size (where present): the CUDA
+  # API and kernel summaries of rank 0 say where a step's time goes.
+  nsys=$(command -v nsys || ls /usr/local/cuda/bin/nsys /opt/nvidia/nsight-systems/*/bin/nsys 2>/dev/null | head -1)
+  if [ -n "$nsys" ]; then
+    n=${SIZES##* }; dx=$(python3 -c "print(f'{(0.192/$n)**(1/3):.6g}')")
+    timeout 200 mpirun -np 2 --bind-to none $nsys profile -q -t cuda,mpi,osrt -o "$out/prof_%q{OMPI_COMM_WORLD_RANK}" \
+      $b/sph run configs/dam_break.toml --backend cuda --set particles.spacing=$dx --set output.interval=0 \
+      --set time.end=100 --max-steps 30 --out /tmp/sph-prof --overwrite >"$out/profile_run.log" 2>&1
+    stamp "profile rc=$?"
+    for r in 0 1; do
+      $nsys stats -q --report cuda_api_sum,cuda_gpu_kern_sum,cuda_gpu_mem_time_sum,mpi_event_sum \
+        --format csv -o "$out/prof_stats_r$r" "$out/prof_$r.nsys-rep" >/dev/null 2>&1
+    done
+    rm -f "$out"/prof_*.nsys-rep "$out"/prof_*.sqlite
+  else
+    stamp "no nsys on this machine"
   fi
 fi
 [ "${TESTS:-1}" = 1 ] && timeout 120 compute-sanitizer --tool memcheck $b/tests/sph_gpu_tests \

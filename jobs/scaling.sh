@@ -4,7 +4,8 @@
 # there are more ranks than GPUs (the lent machines have one).
 #   bash jobs/scaling.sh [build-dir] [baseline-build-dir]
 # Environment: RANKS (default "1 2"), SIZES (total fluid particles, default "1000000 4000000"),
-# STEPS (default 50), BACKEND (auto|cuda|cpu), SOLVER (wcsph|pcisph).
+# STEPS (default 50), BACKEND (auto|cuda|cpu), SOLVER (wcsph|pcisph), SETS (extra key=value
+# settings, e.g. "distribution.overlap=false").
 # Each size runs at every rank count with the spacing that gives that many fluid particles
 # (the column is 0.4 x 0.6 x 0.8 m: n = 0.192 m^3 / dx^3), no output. With a baseline build
 # (e.g. an older commit) its one-rank run is timed in the same call beside this build's.
@@ -32,6 +33,7 @@ run() {
   local cmd=("$exe" run configs/dam_break.toml --backend "$BACKEND" --set "particles.spacing=$dx"
              --set "solver.method=\"$SOLVER\"" --set output.interval=0 --set time.end=100
              --max-steps "$STEPS" --out "/tmp/scaling_$name" --overwrite)
+  for kv in ${SETS:-}; do cmd+=(--set "$kv"); done
   [ "$np" -gt 1 ] && cmd=(mpirun -np "$np" --bind-to none "${cmd[@]}")
   echo "+ ${cmd[*]}" >"$log"
   "${cmd[@]}" >>"$log" 2>&1

@@ -17,7 +17,10 @@
 #include "core/mpi_check.h"
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  // FUNNELED: the CPU backend's passes let the main thread (OpenMP thread 0) test messages in
+  // flight (Backend::setPassProgress) while the other threads compute.
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
   const int rank = sph::mpiRank(), ranks = sph::mpiSize();
   // Scene and usage errors are the same on every rank: one message, from rank 0 (see log.h).
   sph::setLogRanks(rank, ranks);

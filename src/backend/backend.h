@@ -21,6 +21,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -144,6 +145,10 @@ class Backend {
   //     refreshPacked(); otherwise they can leave before the rest of the pass runs).
   virtual bool packsAsync() const { return false; }
   virtual void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) = 0;
+  //     Called now and then by the calling thread while a pass runs (the CPU backend: OpenMP
+  //     thread 0, every few pieces), so that messages in flight progress without an MPI
+  //     progress thread; empty to stop. The CUDA backend's host waits inside MPI instead.
+  virtual void setPassProgress(std::function<void()> f) { (void)f; }
   //     Pieces holding exports after the last sortParticles (0 on one rank), for the stats.
   virtual std::size_t exportingPieces() const { return 0; }
   // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",

@@ -142,6 +142,12 @@ void CommPlan::postSends(const std::uint32_t* send, int words, Pending& x) const
   }
 }
 
+void CommPlan::test(Pending& x) const {
+  if (x.requests.empty()) return;
+  int done = 0;
+  MPI_CHECK(MPI_Testall(int(x.requests.size()), x.requests.data(), &done, MPI_STATUSES_IGNORE));
+}
+
 void CommPlan::wait(Pending& x) const {
   if (!x.requests.empty())
     MPI_CHECK(MPI_Waitall(int(x.requests.size()), x.requests.data(), MPI_STATUSES_IGNORE));

@@ -87,6 +87,8 @@ class CommPlan {
   void postReceives(int words, std::uint32_t* recv, Pending& x) const;
   void postSends(const std::uint32_t* send, int words, Pending& x) const;
   void wait(Pending& x) const;
+  // Lets the requests progress without waiting (MPI_Testall), from the thread that posted them.
+  void test(Pending& x) const;
 
  private:
   MPI_Comm m_comm = MPI_COMM_NULL;

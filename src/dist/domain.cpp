@@ -168,7 +168,9 @@ void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest)
   double t_rest = 0;
   if (rest) {
     const double r0 = commClock();
+    b.setPassProgress([&] { plan.test(x); });
     rest();
+    b.setPassProgress({});
     t_rest = commClock() - r0;
   }
   if (async) {

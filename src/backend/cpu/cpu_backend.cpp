@@ -221,6 +221,7 @@ class CpuBackend final : public Backend {
     markExportingPieces();
   }
   std::size_t exportingPieces() const override { return m_n_exporting_pieces; }
+  void setPassProgress(std::function<void()> f) override { m_progress = std::move(f); }
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
     const bool wall = f == HaloField::kWallRhoP;
     const std::vector<uint32_t>& list = wall ? m_exp_wall : m_exp_fluid;
@@ -440,6 +441,10 @@ class CpuBackend final : public Backend {
     m_n_exporting_pieces =
         std::size_t(std::count(m_piece_exporting.begin(), m_piece_exporting.end(), uint8_t(1)));
   }
+  // Thread 0 of a pass, every 16 pieces: lets the refresh in flight progress (setPassProgress).
+  void progress(int pc) const {
+    if (m_progress && (pc & 15) == 0 && omp_get_thread_num() == 0) m_progress();
+  }
   bool covers(Pieces part, int pc) const {
     const bool exporting =
         std::size_t(pc) < m_piece_exporting.size() && m_piece_exporting[std::size_t(pc)] != 0;
@@ -452,6 +457,7 @@ class CpuBackend final : public Backend {
     const int np = int(B.piece_start.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
+      progress(pc);
       if (!covers(part, pc)) continue;
       uint32_t rb[27], re[27];
       ranges(pc, rb, re);
@@ -478,6 +484,7 @@ class CpuBackend final : public Backend {
     const int np = int(B.piece_start.size());
 #pragma omp parallel for schedule(dynamic, 16)
     for (int pc = 0; pc < np; ++pc) {
+      progress(pc);
       if (!covers(part, pc)) continue;
       uint32_t rb[27], re[27];
       bool have = false;
@@ -659,6 +666,7 @@ class CpuBackend final : public Backend {
   std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
   std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes)
   std::size_t m_n_exporting_pieces = 0;
+  std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::vector<ParticleRecord> m_rec;
   std::vector<uint32_t> m_words;
