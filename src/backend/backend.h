@@ -131,6 +131,11 @@ class Backend {
   virtual const ParticleRecord* packExports() = 0;
   // 8. Appends the ghosts received: n_fluid fluid records, then n_wall wall records.
   virtual void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) = 0;
+  //    Host buffers for n received records / `words` refresh words that appendOwned,
+  //    appendGhosts and unpackRefresh read without a copy (pinned for CUDA), so that MPI
+  //    receives straight into them; valid until the next stage call. nullptr: no such buffer.
+  virtual ParticleRecord* recordInbox(std::size_t n) { (void)n; return nullptr; }
+  virtual uint32_t* refreshInbox(std::size_t words) { (void)words; return nullptr; }
   // 9. Sort of owned + ghosts by (key, id) and the block list (as buildNeighbours); the export
   //    and ghost lists follow the particles to their sorted indices.
   virtual void sortParticles() = 0;

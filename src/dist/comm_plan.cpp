@@ -116,7 +116,7 @@ void CommPlan::exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* 
 }
 
 void CommPlan::postReceives(int words, std::uint32_t* recv, Pending& x) const {
-  x.t0 = commClock();
+  if (x.t0 == 0) x.t0 = commClock();
   const int size = int(m_send_counts.size());
   for (int r = 0; r < size; ++r) {
     if (m_recv_counts[r] == 0) continue;

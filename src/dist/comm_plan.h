@@ -79,7 +79,9 @@ class CommPlan {
   void exchangeRaw(const std::uint32_t* send, int words, std::uint32_t* recv) const;
   // exchangeRaw in three calls, for work between them (the rest of a pass while a refresh is in
   // flight): the receives are posted first, the sends once the buffer is ready, then one wait.
-  // The buffers must stay untouched until wait() returns.
+  // The buffers must stay untouched until wait() returns. Several plans may share one Pending
+  // (one wait): messages between two ranks then match in the order both sides post them (MPI's
+  // non-overtaking rule), so every rank must post the plans in the same order.
   struct Pending {
     std::vector<MPI_Request> requests;
     double t0 = 0;

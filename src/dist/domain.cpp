@@ -91,14 +91,22 @@ void Domain::migrate(Backend& b, std::size_t num_migrants) {
   for (std::size_t k = 0; k < num_migrants; ++k) m_send[at[r[k].aux]++] = r[k];
   CommPlan plan;
   plan.buildFromCounts(m_comm, counts, &m_comm_stats);
-  m_recv.resize(plan.numImport());
+  const std::size_t n_in = plan.numImport();
+  ParticleRecord* in = inbox(b, n_in);
   const std::uint64_t before = m_comm_stats.bytes_sent;
   plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(m_send.data()), kRecordWords,
-                   reinterpret_cast<std::uint32_t*>(m_recv.data()));
+                   reinterpret_cast<std::uint32_t*>(in));
   m_stats.mpi_migrants += m_comm_stats.bytes_sent - before;
   m_stats.migrants += num_migrants;
-  for (const ParticleRecord& q : m_recv) m_owned_walls += baseKind(q.kind) != kFluid;
-  b.appendOwned(m_recv.data(), m_recv.size());
+  for (std::size_t k = 0; k < n_in; ++k) m_owned_walls += baseKind(in[k].kind) != kFluid;
+  b.appendOwned(in, n_in);
+}
+
+ParticleRecord* Domain::inbox(Backend& b, std::size_t n) {
+  // Received straight into the backend's (pinned) buffer where it has one: no host copy.
+  if (ParticleRecord* in = b.recordInbox(n)) return in;
+  m_recv.resize(n);
+  return m_recv.data();
 }
 
 void Domain::buildHalo(Backend& b) {
@@ -137,16 +145,20 @@ void Domain::buildHalo(Backend& b) {
   m_wall_plan.buildFromCounts(m_comm, wall, &m_comm_stats);
   const ParticleRecord* out = b.packExports();
   const std::size_t nf = m_fluid_plan.numImport(), nw = m_wall_plan.numImport();
-  m_recv.resize(nf + nw);
+  ParticleRecord* in = inbox(b, nf + nw);
   before = m_comm_stats.bytes_sent;
-  m_fluid_plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(out), kRecordWords,
-                           reinterpret_cast<std::uint32_t*>(m_recv.data()));
-  m_wall_plan.exchangeRaw(reinterpret_cast<const std::uint32_t*>(out + m_fluid_plan.numExport()),
-                          kRecordWords, reinterpret_cast<std::uint32_t*>(m_recv.data() + nf));
+  // Both lists' messages in flight together: one wait.
+  CommPlan::Pending x;
+  m_fluid_plan.postReceives(kRecordWords, reinterpret_cast<std::uint32_t*>(in), x);
+  m_wall_plan.postReceives(kRecordWords, reinterpret_cast<std::uint32_t*>(in + nf), x);
+  m_fluid_plan.postSends(reinterpret_cast<const std::uint32_t*>(out), kRecordWords, x);
+  m_wall_plan.postSends(reinterpret_cast<const std::uint32_t*>(out + m_fluid_plan.numExport()),
+                        kRecordWords, x);
+  m_fluid_plan.wait(x);
   m_stats.mpi_ghosts += m_comm_stats.bytes_sent - before;
   m_num_ghosts = nf + nw;
   m_stats.ghosts += m_num_ghosts;
-  b.appendGhosts(m_recv.data(), nf, nw);
+  b.appendGhosts(in, nf, nw);
 }
 
 void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest) {
@@ -159,10 +171,15 @@ void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest)
   const int w = haloFieldWords(f);
   std::size_t words = 0;
   const std::uint32_t* send = b.packRefresh(f, &words);
-  m_refresh.resize(plan.numImport() * std::size_t(w));
+  const std::size_t n_in = plan.numImport() * std::size_t(w);
+  std::uint32_t* in = b.refreshInbox(n_in);
+  if (!in) {
+    m_refresh.resize(n_in);
+    in = m_refresh.data();
+  }
   const std::uint64_t before = m_comm_stats.bytes_sent;
   CommPlan::Pending x;
-  plan.postReceives(w, m_refresh.data(), x);
+  plan.postReceives(w, in, x);
   const bool async = b.packsAsync();
   if (!async) plan.postSends(send, w, x);
   double t_rest = 0;
@@ -179,7 +196,7 @@ void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest)
   }
   plan.wait(x);
   m_stats.mpi_refresh += m_comm_stats.bytes_sent - before;
-  b.unpackRefresh(f, m_refresh.data(), m_refresh.size());
+  b.unpackRefresh(f, in, n_in);
   m_stats.t_refresh += commClock() - t0 - t_rest;
 }
 

@@ -102,6 +102,7 @@ class Domain {
  private:
   void migrate(Backend& b, std::size_t num_migrants);
   void buildHalo(Backend& b);
+  ParticleRecord* inbox(Backend& b, std::size_t n);
 
   MPI_Comm m_comm = MPI_COMM_NULL;
   int m_rank = 0, m_size = 1;

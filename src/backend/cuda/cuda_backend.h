@@ -242,6 +242,8 @@ class CudaBackend final : public Backend {
 
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override;
   void refreshPacked() override;
+  ParticleRecord* recordInbox(std::size_t n) override;
+  uint32_t* refreshInbox(std::size_t words) override;
   bool packsAsync() const override { return true; }
   std::size_t exportingPieces() const override { return m_dist.n_exp_pieces; }
   void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override;

@@ -186,6 +186,13 @@ const uint32_t* CudaBackend::packRefresh(HaloField f, std::size_t* words) {
   return h;
 }
 
+ParticleRecord* CudaBackend::recordInbox(std::size_t n) { return staging<ParticleRecord>(4, n); }
+
+uint32_t* CudaBackend::refreshInbox(std::size_t words) {
+  refreshPacked();  // the last copy in from this buffer is done
+  return staging<uint32_t>(7, words);
+}
+
 void CudaBackend::refreshPacked() {
   if (m_dist.copy) CUDA_CHECK(cudaStreamSynchronize(m_dist.copy));
 }
@@ -352,7 +359,7 @@ void CudaBackend::appendRecords(const ParticleRecord* r, std::size_t n, uint32_t
   if (n == 0) return;
   reserveParticles(m_n + n);
   ParticleRecord* h = staging<ParticleRecord>(4, n);
-  std::memcpy(h, r, n * sizeof(ParticleRecord));
+  if (h != r) std::memcpy(h, r, n * sizeof(ParticleRecord));  // not received in the inbox
   growDevice(m_dist.rec, m_dist.rec_cap, n, false, 0);
   CUDA_CHECK(cudaMemcpyAsync(m_dist.rec, h, n * sizeof(ParticleRecord), cudaMemcpyHostToDevice,
                              m_stream));
