@@ -100,9 +100,9 @@ if bytes_rows:
 # Weak-scaling model from the largest size: one rank's step T1 at n particles per rank (measured),
 # the ghosts per rank (measured at 2 ranks, scaled to n per rank as an interface ~ (n/P)^(2/3);
 # a rank inside the Z-order chain has neighbours on two faces from 4 ranks on), and explicit
-# per-step costs: PCIe for the records and refreshes, the copy of received records into pinned
-# staging, MPI through host memory or the network, a latency per synchronisation and message,
-# and the load imbalance of the 2-rank run (fluid per rank against the mean).
+# per-step costs: PCIe for the ghost records, MPI through host memory or the network, a latency
+# per synchronisation and message, and the load imbalance of the 2-rank run (fluid per rank
+# against the mean); the refreshes overlap the rest of their pass.
 big = sizes[-1]
 r1, r2 = parse(f"n{big}_np1"), parse(f"n{big}_np2")
 if r1 and r2 and r2.get("ghosts"):
@@ -117,24 +117,25 @@ if r1 and r2 and r2.get("ghosts"):
           f"Inputs measured here: {g_half:,.0f} ghosts per rank at 2 ranks and {n // 2:,} particles per rank "
           f"({100 * g_half / (n / 2):.2f}%); fluid load of the busiest rank {imb:.3f} x the mean (distribution.wall_weight as run).",
           f"Assumed: ghosts per rank at n per rank = {2 ** (2 / 3):.2f} x that (interface ~ (n/P)^(2/3)), x 2 from 4 ranks on (two faces);",
-          "device time T1 x (1 + ghosts/n) x imbalance; PCIe 25 GB/s each way (records 48 B down + 48 B up per ghost, refresh 8 B + 8 B);",
-          "received records copied into pinned staging at 10 GB/s; MPI payload (56 B per ghost) through host memory at 10 GB/s in a node",
-          f"(Open MPI not CUDA-aware), at 150 GB/s with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs} synchronisations",
-          f"and {msgs} messages per step at {lat * 1e6:.0f} us each. No overlap of the exchange with interior work (sph does not overlap yet).", "",
-          "| configuration | ghosts per rank | device ms | PCIe ms | staging ms | MPI ms | latency ms | step ms | efficiency | with balance 1.0 and overlap |",
-          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+          "device time T1 x (1 + ghosts/n) x imbalance; PCIe 25 GB/s each way for the ghost records (48 B down + 48 B up per ghost);",
+          "MPI payload of the records (48 B per ghost) through host memory at 10 GB/s in a node (Open MPI not CUDA-aware), at 150 GB/s",
+          f"with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs} synchronisations and {msgs} messages per",
+          f"step at {lat * 1e6:.0f} us each. Received records land in pinned buffers (no staging copy). The refreshes (8 B per ghost each way,",
+          "twice per step) overlap the rest of their pass (distribution.overlap) and are not counted; the ghost records are not overlapped",
+          "(the ghosts enter the step's one sort). Last column: balanced, and the records hidden too.", "",
+          "| configuration | ghosts per rank | device ms | PCIe ms | MPI ms | latency ms | step ms | efficiency | balanced, records hidden |",
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for label, p, link in [("2 GPUs, one node", 2, 10e9), ("4 GPUs, one node", 4, 10e9),
                            ("8 GPUs, one node", 8, 10e9), ("8 GPUs, one node, CUDA-aware NVLink", 8, 150e9),
                            ("2 nodes x 8 GPUs, IB 100 Gb/s", 16, 12.5e9), ("2 nodes x 8 GPUs, IB 200 Gb/s", 16, 25e9)]:
         g = g_half * 2 ** (2 / 3) * (1 if p == 2 else 2)
         dev = T1 * (1 + g / n) * imb
-        pcie = g * (96 + 16) / 25e9 * 1e3
-        staging = g * 48 / 10e9 * 1e3
-        mpi = g * 56 / link * 1e3
+        pcie = g * 96 / 25e9 * 1e3
+        mpi = g * 48 / link * 1e3
         latency = (syncs + msgs) * lat * 1e3
-        step = dev + pcie + staging + mpi + latency
-        ideal = T1 * (1 + g / n) + latency  # balanced, exchange hidden behind interior work
-        L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {staging:.2f} | {mpi:.2f} | {latency:.2f} | "
+        step = dev + pcie + mpi + latency
+        ideal = T1 * (1 + g / n) + latency  # balanced, the records' exchange hidden as well
+        L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {mpi:.2f} | {latency:.2f} | "
                  f"{step:.2f} | {T1 / step:.1%} | {T1 / ideal:.1%} |")
 open(os.path.join(out, "scaling.md"), "w").write("\n".join(L) + "\n")
 print("\n".join(L))
