@@ -27,7 +27,8 @@
 // peers' exporting pieces, not for their whole pass: a pass that loads the ranks unevenly (walls)
 // no longer makes the others wait, only the step's total does.
 // Only packed records, refresh words, block lists and counts cross PCIe and MPI. Plans are
-// counts per peer (CommPlan::buildFromCounts) over buffers the backend packed in rank order.
+// counts per peer (CommPlan::buildFromCounts) over buffers the backend packed in rank order;
+// receives land in the backend's inboxes (pinned for CUDA: no host copy before the upload).
 #pragma once
 
 #include <mpi.h>
