@@ -38,22 +38,6 @@ done
 timeout 300 $b/tests/sph_gpu_tests >"$out/gpu_tests.log" 2>&1
 stamp "gpu tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_tests.log" | tr '\n' ' ')"
 grep -E "FAILED \]|Failure" "$out/gpu_tests.log" | head -10
-if [ -x $b/tests/sph_gpu_render_tests ]; then
-  timeout 200 $b/tests/sph_gpu_render_tests >"$out/gpu_render_tests.log" 2>&1
-  stamp "gpu render tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_render_tests.log" | tr '\n' ' ')"
-  grep -E "FAILED \]|Failure" "$out/gpu_render_tests.log" | head -10
-fi
-fi
-if [ "${SCALING:-1}" = 1 ]; then
-  OUT="$out/scaling" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
-    timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
-  stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
-fi
-if [ "${NOOVERLAP:-0}" = 1 ]; then
-  # The same 2-rank runs without the overlap of the refresh (whole passes, then the refresh).
-  OUT="$out/scaling_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
-    RANKS="2" SETS="distribution.overlap=false" timeout 200 bash jobs/scaling.sh $b >"$out/scaling_nooverlap.log" 2>&1
-  stamp "scaling without overlap rc=$?"; grep -E "^\|" "$out/scaling_nooverlap/scaling.md" 2>/dev/null | head -12
 fi
 if [ "${MPS:-0}" = 1 ]; then
   # The same 2-rank runs with the CUDA Multi-Process Service (a user-space daemon; the card's
@@ -73,6 +57,22 @@ if [ "${MPS:-0}" = 1 ]; then
   else
     stamp "no MPS daemon could be started"
   fi
+fi
+if [ "${SCALING:-1}" = 1 ]; then
+  OUT="$out/scaling" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+    timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
+  stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
+fi
+if [ "${NOOVERLAP:-0}" = 1 ]; then
+  # The same 2-rank runs without the overlap of the refresh (whole passes, then the refresh).
+  OUT="$out/scaling_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
+    RANKS="2" SETS="distribution.overlap=false" timeout 200 bash jobs/scaling.sh $b >"$out/scaling_nooverlap.log" 2>&1
+  stamp "scaling without overlap rc=$?"; grep -E "^\|" "$out/scaling_nooverlap/scaling.md" 2>/dev/null | head -12
+fi
+if [ "${TESTS:-1}" = 1 ] && [ -x $b/tests/sph_gpu_render_tests ]; then
+  timeout 200 $b/tests/sph_gpu_render_tests >"$out/gpu_render_tests.log" 2>&1
+  stamp "gpu render tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_render_tests.log" | tr '\n' ' ')"
+  grep -E "FAILED \]|Failure" "$out/gpu_render_tests.log" | head -10
 fi
 if [ "${PROFILE:-0}" = 1 ]; then
   # Nsight Systems over 2 ranks sharing the GPU at the largest size (where present): the CUDA
