@@ -11,12 +11,14 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "app/run_control.h"
 #include "core/build_info.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
 
 int main(int argc, char** argv) {
+  sph::app::installStopHandlers();  // before MPI and the scene: a stop signal in start-up is kept
   // FUNNELED: the CPU backend's passes let the main thread (OpenMP thread 0) test messages in
   // flight (Backend::setPassProgress) while the other threads compute.
   int provided = 0;

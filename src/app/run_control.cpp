@@ -33,7 +33,9 @@ long long stepFileNumber(const fs::path& p) {
 }  // namespace
 
 void installStopHandlers() {
-  g_stop_signal = 0;
+  // The signal is never cleared: main() installs the handlers before anything else, so that a
+  // signal during start-up (MPI, the scene, a restart's read; Slurm's --signal can come seconds
+  // into a segment) stops the run at its first step instead of killing the process.
   struct sigaction sa {};
   sa.sa_handler = onStopSignal;
   sigemptyset(&sa.sa_mask);

@@ -12,7 +12,8 @@
 namespace sph::app {
 
 // Installs SIGTERM / SIGUSR1 / SIGINT handlers that only record the signal; stopSignal()
-// returns it (0 when none came). The step loops poll it after every step.
+// returns it (0 when none came since the process started). main() installs them first; the
+// step loops poll it after every step.
 void installStopHandlers();
 int stopSignal();
 

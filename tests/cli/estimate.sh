@@ -42,8 +42,11 @@ mpiexec=${MPIEXEC:-mpirun}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 for dx in 0.02 0.01; do
   host=$("$exe" estimate "$scene" --set particles.spacing=$dx --ranks 2 | sed -n 's/^host memory per rank: \([0-9.]*\) MiB.*/\1/p')
-  peak=$("$mpiexec" -np 2 /usr/bin/time -f "peak %M" "$exe" run "$scene" --backend cpu --set particles.spacing=$dx \
-    --max-steps 3 --out "$tmp/np2_$dx" -q 2>&1 | sed -n 's/^peak \([0-9]*\)$/\1/p' | sort -n | tail -n 1)
+  # Each rank's peak into its own file (the ranks' forwarded output can interleave on a line).
+  "$mpiexec" -np 2 sh -c '/usr/bin/time -f "%M" -o "$0.$OMPI_COMM_WORLD_RANK" "$@"' "$tmp/peak_$dx" \
+    "$exe" run "$scene" --backend cpu --set particles.spacing=$dx --max-steps 3 --out "$tmp/np2_$dx" -q \
+    >/dev/null 2>&1
+  peak=$(cat "$tmp/peak_$dx".* 2>/dev/null | grep -E '^[0-9]+$' | sort -n | tail -n 1)
   peak_mib=$(awk -v k="$peak" 'BEGIN { printf "%.1f", k / 1024 }')
   rel=$(awk -v e="$host" -v m="$peak_mib" 'BEGIN { printf "%.1f", 100 * (e - m) / m }')
   if awk -v r="$rel" -v p="$peak" 'BEGIN { exit !(p > 0 && r <= 10 && r >= -10) }'; then

@@ -3,6 +3,7 @@
 #   large_scene_checkpoint  a scene whose resolved text is over 64 KiB checkpoints and restarts
 #   overwrite_user_file     --overwrite --out . never replaces the user's own scene.toml
 #   sigint                  Ctrl-C (SIGINT) checkpoints, writes diagnostics and exits 0
+#   sigusr1_startup         SIGUSR1 during start-up (Slurm's --signal) stops at the first step
 #   scene_name              "../../x", "" and a newline are refused (exit 2, nothing written)
 #   fluid_in_wall/obstacle  validation errors naming the boxes
 #   limits                  a 17 MiB scene file, 5,000 [[fluid]] boxes: exit 2 with the limit
@@ -95,6 +96,27 @@ if [ $code -eq 0 ] && ls "$s"/checkpoint_*.h5 >/dev/null 2>&1 && grep -q '"outco
   ok "sigint: exit 0, $(basename "$(ls "$s"/checkpoint_*.h5 | tail -1)"), diagnostics outcome stopped"
 else
   bad "sigint: exit $code, files: $(ls "$s" 2>/dev/null | tr '\n' ' ')"
+fi
+
+# ---- sigusr1_startup ---------------------------------------------------------------------------
+# Slurm's --signal can come seconds into a segment, while sph is still starting (MPI, the scene,
+# a restart's read): the signal is kept and the run stops at its first step (exit 0, stopped),
+# instead of SIGUSR1's default action killing it. A fine spacing keeps the start-up long.
+u="$tmp/usr1"
+"$exe" run "$base" --out "$u" --backend cpu --set particles.spacing=0.006 --set output.interval=0 \
+  --set time.end=1000 >"$tmp/usr1.log" 2>&1 &
+pid=$!
+sleep 0.3
+kill -USR1 "$pid"
+for _ in $(seq 1 600); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; bad "sigusr1_startup: still running 60 s after SIGUSR1"; }
+wait "$pid"; code=$?
+started=$(grep -c "^step " "$tmp/usr1.log")
+if [ $code -eq 0 ] && grep -q '"outcome": "stopped"' "$u/diagnostics.json" 2>/dev/null &&
+   grep -q "received SIGUSR1" "$u/diagnostics.json"; then
+  ok "sigusr1_startup: exit 0, diagnostics outcome stopped by SIGUSR1 ($started progress lines)"
+else
+  bad "sigusr1_startup: exit $code (138 = killed by SIGUSR1): $(tail -3 "$tmp/usr1.log")"
 fi
 
 # ---- scene_name --------------------------------------------------------------------------------
