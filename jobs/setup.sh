@@ -7,6 +7,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake pkg-config git      # toolchain
+  ninja-build                               # the sanitize-ci preset (jobs/sanitize.sh ci)
   libopenmpi-dev openmpi-bin                # MPI (required)
   libhdf5-openmpi-dev hdf5-tools            # parallel HDF5 (required), h5ls for the CLI tests
   libtomlplusplus-dev                       # scene files

@@ -9,5 +9,14 @@ export OMPI_MCA_rmaps_base_oversubscribe=1
 SPH_WARNINGS_AS_ERRORS=${SPH_WARNINGS_AS_ERRORS:-ON} bash jobs/build.sh
 build=${SPH_BUILD_DIR:-build}
 (cd "$build" && ctest --output-on-failure --timeout 900 -j 2)
+rc=0
 # Brief fuzzing of the scene parser and the checkpoint reader (separate clang + ASan build).
-FUZZ_SECONDS=${FUZZ_SECONDS:-15} bash jobs/fuzz.sh "$build/sph"
+FUZZ_SECONDS=${FUZZ_SECONDS:-15} bash jobs/fuzz.sh "$build/sph" || rc=1
+# ASan + UBSan over the unit, cli and mpi tests (jobs/sanitize.sh ci: its own -O1 build of those
+# targets, ~9 min on 2 cores); SPH_SANITIZE=0 skips it.
+if [ "${SPH_SANITIZE:-1}" != 0 ]; then
+  bash jobs/sanitize.sh ci || rc=1
+else
+  echo "sanitize: skipped (SPH_SANITIZE=0)"
+fi
+exit $rc
