@@ -10,8 +10,9 @@
 #   sph_mpi_abort_helper and sph, then the unit, cli and mpi tests but cli.estimate, slurm.jobs
 #   and mpi.dist_np4 (39 s alone on 2 cores; np1-np3 run): core, io, the CPU backend, the dist
 #   plans and stages, the command line, checkpoints and restarts; no validation or GPU tests.
-#   Measured on 2 cores from scratch: configure + build 5.2 min (sph_unit_tests 2.5, sph_mpi_tests
-#   0.2, sph 2.4; at -O2 -g with make sph_unit_tests took 2.9), tests 4.0 min (unit 6 s).
+#   Measured on 2 cores from scratch in a clean clone: configure + build 3.0 min, tests 3.7 min
+#   (unit 6 s); 6.6 min in all, and jobs/test.sh ~17.6 min (an earlier build, with the machine's
+#   other user busy, took 5.2 min: sph_unit_tests 2.5, sph_mpi_tests 0.2, sph 2.4).
 # UBSan stops at the first finding (-fno-sanitize-recover). Leak checking runs on the unit tests
 # (no MPI_Init there); every process that initialises Open MPI leaks from its dlclose'd plugins
 # ("<unknown module>" frames that no suppression can name), so the other tests run with

@@ -13,7 +13,7 @@ rc=0
 # Brief fuzzing of the scene parser and the checkpoint reader (separate clang + ASan build).
 FUZZ_SECONDS=${FUZZ_SECONDS:-15} bash jobs/fuzz.sh "$build/sph" || rc=1
 # ASan + UBSan over the unit, cli and mpi tests (jobs/sanitize.sh ci: its own -O1 build of those
-# targets, ~9 min on 2 cores); SPH_SANITIZE=0 skips it.
+# targets, ~7 min on 2 cores); SPH_SANITIZE=0 skips it.
 if [ "${SPH_SANITIZE:-1}" != 0 ]; then
   bash jobs/sanitize.sh ci || rc=1
 else
