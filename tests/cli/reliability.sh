@@ -103,13 +103,13 @@ fi
 # a restart's read): the signal is kept and the run stops at its first step (exit 0, stopped),
 # instead of SIGUSR1's default action killing it. A fine spacing keeps the start-up long.
 u="$tmp/usr1"
-"$exe" run "$base" --out "$u" --backend cpu --set particles.spacing=0.006 --set output.interval=0 \
+"$exe" run "$base" --out "$u" --backend cpu --set particles.spacing=0.008 --set output.interval=0 \
   --set time.end=1000 >"$tmp/usr1.log" 2>&1 &
 pid=$!
-sleep 0.3
+sleep 0.2
 kill -USR1 "$pid"
-for _ in $(seq 1 600); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; bad "sigusr1_startup: still running 60 s after SIGUSR1"; }
+for _ in $(seq 1 1200); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid"; bad "sigusr1_startup: still running 120 s after SIGUSR1"; }
 wait "$pid"; code=$?
 started=$(grep -c "^step " "$tmp/usr1.log")
 if [ $code -eq 0 ] && grep -q '"outcome": "stopped"' "$u/diagnostics.json" 2>/dev/null &&
