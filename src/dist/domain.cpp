@@ -74,7 +74,6 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   m_stats.t_halo += t2 - t1;
   b.sortParticles();
   m_stats.t_sort += commClock() - t2;
-  m_stats.exporting_pieces += b.exportingPieces();
 }
 
 void Domain::migrate(Backend& b, std::size_t num_migrants) {
@@ -169,14 +168,16 @@ void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest)
   const double t0 = commClock();
   const CommPlan& plan = f == HaloField::kWallRhoP ? m_wall_plan : m_fluid_plan;
   const int w = haloFieldWords(f);
-  std::size_t words = 0;
-  const std::uint32_t* send = b.packRefresh(f, &words);
+  // The inbox first: taking it may wait for the last refresh's copy in, which is long done;
+  // after packRefresh it would also wait for this pack's copy out, before rest() is queued.
   const std::size_t n_in = plan.numImport() * std::size_t(w);
   std::uint32_t* in = b.refreshInbox(n_in);
   if (!in) {
     m_refresh.resize(n_in);
     in = m_refresh.data();
   }
+  std::size_t words = 0;
+  const std::uint32_t* send = b.packRefresh(f, &words);
   const std::uint64_t before = m_comm_stats.bytes_sent;
   CommPlan::Pending x;
   plan.postReceives(w, in, x);

@@ -95,7 +95,6 @@ class Domain {
     std::uint64_t migrants = 0, ghosts = 0, steps = 0, rebalances = 0;
     std::uint64_t mpi_migrants = 0, mpi_ghosts = 0, mpi_refresh = 0, mpi_control = 0;
     double t_migrate = 0, t_halo = 0, t_sort = 0, t_refresh = 0;  // t_refresh: not rest()
-    std::uint64_t exporting_pieces = 0;  // summed over steps (pieces run before the refresh)
   };
   const Stats& stats() const { return m_stats; }
   std::size_t numGhosts() const { return m_num_ghosts; }

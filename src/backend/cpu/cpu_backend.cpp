@@ -56,8 +56,7 @@ class CpuBackend final : public Backend {
     m_keys.swap(sorted);
     t.next("blocks");
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
-    m_piece_exporting.assign(m_blocks.piece_start.size(), 0);
-    m_n_exporting_pieces = 0;
+    m_piece_exporting.clear();  // no piece holds an export (covers())
   }
 
   void computeFluidDensity(Pieces part) override {
@@ -220,7 +219,9 @@ class CpuBackend final : public Backend {
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
     markExportingPieces();
   }
-  std::size_t exportingPieces() const override { return m_n_exporting_pieces; }
+  std::size_t exportingPieces() const override {
+    return std::size_t(std::count(m_piece_exporting.begin(), m_piece_exporting.end(), uint8_t(1)));
+  }
   void setPassProgress(std::function<void()> f) override { m_progress = std::move(f); }
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
     const bool wall = f == HaloField::kWallRhoP;
@@ -438,8 +439,6 @@ class CpuBackend final : public Backend {
     if (np > 0)
       for (const auto* list : {&m_exp_fluid, &m_exp_wall})
         for (uint32_t e : *list) m_piece_exporting[pieceOfIndex(B.piece_start.data(), np, e)] = 1;
-    m_n_exporting_pieces =
-        std::size_t(std::count(m_piece_exporting.begin(), m_piece_exporting.end(), uint8_t(1)));
   }
   // Thread 0 of a pass, every 16 pieces: lets the refresh in flight progress (setPassProgress).
   void progress(int pc) const {
@@ -664,8 +663,7 @@ class CpuBackend final : public Backend {
   std::vector<uint32_t> m_dkeys;
   std::vector<uint8_t> m_live;
   std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
-  std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes)
-  std::size_t m_n_exporting_pieces = 0;
+  std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes); empty: none
   std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::vector<ParticleRecord> m_rec;

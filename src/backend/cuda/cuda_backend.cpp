@@ -133,9 +133,12 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_num_pieces = readScalar(&m_scalars->num_pieces);
   }
   endStage();
-  m_dist.pieces_split = false;
-  m_dist.n_exp_pieces = 0;
-  if (compact) partitionPieces();
+  if (compact) {
+    partitionPieces();
+  } else {
+    m_dist.pieces_split = false;
+    m_dist.n_exp_pieces = 0;
+  }
 }
 
 StepStatus CudaBackend::computeForces() {

@@ -208,9 +208,11 @@ void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t wor
                            std::to_string(n) + " ghosts");
   if (n == 0) return;
   beginStage("halo refresh");
-  refreshPacked();  // the last copy in is done: its staging and device words are free again
   uint32_t* h = staging<uint32_t>(7, words);
-  if (h != in) std::memcpy(h, in, words * 4);
+  if (h != in) {  // not received in refreshInbox(), which waited for the last copy in
+    refreshPacked();  // the last copy in is done: its staging and device words are free again
+    std::memcpy(h, in, words * 4);
+  }
   growDevice(m_dist.words_in, m_dist.words_in_cap, words, false, 0);
   CUDA_CHECK(cudaMemcpyAsync(m_dist.words_in, h, words * 4, cudaMemcpyHostToDevice,
                              m_dist.copy));
