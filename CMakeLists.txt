@@ -111,6 +111,7 @@ target_include_directories(sph_kernels INTERFACE ${CMAKE_SOURCE_DIR}/kernels)
 # core: config schema, scene building, logging, errors
 add_library(sph_core STATIC
   src/core/config.cpp
+  src/core/config_checks.cpp
   src/core/schema.cpp
   src/core/scene.cpp
   src/core/particle_store.cpp

@@ -1,0 +1,213 @@
+// Scene files, the last stage of reading (config.cpp): checks across keys.
+#define TOML_HEADER_ONLY 1
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "collision.cuh"
+#include "core/config_context.h"
+#include "core/schema.h"
+
+namespace sph::config_detail {
+
+namespace {
+
+void checkBox(const Context& cx, const std::string& prefix, const BoxRegion& b) {
+  static const char* axes[] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    if (!(b.min[a] < b.max[a]))
+      cx.fail(
+          prefix + ".max",
+          fmt::format("{}.min must be less than {}.max on every axis, but on axis {} "
+                      "min = {} m >= max = {} m (min {}, max {})",
+                      prefix, prefix, axes[a], b.min[a], b.max[a], vecText(b.min), vecText(b.max)));
+  }
+}
+
+// Probe and gauge names become CSV column names: plain identifiers, unique; the front direction
+// must be a direction.
+void checkProbes(const Context& cx, const SceneConfig& c) {
+  std::vector<std::pair<std::string, std::string>> names;  // (name, key)
+  for (std::size_t i = 0; i < c.probes.size(); ++i)
+    names.emplace_back(c.probes[i].name, fmt::format("probe[{}].name", i));
+  for (std::size_t i = 0; i < c.gauges.size(); ++i)
+    names.emplace_back(c.gauges[i].name, fmt::format("gauge[{}].name", i));
+  std::map<std::string, std::string> seen;  // name -> key (unique in O(n log n))
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string& n = names[i].first;
+    const bool ok = !n.empty() && std::all_of(n.begin(), n.end(), [](char ch) {
+      return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_';
+    });
+    if (!ok)
+      cx.fail(names[i].second, fmt::format("name {} must be non-empty and use only letters, "
+                                           "digits and '_' (it becomes a CSV column name)",
+                                           schema::quoteString(n)));
+    const auto [it, fresh] = seen.emplace(n, names[i].second);
+    if (!fresh)
+      cx.fail(names[i].second, fmt::format("name {} is already used by {}", schema::quoteString(n),
+                                           it->second));
+  }
+  const Vec3d& d = c.front_direction;
+  if (c.surge_front && !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-24))
+    cx.fail("probes.front_direction",
+            fmt::format("the front direction {} has zero length", vecText(d)));
+}
+
+// Overlap of two boxes with a positive volume beyond `tol` on every axis.
+bool boxesOverlap(const Vec3d& a_lo, const Vec3d& a_hi, const Vec3d& b_lo, const Vec3d& b_hi,
+                  double tol) {
+  for (int a = 0; a < 3; ++a)
+    if (!(std::min(a_hi[a], b_hi[a]) - std::max(a_lo[a], b_lo[a]) > tol)) return false;
+  return true;
+}
+
+// Fluid must start in the water, not behind a wall: a fluid box that reaches into the
+// container's wall layers (outside its inner faces; the lid only when the top is closed) or lies
+// wholly inside an obstacle is an error naming both boxes. (A fluid box that only partly covers
+// an obstacle is fine: the obstacle's inside is left out, so water fills around it.)
+void checkFluidPlacement(const Context& cx, const SceneConfig& c) {
+  static const char* axes[] = {"x", "y", "z"};
+  const double dx = c.spacing;
+  const double tol = 1e-6 * dx;
+  const double h = c.h_factor * dx;  // the wall thickness as buildScene computes it
+  const int layers = c.container_layers > 0 ? c.container_layers : int(std::ceil(2.0 * h / dx - 1e-9));
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    const BoxRegion& f = c.fluids[i].box;
+    const std::string p = fmt::format("fluid[{}]", i);
+    if (c.has_container) {
+      const BoxRegion& in = c.container;
+      Vec3d lo, hi;
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = in.min[a] - layers * dx;
+        hi[a] = in.max[a] + (a == 2 && c.container_open_top ? 0.0 : layers * dx);
+      }
+      if (boxesOverlap(f.min, f.max, lo, hi, tol)) {
+        // The part of the fluid box inside the walls' outer box must lie within the inner faces.
+        for (int a = 0; a < 3; ++a) {
+          const double g_lo = std::max(f.min[a], lo[a]), g_hi = std::min(f.max[a], hi[a]);
+          const bool below = g_lo < in.min[a] - tol, above = g_hi > in.max[a] + tol;
+          if (!below && !above) continue;
+          const char* face = below ? "min" : "max";
+          cx.fail(fmt::format("{}.{}", p, face),
+                  fmt::format("fluid box {} reaches into the container's walls: on axis {}, {}.{} "
+                              "= {} m is {} container.{} = {} m, where {} wall layer(s) of "
+                              "{} m sit; fluid there would start behind the wall. Keep the fluid "
+                              "boxes within container.min..container.max",
+                              p, axes[a], p, face, below ? f.min[a] : f.max[a],
+                              below ? "below" : "above", face, below ? in.min[a] : in.max[a],
+                              layers, dx));
+        }
+      }
+    }
+    for (std::size_t j = 0; j < c.obstacles.size(); ++j) {
+      const BoxRegion& o = c.obstacles[j].box;
+      bool inside = true;  // every lattice point of the fluid box is left out (0.5 dx pad)
+      for (int a = 0; a < 3; ++a)
+        inside &= f.min[a] >= o.min[a] - 0.5 * dx - tol && f.max[a] <= o.max[a] + 0.5 * dx + tol;
+      if (inside)
+        cx.fail(p + ".min",
+                fmt::format("fluid box {} {}..{} lies inside obstacle[{}] {}..{}: it would hold "
+                            "no particle (an obstacle's inside is solid); move or remove one of "
+                            "them",
+                            p, vecText(f.min), vecText(f.max), j, vecText(o.min), vecText(o.max)));
+    }
+  }
+}
+
+}  // namespace
+
+void crossChecks(const Context& cx, const SceneConfig& c) {
+  if (const std::string why = sceneNameProblem(c.name); !why.empty())
+    cx.fail("scene.name", fmt::format("name {} {}", schema::quoteString(c.name), why));
+  static const char* axes[] = {"x", "y", "z"};
+  checkBox(cx, "domain", c.domain);
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    const std::string p = fmt::format("fluid[{}]", i);
+    const BoxRegion& b = c.fluids[i].box;
+    checkBox(cx, p, b);
+    for (int a = 0; a < 3; ++a) {
+      if (b.min[a] < c.domain.min[a])
+        cx.fail(p + ".min", fmt::format("fluid box lies outside the domain: on axis {}, {}.min = "
+                                        "{} m < domain.min = {} m",
+                                        axes[a], p, b.min[a], c.domain.min[a]));
+      if (b.max[a] > c.domain.max[a])
+        cx.fail(p + ".max", fmt::format("fluid box lies outside the domain: on axis {}, {}.max = "
+                                        "{} m > domain.max = {} m",
+                                        axes[a], p, b.max[a], c.domain.max[a]));
+    }
+  }
+  if (c.min_iterations > c.max_iterations)
+    cx.fail("solver.min_iterations",
+            fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",
+                        c.min_iterations, c.max_iterations));
+  if (c.has_container) checkBox(cx, "container", c.container);
+  if (!(c.render_iso < c.render_radius))
+    cx.fail("render.iso", fmt::format("iso {} must be smaller than render.radius {} (in units "
+                                      "of spacing): the surface must lie inside the band",
+                                      c.render_iso, c.render_radius));
+  {
+    const Vec3d d{c.camera_target[0] - c.camera_position[0],
+                  c.camera_target[1] - c.camera_position[1],
+                  c.camera_target[2] - c.camera_position[2]};
+    const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    const Vec3d& u = c.camera_up;
+    const Vec3d x{d[1] * u[2] - d[2] * u[1], d[2] * u[0] - d[0] * u[2], d[0] * u[1] - d[1] * u[0]};
+    if (!(dd > 0))
+      cx.fail("render.camera_target", "camera_target equals camera_position");
+    if (!(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] > 1e-12 * dd))
+      cx.fail("render.camera_up", fmt::format("camera_up {} is parallel to the view direction",
+                                              vecText(u)));
+    const Vec3d& l = c.light_direction;
+    if (!(l[0] * l[0] + l[1] * l[1] + l[2] * l[2] > 0))
+      cx.fail("render.light_direction", "light_direction must not be zero");
+  }
+  if (c.environment != "sky") {
+    std::FILE* f = std::fopen(c.environment.c_str(), "rb");
+    if (!f)
+      cx.fail("render.environment",
+              fmt::format("cannot open environment image '{}': {} (use \"sky\" for the "
+                          "procedural sky)", c.environment, std::strerror(errno)));
+    std::fclose(f);
+  }
+  checkProbes(cx, c);
+  for (std::size_t i = 0; i < c.obstacles.size(); ++i)
+    checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);
+
+  double smallest = INFINITY;
+  std::size_t which = 0;
+  int axis = 0;
+  for (std::size_t i = 0; i < c.fluids.size(); ++i) {
+    for (int a = 0; a < 3; ++a) {
+      const double e = c.fluids[i].box.max[a] - c.fluids[i].box.min[a];
+      if (e < smallest) {
+        smallest = e;
+        which = i;
+        axis = a;
+      }
+    }
+  }
+  if (!c.fluids.empty() && !(c.spacing < smallest))
+    cx.fail("particles.spacing",
+            fmt::format("spacing {} m must be smaller than the smallest fluid box extent, {} m "
+                        "(fluid[{}], axis {})",
+                        c.spacing, smallest, which, axes[axis]));
+  const int neighbours = latticeNeighbours(c.h_factor);
+  if (neighbours < kMinLatticeNeighbours)
+    cx.fail("sph.h_factor",
+            fmt::format("h_factor = {} gives a particle at rest {} neighbour(s) within the kernel "
+                        "support 2h = {:.4g} spacings; at least {} are needed (h_factor >= 0.71; "
+                        "the default 1.2 gives {})",
+                        c.h_factor, neighbours, 2 * c.h_factor, kMinLatticeNeighbours,
+                        latticeNeighbours(1.2)));
+  checkFluidPlacement(cx, c);
+}
+
+}  // namespace sph::config_detail
