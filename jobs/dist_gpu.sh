@@ -46,7 +46,7 @@ if [ "${MPS:-0}" = 1 ]; then
   mkdir -p $CUDA_MPS_PIPE_DIRECTORY $CUDA_MPS_LOG_DIRECTORY
   if nvidia-cuda-mps-control -d; then
     OUT="$out/scaling_mps" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
-      RANKS="1 2" timeout 240 bash jobs/scaling.sh $b >"$out/scaling_mps.log" 2>&1
+      RANKS="1 2" timeout 240 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling_mps.log" 2>&1
     stamp "scaling with MPS rc=$?"; grep -E "^\|" "$out/scaling_mps/scaling.md" 2>/dev/null | head -12
     if [ "${NOOVERLAP:-0}" = 1 ]; then
       OUT="$out/scaling_mps_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
@@ -63,7 +63,7 @@ if [ "${SCALING:-1}" = 1 ]; then
     timeout 330 bash jobs/scaling.sh $b ${BASE:-.base/build-base} >"$out/scaling.log" 2>&1
   stamp "scaling rc=$?"; grep -E "^\|" "$out/scaling/scaling.md" 2>/dev/null | head -40
 fi
-if [ "${NOOVERLAP:-0}" = 1 ]; then
+if [ "${NOOVERLAP:-0}" = 1 ] && [ "${SCALING:-1}" = 1 ]; then
   # The same 2-rank runs without the overlap of the refresh (whole passes, then the refresh).
   OUT="$out/scaling_nooverlap" SIZES="${SIZES:-1000000 4000000}" STEPS=${STEPS:-50} BACKEND=cuda \
     RANKS="2" SETS="distribution.overlap=false" timeout 200 bash jobs/scaling.sh $b >"$out/scaling_nooverlap.log" 2>&1
