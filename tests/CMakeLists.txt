@@ -59,6 +59,11 @@ sph_script_test(cli.hard_cases cli/hard_cases.sh)
 sph_script_test(cli.validate cli/validate.sh OMP_NUM_THREADS=1)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
   cli.hard_cases cli.validate PROPERTIES LABELS cli)
+# ParaView's three XDMF readers open series.xdmf whole (both blocks, every step, the arrays);
+# skipped where pvpython / xvfb-run are not installed (ParaView is optional).
+sph_script_test(paraview.readers paraview/readers.sh)
+set_tests_properties(paraview.readers PROPERTIES LABELS "cli;paraview" SKIP_RETURN_CODE 77
+  TIMEOUT 300)
 if(SPH_HAVE_EGL)
   sph_script_test(cli.render cli/render.sh)
   set_tests_properties(cli.render PROPERTIES LABELS "cli;render")

@@ -1,11 +1,18 @@
 // XDMF 3 text for the particle time series. Layout:
 //
 //   <Domain>
-//     <Grid Name="fluid" GridType="Collection" CollectionType="Temporal">   (when steps exist)
-//       <Grid Name="step_000010" GridType="Uniform"> <Time/> <Topology/> <Geometry/> <Attribute/>*
+//     <Grid Name="particles" GridType="Collection" CollectionType="Temporal">  (when steps exist)
+//       <Grid Name="step_000010" GridType="Collection" CollectionType="Spatial"> <Time/>
+//         <Grid Name="fluid" GridType="Uniform"> <Topology/> <Geometry/> <Attribute/>*
+//         <Grid Name="boundary" GridType="Uniform">  (the same boundary.h5 in every step)
+//       </Grid>
 //     </Grid>
-//     <Grid Name="boundary" GridType="Uniform">  (static: no <Time>, shown at every time)
 //   </Domain>
+//
+// Every time step is a spatial collection holding both grids because ParaView 5.11's Xdmf3
+// readers (Xdmf3ReaderS / Xdmf3ReaderT, what it picks for .xdmf) silently drop a static grid that
+// sits beside the temporal collection; the legacy XDMFReader reads either layout. Without steps
+// the boundary is a lone uniform grid.
 //
 // Each grid is a Polyvertex topology (one cell per particle) whose connectivity, geometry and
 // attributes are "./<file>:/<dataset>" references into the HDF5 files written by hdf5_writer.cpp.
@@ -69,11 +76,10 @@ void dataItem(std::string& out, const std::string& indent, const std::string& di
 }
 
 void uniformGrid(std::string& out, const std::string& indent, const std::string& name,
-                 const XdmfGridEntry& e, bool with_time) {
+                 const XdmfGridEntry& e) {
   const std::string n = std::to_string(e.count);
   const std::string in1 = indent + "  ", in2 = indent + "    ";
   out += indent + "<Grid Name=\"" + xmlEscape(name) + "\" GridType=\"Uniform\">\n";
-  if (with_time) out += in1 + "<Time Value=\"" + formatTime(e.time) + "\"/>\n";
   out += in1 + "<Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" + n +
          "\" NodesPerElement=\"1\">\n";
   dataItem(out, in2, n, true, e.file, "connectivity");
@@ -100,11 +106,19 @@ std::string xdmfSeries(const std::vector<XdmfGridEntry>& steps, const XdmfGridEn
   out += "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n";
   out += "  <Domain>\n";
   if (!steps.empty()) {
-    out += "    <Grid Name=\"fluid\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (const auto& e : steps) uniformGrid(out, "      ", stem(e.file), e, true);
+    out += "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (const auto& e : steps) {
+      out += "      <Grid Name=\"" + xmlEscape(stem(e.file)) +
+             "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n";
+      out += "        <Time Value=\"" + formatTime(e.time) + "\"/>\n";
+      uniformGrid(out, "        ", "fluid", e);
+      if (boundary) uniformGrid(out, "        ", "boundary", *boundary);
+      out += "      </Grid>\n";
+    }
     out += "    </Grid>\n";
+  } else if (boundary) {
+    uniformGrid(out, "    ", "boundary", *boundary);
   }
-  if (boundary) uniformGrid(out, "    ", "boundary", *boundary, false);
   out += "  </Domain>\n";
   out += "</Xdmf>\n";
   return out;

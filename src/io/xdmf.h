@@ -1,5 +1,6 @@
-// XDMF (v3) text for a temporal collection of Polyvertex particle grids, each pointing at the
-// datasets of one HDF5 step file with a "./file.h5:/dataset" relative path.
+// XDMF (v3) text for a temporal collection of spatial collections, one per output step, each
+// holding the step's fluid grid and the static boundary grid (Polyvertex particle grids pointing
+// at the datasets of the HDF5 files with "./file.h5:/dataset" relative paths; layout in xdmf.cpp).
 #pragma once
 
 #include <cstddef>

@@ -476,19 +476,17 @@ TEST_F(Hdf5Output, XdmfSeriesReferencesExistingDatasets) {
   const XmlNode* domain = xdmf->child("Domain");
   ASSERT_NE(domain, nullptr);
 
-  // one temporal collection with two uniform grids, plus a static boundary grid
-  const XmlNode* temporal = nullptr;
-  const XmlNode* boundary = nullptr;
-  for (const auto& g : domain->children) {
-    if (g.name != "Grid") continue;
-    if (g.attrs.count("CollectionType") && g.attrs.at("CollectionType") == "Temporal") temporal = &g;
-    if (g.attrs.count("Name") && g.attrs.at("Name") == "boundary") boundary = &g;
-  }
-  ASSERT_NE(temporal, nullptr);
+  // One temporal collection of two spatial collections (one per step, holding the time), each
+  // with the step's fluid grid and the static boundary grid: the layout all of ParaView's XDMF
+  // readers open whole (a boundary grid beside the temporal collection is dropped by Xdmf3).
+  std::vector<const XmlNode*> top;
+  for (const auto& g : domain->children)
+    if (g.name == "Grid") top.push_back(&g);
+  ASSERT_EQ(top.size(), 1u);
+  const XmlNode* temporal = top[0];
   EXPECT_EQ(temporal->attrs.at("GridType"), "Collection");
-  ASSERT_NE(boundary, nullptr);
-  EXPECT_EQ(boundary->attrs.at("GridType"), "Uniform");
-  EXPECT_EQ(boundary->child("Time"), nullptr);
+  EXPECT_EQ(temporal->attrs.at("CollectionType"), "Temporal");
+  EXPECT_EQ(temporal->child("Time"), nullptr);
 
   std::vector<const XmlNode*> steps;
   for (const auto& g : temporal->children)
@@ -496,18 +494,34 @@ TEST_F(Hdf5Output, XdmfSeriesReferencesExistingDatasets) {
   ASSERT_EQ(steps.size(), 2u);
   const double times[2] = {t0, t1};
   const std::size_t counts[2] = {50, 40};
+  const char* step_names[2] = {"step_000000", "step_000010"};
 
-  std::vector<const XmlNode*> grids = steps;
-  grids.push_back(boundary);
-  const std::size_t grid_counts[3] = {counts[0], counts[1], 12};
+  std::vector<const XmlNode*> grids;  // fluid 0, boundary 0, fluid 1, boundary 1
+  std::vector<std::size_t> grid_counts;
+  std::vector<bool> is_fluid;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const XmlNode& st = *steps[k];
+    EXPECT_EQ(st.attrs.at("Name"), step_names[k]);
+    EXPECT_EQ(st.attrs.at("GridType"), "Collection");
+    EXPECT_EQ(st.attrs.at("CollectionType"), "Spatial");
+    const XmlNode* time = st.child("Time");
+    ASSERT_NE(time, nullptr);
+    EXPECT_EQ(std::strtod(time->attrs.at("Value").c_str(), nullptr), times[k]);  // round-trips
+    std::vector<std::string> names;
+    for (const auto& g : st.children) {
+      if (g.name != "Grid") continue;
+      names.push_back(g.attrs.at("Name"));
+      grids.push_back(&g);
+      is_fluid.push_back(names.back() == "fluid");
+      grid_counts.push_back(names.back() == "fluid" ? counts[k] : 12);
+    }
+    EXPECT_EQ(names, (std::vector<std::string>{"fluid", "boundary"}));
+  }
+  ASSERT_EQ(grids.size(), 4u);
   for (std::size_t g = 0; g < grids.size(); ++g) {
     const XmlNode& grid = *grids[g];
     EXPECT_EQ(grid.attrs.at("GridType"), "Uniform");
-    if (g < 2) {
-      const XmlNode* time = grid.child("Time");
-      ASSERT_NE(time, nullptr);
-      EXPECT_EQ(std::strtod(time->attrs.at("Value").c_str(), nullptr), times[g]);  // round-trips
-    }
+    EXPECT_EQ(grid.child("Time"), nullptr);  // the collection's time holds for both
     const XmlNode* topo = grid.child("Topology");
     ASSERT_NE(topo, nullptr);
     EXPECT_EQ(topo->attrs.at("TopologyType"), "Polyvertex");
@@ -520,7 +534,7 @@ TEST_F(Hdf5Output, XdmfSeriesReferencesExistingDatasets) {
     std::map<std::string, std::string> attr_types;
     for (const auto& c : grid.children)
       if (c.name == "Attribute") attr_types[c.attrs.at("Name")] = c.attrs.at("AttributeType");
-    if (g < 2) {
+    if (is_fluid[g]) {
       EXPECT_EQ(attr_types, (std::map<std::string, std::string>{{"velocity", "Vector"},
                                                                  {"density", "Scalar"},
                                                                  {"pressure", "Scalar"},
@@ -551,8 +565,13 @@ TEST_F(Hdf5Output, XdmfSeriesReferencesExistingDatasets) {
       EXPECT_EQ(type.second == H5T_FLOAT ? "Float" : "Int", item->attrs.at("NumberType")) << ref;
     }
   }
-  // the step grids point at their own files
+  // the step grids point at their own files, the boundary grids at boundary.h5
   EXPECT_NE(slurp(path("series.xdmf")).find("./step_000010.h5:/connectivity"), std::string::npos);
+  for (std::size_t g = 0; g < grids.size(); ++g) {
+    const std::string want = is_fluid[g] ? std::string("./") + step_names[g / 2] + ".h5:/position"
+                                         : std::string("./boundary.h5:/position");
+    EXPECT_EQ(trim(grids[g]->child("Geometry")->child("DataItem")->text), want);
+  }
 }
 
 TEST_F(Hdf5Output, NoTmpLeftAndStaleTmpIgnored) {
@@ -686,4 +705,18 @@ TEST(Xdmf, TimesRoundTripAndPathsRelative) {
   EXPECT_NO_THROW(parseXml(x));
   EXPECT_THROW(xdmfSeries({XdmfGridEntry{std::nan(""), "a.h5", 1, {}}}, nullptr),
                std::invalid_argument);
+  // Without a boundary each step's spatial collection holds the fluid grid alone.
+  const XmlNode d = parseXml(x);
+  const auto grids = d.all("Grid");
+  ASSERT_EQ(grids.size(), 3u);  // temporal, spatial, fluid
+  EXPECT_EQ(grids[1]->attrs.at("CollectionType"), "Spatial");
+  EXPECT_EQ(grids[2]->attrs.at("Name"), "fluid");
+  // Without steps the boundary is one static uniform grid.
+  const XdmfGridEntry b{0.0, "boundary.h5", 7, {{"id", 1, true}}};
+  const XmlNode only = parseXml(xdmfSeries({}, &b));
+  const auto bg = only.all("Grid");
+  ASSERT_EQ(bg.size(), 1u);
+  EXPECT_EQ(bg[0]->attrs.at("Name"), "boundary");
+  EXPECT_EQ(bg[0]->attrs.at("GridType"), "Uniform");
+  EXPECT_EQ(bg[0]->child("Time"), nullptr);
 }
