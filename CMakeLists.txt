@@ -182,9 +182,10 @@ if(SPH_HAVE_EGL)
     COMMENT "Embedding shaders/*.glsl" VERBATIM)
   add_library(sph_render STATIC src/render/egl_context.cpp src/render/gl_util.cpp
     src/render/png_io.cpp src/render/distance_field.cpp src/render/raycaster.cpp
-    src/render/frame_renderer.cpp src/render/render_settings.cpp ${SPH_SHADER_HEADER})
+    src/render/frame_renderer.cpp src/render/render_settings.cpp src/render/compositor.cpp
+    ${SPH_SHADER_HEADER})
   target_link_libraries(sph_render PUBLIC sph_backend OpenGL::OpenGL OpenGL::EGL PNG::PNG
-    PRIVATE sph_warnings)
+    MPI::MPI_CXX PRIVATE sph_warnings)
   target_compile_definitions(sph_render PUBLIC SPH_HAVE_EGL=1)
   if(SPH_HAVE_CUDA)
     # The field on the GPU, written into the OpenGL 3D texture through CUDA-OpenGL interop.

@@ -126,6 +126,18 @@ if(SPH_HAVE_EGL)
   endif()
 endif()
 
+# Frames of runs on 2 and 3 ranks (exact compositing) bitwise equal to the one-rank frames, on
+# the CPU (Mesa) path; the CUDA variant skips without a GPU (SPH_REQUIRE_GPU=1 makes it fail).
+if(SPH_HAVE_EGL)
+  sph_script_test(mpi.render_composite mpi/render_composite.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+  sph_script_test(gpu.render_composite mpi/render_composite.sh MPIEXEC=${MPIEXEC_EXECUTABLE}
+    BACKEND=cuda)
+  set_tests_properties(mpi.render_composite PROPERTIES PROCESSORS 2 LABELS "mpi;render"
+    TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  set_tests_properties(gpu.render_composite PROPERTIES PROCESSORS 2 LABELS "gpu;render;mpi"
+    TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+endif()
+
 # Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
 # signals and the wall limit stopping every rank together. Killing one rank ends the job.
 # sph estimate against real runs at 1 and 2 ranks (particle counts, peak RSS).

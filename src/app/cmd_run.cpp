@@ -168,14 +168,6 @@ int doRun(const RunArgs& a) {
       return 2;
     }
   }
-  if (cfg.render_interval > 0 && mpiSize() > 1) {
-    if (mpiRank() == 0)
-      logError(fmt::format("{}: render.interval = {}: frames are not rendered in runs with more "
-                           "than one MPI rank yet ({} ranks); render the output afterwards with "
-                           "sph render OUTDIR",
-                           a.scene, cfg.render_interval, mpiSize()));
-    return 2;
-  }
   if (cfg.render_interval > 0 && !renderAvailable()) {
     logError(fmt::format("{}: render.interval = {} asks for frames, but {}; set render.interval "
                          "= 0 or rebuild with SPH_ENABLE_EGL=ON",

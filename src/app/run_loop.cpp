@@ -257,17 +257,27 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     const std::string map = rankMap(comm, device_name, mine.size(), mine.countKind(kFluid));
     if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
   }
-  // Frames (render.interval, one rank): the state after every k-th step, and the initial state.
+  // Frames (render.interval): the state after every k-th step, and the initial state. On
+  // several ranks every rank takes part (render/compositor.h: exact compositing onto rank 0);
+  // the fluid ghosts first take their owners' positions at the step's end.
   std::unique_ptr<FrameWriter> frames;
   const long long frame_every = cfg.render_interval;
+  auto writeFrame = [&] {
+    sim.refreshGhostPositions();
+    frames->write(sim.stepCount(), sim.backend());
+  };
   if (frame_every > 0) {
     try {
-      frames = std::make_unique<FrameWriter>(cfg, o.out + "/frames", sim.backend());
-      if (sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
-    } catch (const ConfigError& e) {
+      frames = std::make_unique<FrameWriter>(cfg, o.out + "/frames", sim.backend(), comm,
+                                             all_cuda ? bopt.device : -1);
+      if (sim.stepCount() % frame_every == 0) writeFrame();
+    } catch (const ConfigError& e) {  // every rank throws it (frames.h)
       logError(e.what());
       return 2;
     } catch (const std::exception& e) {
+      // A failure of the first frame on one rank alone would leave the others waiting in the
+      // next collective: under MPI it ends the job (runOrAbort) with that rank's message.
+      if (size > 1 && frames) throw;
       logError(fmt::format("render.interval = {}: cannot render frames: {}", frame_every, e.what()));
       return 1;
     }
@@ -332,7 +342,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
         ++outputs;
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
-      if (frames && sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
+      if (frames && sim.stepCount() % frame_every == 0) writeFrame();
       if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
       // A signal may reach only some ranks (or reach them in different steps), and wall clocks
@@ -380,6 +390,15 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
   diagnose("completed", "");
   if (size > 1) logCommunication(sim, dist0, xfer0);
+  if (frames && frames->totals().frames > 0) {
+    const FrameTotals& ft = frames->totals();
+    const double k = double(ft.frames);
+    logInfo(fmt::format("render ms per frame (rank 0, {} frames{}): extract {:.2f} field {:.2f} "
+                        "composite {:.2f} raycast {:.2f} png {:.2f}",
+                        ft.frames, size > 1 ? fmt::format(", composited over {} ranks", size) : "",
+                        ft.extract_ms / k, ft.field_ms / k, ft.composite_ms / k,
+                        ft.raycast_ms / k, ft.write_ms / k));
+  }
   logInfo(runDoneMessage(RunTotals{first_step, sim.stepCount(), sim.time(), wall, n, outputs,
                                    outputs_before, o.out}) +
           (size > 1 ? fmt::format(" ({} MPI ranks)", size) : std::string()));

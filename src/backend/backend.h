@@ -72,11 +72,15 @@ struct BackendOptions {
 // first, so that their values can be sent while the rest are computed.
 enum class Pieces { kAll, kExporting, kRest };
 
-// What a ghost refresh moves: (rho, p) of the fluid or of the wall ghosts, or the PCISPH
-// predicted positions (x*, mass) of the fluid ghosts.
-enum class HaloField { kFluidRhoP, kWallRhoP, kFluidPredicted };
+// What a ghost refresh moves: (rho, p) of the fluid or of the wall ghosts, the PCISPH
+// predicted positions (x*, mass) of the fluid ghosts, or the positions (x, mass) of the fluid
+// ghosts (after integrate they still hold the start of the step's; the renderer's surface
+// extraction reads the state after the step: Simulation::refreshGhostPositions).
+enum class HaloField { kFluidRhoP, kWallRhoP, kFluidPredicted, kFluidPosition };
 // 4-byte words per particle of a refresh.
-inline int haloFieldWords(HaloField f) { return f == HaloField::kFluidPredicted ? 4 : 2; }
+inline int haloFieldWords(HaloField f) {
+  return f == HaloField::kFluidPredicted || f == HaloField::kFluidPosition ? 4 : 2;
+}
 
 class Backend {
  public:

@@ -398,6 +398,11 @@ const std::vector<Key>& keys() {
       {"render", "environment", T::String, "", false, nullptr, none, kNone,
        "environment map: \"sky\" (procedural) or an equirectangular PNG file",
        setS<&C::environment>, getS<&C::environment>},
+      {"render", "compositing", T::Enum, "", false, nullptr, none, {"exact", "scalable"},
+       "several MPI ranks: \"exact\" reduces every rank's whole distance field onto rank 0, "
+       "which raycasts (the one-rank frame, bitwise); \"scalable\" (binary-swap depth "
+       "compositing) is not built yet", setS<&C::render_compositing>,
+       getS<&C::render_compositing>},
       // [[fluid]]
       {"fluid", "min", T::Vec3, "m", true, nullptr, none, kNone, "lower corner of the fluid box",
        [](C& c, std::size_t i, const Value& v) { c.fluids.at(i).box.min = v.vec; },

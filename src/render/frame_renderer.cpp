@@ -49,11 +49,11 @@ FrameRenderer::~FrameRenderer() {
 
 const std::string& FrameRenderer::description() const { return m_ctx->description(); }
 
-FieldGrid FrameRenderer::gridFor(const float lo[3], const float hi[3]) const {
-  FieldSettings fs = m_s.field;
+FieldGrid frameGrid(const RenderSettings& s, const float lo[3], const float hi[3]) {
+  const FieldSettings& fs = s.field;
   FieldGrid g;
   if (fs.domain_bounds) {
-    g = makeFieldGrid(m_s.domain_min, m_s.domain_max, fs);
+    g = makeFieldGrid(s.domain_min, s.domain_max, fs);
   } else {
     float l[3], h[3];
     for (int a = 0; a < 3; ++a) {
@@ -65,16 +65,45 @@ FieldGrid FrameRenderer::gridFor(const float lo[3], const float hi[3]) const {
   }
   // r_min: the central differences' reach (1.5 voxels) below the fully opaque distance.
   const float voxel = std::max({g.voxel[0], g.voxel[1], g.voxel[2]});
-  g.r_min = std::max(0.0f, m_s.field.r_min - 1.5f * voxel);
+  g.r_min = std::max(0.0f, fs.r_min - 1.5f * voxel);
   return g;
 }
 
-void FrameRenderer::occupancyGrid(const FieldGrid& g, float cell[3], int dims[3]) const {
+void occupancyGrid(const RenderSettings& s, const FieldGrid& g, float cell[3], int dims[3]) {
   for (int a = 0; a < 3; ++a) {
     const float size = g.voxel[a] * float(g.dims[a]);
-    dims[a] = std::clamp(int(std::ceil(size / m_s.occupancy_cell)), 1, g.dims[a]);
+    dims[a] = std::clamp(int(std::ceil(size / s.occupancy_cell)), 1, g.dims[a]);
     cell[a] = size / float(dims[a]);
   }
+}
+
+std::vector<uint8_t> hostOccupancy(const ParticleStore& s, const FieldGrid& g,
+                                   const float cell[3], const int od[3]) {
+  const std::size_t n_occ = std::size_t(od[0]) * std::size_t(od[1]) * std::size_t(od[2]);
+  std::vector<uint8_t> occ(n_occ, 0);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s.kind[i] != kFluid) continue;
+    const float c[3] = {s.x[i], s.y[i], s.z[i]};
+    int ijk[3];
+    bool in = true;
+    for (int a = 0; a < 3 && in; ++a) {
+      const float t = (c[a] - g.origin[a]) / cell[a];
+      in = t >= 0.0f && t < float(od[a]);
+      ijk[a] = in ? int(t) : 0;
+    }
+    if (in) occ[ijk[0] + std::size_t(od[0]) * (ijk[1] + std::size_t(od[1]) * ijk[2])] = 1;
+  }
+  return occ;
+}
+
+std::vector<float> surfacePoints(const ParticleStore& s, const std::vector<uint32_t>& surface) {
+  std::vector<float> pts(3 * surface.size());
+  for (std::size_t k = 0; k < surface.size(); ++k) {
+    pts[3 * k] = s.x[surface[k]];
+    pts[3 * k + 1] = s.y[surface[k]];
+    pts[3 * k + 2] = s.z[surface[k]];
+  }
+  return pts;
 }
 
 Image FrameRenderer::render(Backend& b) {
@@ -90,10 +119,10 @@ Image FrameRenderer::render(Backend& b) {
     float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
     if (!m_s.field.domain_bounds)
       m_gpu->surfaceBounds(ds.pos, ds.indices, ds.count, m_s.field.r, lo, hi);
-    const FieldGrid g = gridFor(lo, hi);
+    const FieldGrid g = frameGrid(m_s, lo, hi);
     float cell[3];
     int od[3];
-    occupancyGrid(g, cell, od);
+    occupancyGrid(m_s, g, cell, od);
     m_gpu->computeField(g, ds.pos, ds.indices, ds.count);
     m_gpu->computeOccupancy(ds.pos, ds.vel, ds.n, g.origin, cell, od);
     m_gpu->gatherPoints(ds.pos, ds.indices, ds.count);
@@ -130,36 +159,27 @@ Image FrameRenderer::renderHost(const ParticleStore& s, const std::vector<uint32
   if (!m_s.field.domain_bounds)
     surfaceBounds(s.x.data(), s.y.data(), s.z.data(), surface.data(), surface.size(), m_s.field.r,
                   lo, hi);
-  const FieldGrid g = gridFor(lo, hi);
+  const FieldGrid g = frameGrid(m_s, lo, hi);
   const std::vector<float> field =
       computeDistanceField(g, s.x.data(), s.y.data(), s.z.data(), surface.data(), surface.size());
   float cell[3];
   int od[3];
-  occupancyGrid(g, cell, od);
-  const std::size_t n_occ = std::size_t(od[0]) * std::size_t(od[1]) * std::size_t(od[2]);
-  std::vector<uint8_t> occ(n_occ, 0);
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != kFluid) continue;
-    const float c[3] = {s.x[i], s.y[i], s.z[i]};
-    int ijk[3];
-    bool in = true;
-    for (int a = 0; a < 3 && in; ++a) {
-      const float t = (c[a] - g.origin[a]) / cell[a];
-      in = t >= 0.0f && t < float(od[a]);
-      ijk[a] = in ? int(t) : 0;
-    }
-    if (in) occ[ijk[0] + std::size_t(od[0]) * (ijk[1] + std::size_t(od[1]) * ijk[2])] = 1;
-  }
-  std::vector<float> pts(3 * surface.size());
-  for (std::size_t k = 0; k < surface.size(); ++k) {
-    pts[3 * k] = s.x[surface[k]];
-    pts[3 * k + 1] = s.y[surface[k]];
-    pts[3 * k + 2] = s.z[surface[k]];
-  }
-  m_rc->setVolume(g, od);
-  m_rc->uploadField(field.data());
-  m_rc->uploadOccupancy(occ.data());
-  m_rc->uploadPoints(pts.data(), surface.size());
+  occupancyGrid(m_s, g, cell, od);
+  const std::vector<uint8_t> occ = hostOccupancy(s, g, cell, od);
+  const std::vector<float> pts = surfacePoints(s, surface);
+  const double prepare_ms = msSince(t0);
+  Image img = raycastHost(g, od, field.data(), occ.data(), pts.data(), surface.size());
+  m_t.field_ms += prepare_ms;  // raycastHost() timed the uploads as the field's
+  return img;
+}
+
+Image FrameRenderer::raycastHost(const FieldGrid& g, const int occ_dims[3], const float* field,
+                                 const uint8_t* occ, const float* points, std::size_t n_points) {
+  auto t0 = Clock::now();
+  m_rc->setVolume(g, occ_dims);
+  m_rc->uploadField(field);
+  m_rc->uploadOccupancy(occ);
+  m_rc->uploadPoints(points, n_points);
   std::copy(g.dims, g.dims + 3, m_t.field_dims);
   m_t.field_ms = msSince(t0);
   t0 = Clock::now();

@@ -5,6 +5,7 @@
 //   CPU: surface indices and positions on the host, the CPU field, uploaded to the textures.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,9 +23,23 @@ class GpuField;
 
 struct FrameTimes {
   double extract_ms = 0, field_ms = 0, raycast_ms = 0;  // wall clock, each stage waited for
+  double composite_ms = 0;  // several ranks: the reductions onto rank 0 (compositor.h)
   std::size_t surface_particles = 0;
   int field_dims[3] = {0, 0, 0};
 };
+
+// The stages a frame's data goes through, shared by the one-rank paths below and the
+// compositor (compositor.h), so that both place the grid and fill it the same way.
+// The field grid for the surface box [lo, hi] (surfaceBounds(); lo = hi = 0 when there is no
+// surface), or over the domain with render.field_bounds = "domain".
+FieldGrid frameGrid(const RenderSettings& s, const float lo[3], const float hi[3]);
+// The coarse occupancy grid over the field's box: cells of about s.occupancy_cell.
+void occupancyGrid(const RenderSettings& s, const FieldGrid& g, float cell[3], int dims[3]);
+// Occupancy of the fluid particles of s (kind == kFluid: ghosts and walls left out).
+std::vector<uint8_t> hostOccupancy(const ParticleStore& s, const FieldGrid& g,
+                                   const float cell[3], const int dims[3]);
+// Surface positions xyz, in the order of `surface`.
+std::vector<float> surfacePoints(const ParticleStore& s, const std::vector<uint32_t>& surface);
 
 class FrameRenderer {
  public:
@@ -37,6 +52,10 @@ class FrameRenderer {
   Image render(Backend& b);
   // CPU path from host particles (sorted or not) and the indices of their surface particles.
   Image renderHost(const ParticleStore& s, const std::vector<uint32_t>& surface);
+  // Raycasts a frame whose field (x fastest), occupancy and surface points (xyz) are given on
+  // the host; the last stage of renderHost() and of the compositor's rank 0.
+  Image raycastHost(const FieldGrid& g, const int occ_dims[3], const float* field,
+                    const uint8_t* occ, const float* points, std::size_t n_points);
 
   const FrameTimes& times() const { return m_t; }
   const std::string& description() const;
@@ -50,8 +69,6 @@ class FrameRenderer {
   ParticleStore m_host;
   FrameTimes m_t;
   bool m_registered = false;
-  FieldGrid gridFor(const float lo[3], const float hi[3]) const;
-  void occupancyGrid(const FieldGrid& g, float cell[3], int dims[3]) const;
 };
 
 // frames/frame_000123.png

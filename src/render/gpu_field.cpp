@@ -166,4 +166,21 @@ std::vector<float> GpuField::downloadField() const {
   return out;
 }
 
+std::vector<uint8_t> GpuField::downloadOccupancy() const {
+  const std::size_t n = std::size_t(m_occ_dims[0]) * m_occ_dims[1] * m_occ_dims[2];
+  std::vector<uint8_t> out(n);
+  CUDA_CHECK(cudaStreamSynchronize(S(m_stream)));
+  if (!out.empty())
+    CUDA_CHECK(cudaMemcpy(out.data(), m_occ, out.size(), cudaMemcpyDeviceToHost));
+  return out;
+}
+
+std::vector<float> GpuField::downloadPoints(std::size_t count) const {
+  std::vector<float> out(3 * count);
+  CUDA_CHECK(cudaStreamSynchronize(S(m_stream)));
+  if (count)
+    CUDA_CHECK(cudaMemcpy(out.data(), m_points, out.size() * sizeof(float), cudaMemcpyDeviceToHost));
+  return out;
+}
+
 }  // namespace sph

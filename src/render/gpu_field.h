@@ -38,10 +38,14 @@ class GpuField {
   void copyToGl(std::size_t points);
   void synchronize();
 
-  // Tests: the field from host positions, and the field back on the host.
+  // Tests: the field from host positions, and the field back on the host (also the compositor).
   void computeFieldFromHost(const FieldGrid& g, const float* x, const float* y, const float* z,
                             const uint32_t* idx, std::size_t count);
   std::vector<float> downloadField() const;
+  // The occupancy grid and the first `count` surface points (xyz) back on the host: the
+  // compositor (compositor.h) reduces them over the ranks.
+  std::vector<uint8_t> downloadOccupancy() const;
+  std::vector<float> downloadPoints(std::size_t count) const;
 
  private:
   int m_device;

@@ -378,6 +378,11 @@ ParticleStore ofKind(ParticleStore s, bool ghosts) {
 }
 }  // namespace
 
+void Simulation::refreshGhostPositions() {
+  if (!m_initialised) initialise();
+  m_domain->refresh(*m_backend, HaloField::kFluidPosition);
+}
+
 ParticleStore Simulation::snapshot() {
   ParticleStore s;
   m_backend->download(s);

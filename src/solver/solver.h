@@ -124,6 +124,12 @@ class Simulation {
   int rank() const { return m_domain->rank(); }
   int ranks() const { return m_domain->size(); }
 
+  // Collective: the fluid ghosts take their owners' current positions. After a step they still
+  // hold those of the step's start (ghosts are never integrated); a pass over the state after
+  // the step that reads neighbours (the renderer's surface extraction) then sees the same
+  // neighbours as on one rank. The next step drops the ghosts anyway. No-op on one rank.
+  void refreshGhostPositions();
+
   // This rank's owned particles (no ghosts) in sorted order, copied to the host.
   ParticleStore snapshot();
   // This rank's ghosts as last imported (kind with kGhostFlag), copied to the host. For tests.

@@ -244,6 +244,17 @@ TEST(Config, BadEnumListsAllowedValues) {
                   "position, velocity, density, pressure, id");
 }
 
+TEST(Config, RenderCompositing) {
+  EXPECT_EQ(parseScene(kMinimal, "x.toml", {}).render_compositing, "exact");
+  EXPECT_EQ(parseScene(kMinimal + "[render]\ncompositing = \"exact\"\n", "x.toml", {})
+                .render_compositing,
+            "exact");
+  const std::string m = errorOf(kMinimal + "[render]\ncompositing = \"scalable\"\n");
+  EXPECT_CONTAINS(m, "render.compositing");
+  EXPECT_CONTAINS(m, "not built");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[render]\ncompositing = \"fast\"\n"), "exact, scalable");
+}
+
 TEST(Config, MissingRequiredKey) {
   const std::string text = R"(
 [domain]

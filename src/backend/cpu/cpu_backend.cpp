@@ -233,6 +233,7 @@ class CpuBackend final : public Backend {
       const uint32_t i = list[k];
       float v[4];
       if (f == HaloField::kFluidPredicted) v[0] = m_xp[i], v[1] = m_yp[i], v[2] = m_zp[i], v[3] = m_s.mass[i];
+      else if (f == HaloField::kFluidPosition) v[0] = m_s.x[i], v[1] = m_s.y[i], v[2] = m_s.z[i], v[3] = m_s.mass[i];
       else v[0] = m_s.rho[i], v[1] = m_s.p[i];
       std::memcpy(&m_words[k * std::size_t(w)], v, std::size_t(w) * 4);
     }
@@ -253,6 +254,8 @@ class CpuBackend final : public Backend {
       if (f == HaloField::kFluidPredicted) {
         requirePredictor("the predicted-position refresh");
         m_xp[i] = v[0], m_yp[i] = v[1], m_zp[i] = v[2];
+      } else if (f == HaloField::kFluidPosition) {
+        m_s.x[i] = v[0], m_s.y[i] = v[1], m_s.z[i] = v[2], m_s.mass[i] = v[3];
       } else {
         m_s.rho[i] = v[0], m_s.p[i] = v[1];
       }

@@ -380,6 +380,7 @@ uint32_t* CudaBackend::refreshBase(HaloField f) {
     requirePredictor("the predicted-position refresh");
     return reinterpret_cast<uint32_t*>(m_xstar);
   }
+  if (f == HaloField::kFluidPosition) return reinterpret_cast<uint32_t*>(m_pos[m_cur]);
   return reinterpret_cast<uint32_t*>(m_rhop[m_cur]);
 }
 

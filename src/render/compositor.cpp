@@ -1,0 +1,198 @@
+#include "render/compositor.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "core/mpi_check.h"
+#include "render/distance_field.h"
+#include "render/gpu_field.h"
+
+namespace sph {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Rank 0's failure (a message) or any rank's (a flag) becomes an exception on every rank, so
+// that no rank goes on to the first frame's collectives alone.
+void agree(MPI_Comm comm, int rank, bool ok, const std::string& what) {
+  int mine = ok ? 1 : 0, all = 0;
+  MPI_CHECK(MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, comm));
+  if (all) return;
+  char msg[1024] = {0};
+  if (rank == 0 && !ok) std::strncpy(msg, what.c_str(), sizeof msg - 1);
+  MPI_CHECK(MPI_Bcast(msg, sizeof msg, MPI_CHAR, 0, comm));
+  throw std::runtime_error(msg[0] ? std::string(msg)
+                                  : "compositing: a rank could not set up its field: " + what);
+}
+
+}  // namespace
+
+ExactCompositor::ExactCompositor(const RenderSettings& s, MPI_Comm comm, int cuda_device)
+    : m_s(s) {
+  MPI_CHECK(MPI_Comm_dup(comm, &m_comm));
+  MPI_CHECK(MPI_Comm_set_errhandler(m_comm, MPI_ERRORS_RETURN));
+  MPI_CHECK(MPI_Comm_rank(m_comm, &m_rank));
+  MPI_CHECK(MPI_Comm_size(m_comm, &m_size));
+#ifndef SPH_RENDER_CUDA
+  cuda_device = -1;
+#endif
+  // Rank 0 chooses the path as one rank does (frames.cpp): the CUDA device's EGL context if it
+  // can be made, else the CPU field path.
+  std::string error;
+  int gpu = 0;
+  if (m_rank == 0) {
+    try {
+      if (cuda_device >= 0) {
+        try {
+          m_root = std::make_unique<FrameRenderer>(m_s, cuda_device);
+        } catch (const std::exception& e) {
+          m_desc = fmt::format("no EGL context on CUDA device {} ({}); ", cuda_device, e.what());
+        }
+      }
+      if (!m_root) m_root = std::make_unique<FrameRenderer>(m_s, -1);
+      gpu = m_root->gpuPath() ? 1 : 0;
+      m_desc += m_root->description();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  agree(m_comm, m_rank, error.empty(), error);
+  MPI_CHECK(MPI_Bcast(&gpu, 1, MPI_INT, 0, m_comm));
+  m_gpu_path = gpu != 0;
+#ifdef SPH_RENDER_CUDA
+  if (m_gpu_path) {
+    try {
+      if (cuda_device < 0) throw std::runtime_error("rank without a CUDA device");
+      m_gpu = std::make_unique<GpuField>(cuda_device);
+    } catch (const std::exception& e) {
+      error = fmt::format("rank {}: {}", m_rank, e.what());
+    }
+  }
+#endif
+  agree(m_comm, m_rank, error.empty(), error);
+}
+
+ExactCompositor::~ExactCompositor() {
+  m_gpu.reset();
+  m_root.reset();
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (!finalized && m_comm != MPI_COMM_NULL) MPI_Comm_free(&m_comm);
+}
+
+Image ExactCompositor::render(Backend& b) {
+  m_t = FrameTimes{};
+  auto t0 = Clock::now();
+  // 1 extract: this rank's surface particles (owned fluid only; ghosts are never flagged).
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  std::size_t count = 0;
+  std::vector<uint32_t> surface;
+  Backend::DeviceSurface ds;
+  if (m_gpu_path) {
+    if (!b.deviceSurface(ds))
+      throw std::logic_error("compositing: the GPU field path needs a CUDA backend");
+    count = ds.count;
+  } else {
+    surface = b.surfaceParticles();
+    b.download(m_host);
+    count = surface.size();
+  }
+  m_t.extract_ms = msSince(t0);
+  m_t.surface_particles = count;
+
+  // 2 box: lo by MIN, hi by MIN of -hi (negation is exact); a rank without surface adds +inf.
+  t0 = Clock::now();
+  if (!m_s.field.domain_bounds && count > 0) {
+#ifdef SPH_RENDER_CUDA
+    if (m_gpu_path) m_gpu->surfaceBounds(ds.pos, ds.indices, ds.count, m_s.field.r, lo, hi);
+#endif
+    if (!m_gpu_path)
+      surfaceBounds(m_host.x.data(), m_host.y.data(), m_host.z.data(), surface.data(), count,
+                    m_s.field.r, lo, hi);
+  }
+  float box[6];
+  for (int a = 0; a < 3; ++a) {
+    box[a] = count > 0 ? lo[a] : INFINITY;
+    box[3 + a] = count > 0 ? -hi[a] : INFINITY;
+  }
+  unsigned long long n_local = count, n_total = 0;
+  const auto tc0 = Clock::now();
+  MPI_CHECK(MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_FLOAT, MPI_MIN, m_comm));
+  MPI_CHECK(MPI_Allreduce(&n_local, &n_total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, m_comm));
+  double composite = msSince(tc0);
+  for (int a = 0; a < 3; ++a) {  // one rank's surfaceBounds() gives 0, 0 for no surface
+    lo[a] = n_total > 0 ? box[a] : 0.0f;
+    hi[a] = n_total > 0 ? -box[3 + a] : 0.0f;
+  }
+  const FieldGrid g = frameGrid(m_s, lo, hi);
+  float cell[3];
+  int od[3];
+  occupancyGrid(m_s, g, cell, od);
+
+  // 3 field, occupancy and points of this rank's particles over the global grid.
+  std::vector<float> field, points;
+  std::vector<uint8_t> occ;
+#ifdef SPH_RENDER_CUDA
+  if (m_gpu_path) {
+    m_gpu->computeField(g, ds.pos, ds.indices, ds.count);
+    m_gpu->computeOccupancy(ds.pos, ds.vel, ds.n, g.origin, cell, od);
+    m_gpu->gatherPoints(ds.pos, ds.indices, ds.count);
+    field = m_gpu->downloadField();
+    occ = m_gpu->downloadOccupancy();
+    points = m_gpu->downloadPoints(ds.count);
+  }
+#endif
+  if (!m_gpu_path) {
+    field = computeDistanceField(g, m_host.x.data(), m_host.y.data(), m_host.z.data(),
+                                 surface.data(), count);
+    occ = hostOccupancy(m_host, g, cell, od);
+    points = surfacePoints(m_host, surface);
+  }
+  m_t.field_ms = msSince(t0) - composite;
+  std::copy(g.dims, g.dims + 3, m_t.field_dims);
+
+  // 4 composite onto rank 0.
+  if (field.size() > std::size_t(INT_MAX) || n_total > (unsigned long long)(INT_MAX))
+    throw std::runtime_error(fmt::format(
+        "compositing: {} voxels / {} surface particles exceed one MPI message (2^31 - 1)",
+        field.size(), n_total));
+  const auto tc1 = Clock::now();
+  const bool root = m_rank == 0;
+  MPI_CHECK(MPI_Reduce(root ? MPI_IN_PLACE : field.data(), field.data(), int(field.size()),
+                       MPI_FLOAT, MPI_MIN, 0, m_comm));
+  MPI_CHECK(MPI_Reduce(root ? MPI_IN_PLACE : occ.data(), occ.data(), int(occ.size()),
+                       MPI_UNSIGNED_CHAR, MPI_MAX, 0, m_comm));
+  MPI_Datatype xyz;
+  MPI_CHECK(MPI_Type_contiguous(3, MPI_FLOAT, &xyz));
+  MPI_CHECK(MPI_Type_commit(&xyz));
+  const int mine = int(count);
+  std::vector<int> counts(root ? std::size_t(m_size) : 0), offsets(counts.size(), 0);
+  MPI_CHECK(MPI_Gather(&mine, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, m_comm));
+  for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+  std::vector<float> all_points(root ? 3 * std::size_t(n_total) : 0);
+  MPI_CHECK(MPI_Gatherv(points.data(), mine, xyz, all_points.data(), counts.data(),
+                        offsets.data(), xyz, 0, m_comm));
+  MPI_CHECK(MPI_Type_free(&xyz));
+  composite += msSince(tc1);
+  m_t.composite_ms = composite;
+
+  // 5 raycast on rank 0.
+  if (!root) return Image{};
+  Image img = m_root->raycastHost(g, od, field.data(), occ.data(), all_points.data(),
+                                  std::size_t(n_total));
+  m_t.field_ms += m_root->times().field_ms;  // the uploads
+  m_t.raycast_ms = m_root->times().raycast_ms;
+  m_t.surface_particles = std::size_t(n_total);
+  return img;
+}
+
+}  // namespace sph
