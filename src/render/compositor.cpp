@@ -5,7 +5,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
-#include <cstring>
+#include <cstdio>
 #include <stdexcept>
 
 #include "core/mpi_check.h"
@@ -21,17 +21,16 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// Rank 0's failure (a message) or any rank's (a flag) becomes an exception on every rank, so
-// that no rank goes on to the first frame's collectives alone.
-void agree(MPI_Comm comm, int rank, bool ok, const std::string& what) {
-  int mine = ok ? 1 : 0, all = 0;
-  MPI_CHECK(MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_MIN, comm));
-  if (all) return;
+// A failure on any rank becomes an exception on every rank, with the message of the lowest
+// failing rank, so that no rank goes on to the first frame's collectives alone.
+void agree(MPI_Comm comm, int rank, int size, const std::string& error) {
+  int mine = error.empty() ? size : rank, first = size;
+  MPI_CHECK(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm));
+  if (first == size) return;
   char msg[1024] = {0};
-  if (rank == 0 && !ok) std::strncpy(msg, what.c_str(), sizeof msg - 1);
-  MPI_CHECK(MPI_Bcast(msg, sizeof msg, MPI_CHAR, 0, comm));
-  throw std::runtime_error(msg[0] ? std::string(msg)
-                                  : "compositing: a rank could not set up its field: " + what);
+  if (rank == first) std::snprintf(msg, sizeof msg, "%s", error.c_str());
+  MPI_CHECK(MPI_Bcast(msg, sizeof msg, MPI_CHAR, first, comm));
+  throw std::runtime_error(msg);
 }
 
 }  // namespace
@@ -65,7 +64,7 @@ ExactCompositor::ExactCompositor(const RenderSettings& s, MPI_Comm comm, int cud
       error = e.what();
     }
   }
-  agree(m_comm, m_rank, error.empty(), error);
+  agree(m_comm, m_rank, m_size, error);
   MPI_CHECK(MPI_Bcast(&gpu, 1, MPI_INT, 0, m_comm));
   m_gpu_path = gpu != 0;
 #ifdef SPH_RENDER_CUDA
@@ -74,11 +73,12 @@ ExactCompositor::ExactCompositor(const RenderSettings& s, MPI_Comm comm, int cud
       if (cuda_device < 0) throw std::runtime_error("rank without a CUDA device");
       m_gpu = std::make_unique<GpuField>(cuda_device);
     } catch (const std::exception& e) {
-      error = fmt::format("rank {}: {}", m_rank, e.what());
+      error = fmt::format("compositing: rank {} cannot fill its field on CUDA device {}: {}",
+                          m_rank, cuda_device, e.what());
     }
   }
 #endif
-  agree(m_comm, m_rank, error.empty(), error);
+  agree(m_comm, m_rank, m_size, error);
 }
 
 ExactCompositor::~ExactCompositor() {
