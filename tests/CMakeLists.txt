@@ -59,6 +59,11 @@ sph_script_test(cli.hard_cases cli/hard_cases.sh)
 sph_script_test(cli.validate cli/validate.sh OMP_NUM_THREADS=1)
 set_tests_properties(cli.scene_errors cli.dam_break_xdmf cli.restart cli.kill_checkpoint
   cli.hard_cases cli.validate PROPERTIES LABELS cli)
+# ParaView's three XDMF readers open series.xdmf whole (both blocks, every step, the arrays);
+# skipped where pvpython / xvfb-run are not installed (ParaView is optional).
+sph_script_test(paraview.readers paraview/readers.sh)
+set_tests_properties(paraview.readers PROPERTIES LABELS "cli;paraview" SKIP_RETURN_CODE 77
+  TIMEOUT 300)
 if(SPH_HAVE_EGL)
   sph_script_test(cli.render cli/render.sh)
   set_tests_properties(cli.render PROPERTIES LABELS "cli;render")
@@ -119,6 +124,18 @@ if(SPH_HAVE_EGL)
     target_compile_definitions(sph_gpu_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
     gtest_discover_tests(sph_gpu_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "gpu;render")
   endif()
+endif()
+
+# Frames of runs on 2 and 3 ranks (exact compositing) bitwise equal to the one-rank frames, on
+# the CPU (Mesa) path; the CUDA variant skips without a GPU (SPH_REQUIRE_GPU=1 makes it fail).
+if(SPH_HAVE_EGL)
+  sph_script_test(mpi.render_composite mpi/render_composite.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+  sph_script_test(gpu.render_composite mpi/render_composite.sh MPIEXEC=${MPIEXEC_EXECUTABLE}
+    BACKEND=cuda)
+  set_tests_properties(mpi.render_composite PROPERTIES PROCESSORS 2 LABELS "mpi;render"
+    TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  set_tests_properties(gpu.render_composite PROPERTIES PROCESSORS 2 LABELS "gpu;render;mpi"
+    TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 endif()
 
 # Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,
