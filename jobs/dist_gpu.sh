@@ -15,6 +15,11 @@ if ! ldconfig -p | grep -q libEGL.so.1; then
   for f in .gl/*.deb; do dpkg -x "$f" /; done
   ldconfig
 fi
+vendor=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+if [ -z "${__EGL_VENDOR_LIBRARY_FILENAMES:-}" ] && [ -e "$vendor" ] &&
+   [ ! -e /usr/share/glvnd/egl_vendor.d/10_nvidia.json ]; then
+  export __EGL_VENDOR_LIBRARY_FILENAMES=$vendor
+fi
 [ -d .base ] && [ ! -e .base/.deps ] && ln -s ../.deps .base/.deps
 (bash jobs/device_build.sh build-gpu >"$out/build.log" 2>&1; echo "rc=$?" >>"$out/build.log") &
 if [ -d .base ]; then
@@ -73,6 +78,13 @@ if [ "${TESTS:-1}" = 1 ] && [ -x $b/tests/sph_gpu_render_tests ]; then
   timeout 200 $b/tests/sph_gpu_render_tests >"$out/gpu_render_tests.log" 2>&1
   stamp "gpu render tests rc=$?: $(grep -E '^\S*\[  (PASSED|FAILED)' "$out/gpu_render_tests.log" | tr '\n' ' ')"
   grep -E "FAILED \]|Failure" "$out/gpu_render_tests.log" | head -10
+fi
+if [ "${COMPOSITE:-0}" = 1 ]; then
+  # Exact compositing on CUDA (frames of 2 and 3 ranks sharing the GPU bitwise the one-rank
+  # interop frames; jobs/gpu_composite_check.sh does more and times it).
+  SPH_EXE=$PWD/$b/sph SPH_SOURCE_DIR=$PWD MPIEXEC=mpirun BACKEND=cuda RANKS="2 3" \
+    timeout 150 bash tests/mpi/render_composite.sh >"$out/render_composite.log" 2>&1
+  stamp "render_composite (cuda) rc=$?"; grep -E "FAIL|PASS|ok" "$out/render_composite.log" | head -8
 fi
 if [ "${PROFILE:-0}" = 1 ]; then
   # Nsight Systems over 2 ranks sharing the GPU at the largest size (where present): the CUDA

@@ -356,6 +356,39 @@ TEST(GpuBackend, DistributionStagesMatchCpu) {
     ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "sorted particle " << i;
   }
   expectSameBlocks(c->blockList(), g->blockList());
+  // Refresh: pack equal; unpack writes exactly the ghosts of that kind.
+  for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
+    std::size_t wc = 0, wg = 0;
+    const uint32_t* pc = c->packRefresh(f, &wc);
+    const std::vector<uint32_t> vc(pc, pc + wc);
+    const uint32_t* pg = g->packRefresh(f, &wg);
+    g->refreshPacked();
+    ASSERT_EQ(wc, wg);
+    ASSERT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0);
+    const std::size_t count = f == HaloField::kWallRhoP ? nw : nf;
+    ASSERT_EQ(wc, 2 * count);
+    std::vector<uint32_t> in(wc);
+    for (std::size_t k = 0; k < count; ++k) {
+      const float rho = 2000.0f + float(k), p = -float(k);
+      std::memcpy(&in[2 * k], &rho, 4);
+      std::memcpy(&in[2 * k + 1], &p, 4);
+    }
+    c->unpackRefresh(f, in.data(), in.size());
+    g->unpackRefresh(f, in.data(), in.size());
+    ParticleStore ac, ag;
+    c->download(ac);
+    g->download(ag);
+    std::size_t hit = 0;
+    for (std::size_t i = 0; i < ag.size(); ++i) {
+      ASSERT_EQ(ac.rho[i], ag.rho[i]) << "index " << i;
+      ASSERT_EQ(ac.p[i], ag.p[i]) << "index " << i;
+      const bool mine = isGhost(ag.kind[i]) &&
+                        ((baseKind(ag.kind[i]) == kFluid) == (f == HaloField::kFluidRhoP));
+      hit += mine && ag.rho[i] >= 2000.0f;
+    }
+    EXPECT_EQ(hit, count);
+  }
+  EXPECT_THROW(g->unpackRefresh(HaloField::kFluidRhoP, nullptr, 1), std::logic_error);
   // Split passes (the overlap of src/dist/domain.h): the same pieces hold exports on both
   // backends, the exporting pieces alone give every export its value, and with the rest the
   // whole pass's result, in the solver's order (fluid split, then wall split).
@@ -390,43 +423,16 @@ TEST(GpuBackend, DistributionStagesMatchCpu) {
     }
     (b == c.get() ? split_c : split_g) = split;
   }
+  // Across the backends the sums differ in their last bits (fused multiply-adds, the threads
+  // sharing a particle): the bounds of DensityMatchesCpu.
+  ASSERT_EQ(split_c.size(), split_g.size());
   for (std::size_t i = 0; i < split_c.size(); ++i) {
-    ASSERT_EQ(floatBits(split_c.rho[i]), floatBits(split_g.rho[i])) << "index " << i;
-    ASSERT_EQ(floatBits(split_c.p[i]), floatBits(split_g.p[i])) << "index " << i;
+    ASSERT_EQ(split_c.id[i], split_g.id[i]);
+    EXPECT_LE(std::abs(double(split_c.rho[i]) - split_g.rho[i]) / std::abs(double(split_c.rho[i])),
+              1e-5) << "index " << i;
+    EXPECT_LE(std::abs(double(split_c.p[i]) - split_g.p[i]) / (std::abs(split_c.p[i]) + r.phys.eos.B),
+              1e-4) << "index " << i;
   }
-  // Refresh: pack equal; unpack writes exactly the ghosts of that kind.
-  for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
-    std::size_t wc = 0, wg = 0;
-    const uint32_t* pc = c->packRefresh(f, &wc);
-    const std::vector<uint32_t> vc(pc, pc + wc);
-    const uint32_t* pg = g->packRefresh(f, &wg);
-    g->refreshPacked();
-    ASSERT_EQ(wc, wg);
-    ASSERT_EQ(std::memcmp(vc.data(), pg, wc * 4), 0);
-    const std::size_t count = f == HaloField::kWallRhoP ? nw : nf;
-    ASSERT_EQ(wc, 2 * count);
-    std::vector<uint32_t> in(wc);
-    for (std::size_t k = 0; k < count; ++k) {
-      const float rho = 2000.0f + float(k), p = -float(k);
-      std::memcpy(&in[2 * k], &rho, 4);
-      std::memcpy(&in[2 * k + 1], &p, 4);
-    }
-    c->unpackRefresh(f, in.data(), in.size());
-    g->unpackRefresh(f, in.data(), in.size());
-    ParticleStore ac, ag;
-    c->download(ac);
-    g->download(ag);
-    std::size_t hit = 0;
-    for (std::size_t i = 0; i < ag.size(); ++i) {
-      ASSERT_EQ(ac.rho[i], ag.rho[i]) << "index " << i;
-      ASSERT_EQ(ac.p[i], ag.p[i]) << "index " << i;
-      const bool mine = isGhost(ag.kind[i]) &&
-                        ((baseKind(ag.kind[i]) == kFluid) == (f == HaloField::kFluidRhoP));
-      hit += mine && ag.rho[i] >= 2000.0f;
-    }
-    EXPECT_EQ(hit, count);
-  }
-  EXPECT_THROW(g->unpackRefresh(HaloField::kFluidRhoP, nullptr, 1), std::logic_error);
 }
 
 TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
