@@ -116,7 +116,8 @@ add_library(sph_core STATIC
   src/core/scene.cpp
   src/core/particle_store.cpp
   src/core/log.cpp
-  src/core/run_checks.cpp)
+  src/core/run_checks.cpp
+  src/core/wall_sensor.cpp)
 target_include_directories(sph_core PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
 target_include_directories(sph_core PRIVATE ${TOMLPP_INCLUDE_DIR})
 target_link_libraries(sph_core PUBLIC sph_kernels fmt::fmt MPI::MPI_CXX PRIVATE sph_warnings)

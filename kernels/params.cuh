@@ -9,6 +9,11 @@
 
 namespace sph {
 
+// How WCSPH fluid densities evolve (sph.density, sph.density_diffusion; density_rate.cuh): by
+// summation, or by the continuity equation with no, Molteni's or Fourtakas's density diffusion.
+// A template parameter of the force loops, so a scene without a term does not compute it.
+enum class DensityRate : int { kSummation = 0, kContinuity = 1, kMolteni = 2, kFourtakas = 3 };
+
 struct PhysicsParams {
   float h;            // smoothing length (m); support radius R = 2h
   float support2;     // R^2
@@ -24,6 +29,9 @@ struct PhysicsParams {
   KernelType kernel;
   GridParams grid;
   CollisionParams walls;  // container and obstacle boxes
+  DensityRate density_rate;  // kSummation (0, the paper) unless sph.density = "continuity"
+  float diffusion;           // 2 delta h c0 (kg/m^3 per s per unit psi; density_rate.cuh)
+  Vec3 hydrostatic_drho;     // rho0 g / c0^2 (kg/m^4): the hydrostatic density gradient
 };
 
 // Surface-particle thresholds (paper 4.1).

@@ -101,6 +101,11 @@ class Backend {
   // sortParticles; they cover every piece once between them, and results do not depend on it).
   virtual void computeFluidDensity(Pieces part) = 0;
   virtual void computeWallPressure(Pieces part) = 0;
+  // sph.density = "continuity" (kernels/density_rate.cuh): the time step by which the next
+  // computeFluidDensity advances the fluid density, rho += dt drho/dt(x, v, rho) at the state the
+  // last integrate left: the last step's dt, 0 before the first step (the density is kept). The
+  // split passes (kExporting, kRest) read the neighbours' densities of before the first of them.
+  void setDensityStep(float dt) { m_density_dt = dt; }
 
   // ---- distribution stages (src/dist/domain.h runs them, in this order, every step) ---------
   // split: the P + 1 sort-key splitters (dist/decomposition.h); me: this rank.
@@ -208,7 +213,11 @@ class Backend {
   virtual std::map<std::string, double> stageTimesMs() const = 0;
   virtual void resetStageTimes() = 0;
 
+ protected:
+  float densityStep() const { return m_density_dt; }
+
  private:
+  float m_density_dt = 0.0f;
   StepStatus unsupported(const char* what) const {
     throw std::logic_error(name() + " backend: " + what + " (PCISPH) is not supported");
   }

@@ -15,6 +15,7 @@
 #include "collision.cuh"
 #include "core/config_context.h"
 #include "core/schema.h"
+#include "core/wall_sensor.h"
 
 namespace sph::config_detail {
 
@@ -54,6 +55,21 @@ void checkProbes(const Context& cx, const SceneConfig& c) {
     if (!fresh)
       cx.fail(names[i].second, fmt::format("name {} is already used by {}", schema::quoteString(n),
                                            it->second));
+  }
+  // A sensor with an area is a disc on a wall face (core/wall_sensor.h).
+  for (std::size_t i = 0; i < c.probes.size(); ++i) {
+    const PointProbe& p = c.probes[i];
+    if (!(p.diameter > 0)) continue;
+    const std::string key = fmt::format("probe[{}].diameter", i);
+    if (p.quantity != "pressure")
+      cx.fail(key, fmt::format("a sensor area (diameter = {} m) averages the wall pressure; "
+                               "probe[{}].quantity is {} (use \"pressure\", or diameter = 0)",
+                               p.diameter, i, schema::quoteString(p.quantity)));
+    if (wallFaceAxis(c, p.position, 0.5 * c.spacing) < 0)
+      cx.fail(key, fmt::format("a sensor disc (diameter = {} m) lies on a wall face, but "
+                               "probe[{}].position = {} is not within half a spacing ({} m) of "
+                               "an inner face of the container or a face of an obstacle",
+                               p.diameter, i, vecText(p.position), 0.5 * c.spacing));
   }
   const Vec3d& d = c.front_direction;
   if (c.surge_front && !(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-24))
@@ -144,6 +160,18 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
                                         axes[a], p, b.max[a], c.domain.max[a]));
     }
   }
+  // Density diffusion is a term of the continuity equation (kernels/density_rate.cuh), which
+  // PCISPH (a summation density at the predicted positions) does not use.
+  if (c.density_diffusion != "none" && c.density != "continuity")
+    cx.fail("sph.density_diffusion",
+            fmt::format("sph.density_diffusion = {} is a term of the continuity equation; set "
+                        "sph.density = \"continuity\" too (with sph.density = {} the density is "
+                        "summed from the positions every step and has no rate to diffuse)",
+                        schema::quoteString(c.density_diffusion), schema::quoteString(c.density)));
+  if (c.density == "continuity" && c.solver == "pcisph")
+    cx.fail("sph.density", "sph.density = \"continuity\" is a WCSPH option: PCISPH corrects the "
+                           "summation density at the predicted positions; use solver.method = "
+                           "\"wcsph\" or sph.density = \"summation\"");
   if (c.min_iterations > c.max_iterations)
     cx.fail("solver.min_iterations",
             fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",

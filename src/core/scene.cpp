@@ -4,7 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <unordered_map>
 #include <vector>
+
+#include "density_rate.cuh"
 
 namespace sph {
 
@@ -66,6 +69,61 @@ void checkInDomain(const SceneConfig& c, const ParticleStore& s, std::size_t fro
             "[{}, {}, {}]..[{}, {}, {}] m); enlarge domain.min/domain.max",
             c.name, what, p[0], p[1], p[2], c.domain.min[0], c.domain.min[1], c.domain.min[2],
             c.domain.max[0], c.domain.max[1], c.domain.max[2]));
+  }
+}
+
+DensityRate densityRateOf(const SceneConfig& c) {
+  if (c.density != "continuity") return DensityRate::kSummation;
+  if (c.density_diffusion == "molteni") return DensityRate::kMolteni;
+  if (c.density_diffusion == "fourtakas") return DensityRate::kFourtakas;
+  return DensityRate::kContinuity;
+}
+
+// The starting density of the continuity equation: hydrostatic, rho = eos.density(rho0 |g| d),
+// d the depth of the particle below the top of the water in its lattice column (columns of one
+// spacing across gravity; the top is the highest fluid particle's height plus dx/2), so that
+// water at rest starts at rest instead of ringing from a uniform rho0. (A summation density needs
+// none: it is computed from the positions before the first step.)
+void setHydrostaticDensity(ParticleStore& s, std::size_t n_fluid, const PhysicsParams& P,
+                           double dx) {
+  const double gx = P.gravity.x, gy = P.gravity.y, gz = P.gravity.z;
+  const double g = std::sqrt(gx * gx + gy * gy + gz * gz);
+  const double rho0 = P.eos.rho0;
+  if (!(g > 0)) {
+    for (std::size_t i = 0; i < n_fluid; ++i) s.rho[i] = float(rho0);
+    return;
+  }
+  const double up[3] = {-gx / g, -gy / g, -gz / g};
+  // Two unit vectors across gravity: up x e, e the axis least aligned with up, then up x e1.
+  int a = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::fabs(up[k]) < std::fabs(up[a])) a = k;
+  double e[3] = {0, 0, 0};
+  e[a] = 1;
+  double e1[3] = {up[1] * e[2] - up[2] * e[1], up[2] * e[0] - up[0] * e[2],
+                  up[0] * e[1] - up[1] * e[0]};
+  const double n1 = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+  for (double& v : e1) v /= n1;
+  const double e2[3] = {up[1] * e1[2] - up[2] * e1[1], up[2] * e1[0] - up[0] * e1[2],
+                        up[0] * e1[1] - up[1] * e1[0]};
+  auto dotp = [&](const double* v, std::size_t i) {
+    return v[0] * double(s.x[i]) + v[1] * double(s.y[i]) + v[2] * double(s.z[i]);
+  };
+  // Column index pairs packed into one 64-bit key (32 bits each: 4e9 columns per axis).
+  auto column = [&](std::size_t i) {
+    const auto c1 = (unsigned long long)(long long)std::floor(dotp(e1, i) / dx);
+    const auto c2 = (unsigned long long)(long long)std::floor(dotp(e2, i) / dx);
+    return (c1 << 32) ^ (c2 & 0xFFFFFFFFull);
+  };
+  std::unordered_map<unsigned long long, double> top;
+  for (std::size_t i = 0; i < n_fluid; ++i) {
+    const double hgt = dotp(up, i);
+    auto [it, fresh] = top.emplace(column(i), hgt);
+    if (!fresh) it->second = std::max(it->second, hgt);
+  }
+  for (std::size_t i = 0; i < n_fluid; ++i) {
+    const double depth = top[column(i)] + 0.5 * dx - dotp(up, i);
+    s.rho[i] = P.eos.density(float(rho0 * g * depth));
   }
 }
 
@@ -199,6 +257,14 @@ Scene buildScene(const SceneConfig& cfg) {
   P.density_min = float(cfg.density_min_ratio * rho0);
   P.kernel = kernel;
   P.grid = makeGrid(cfg.domain.min, cfg.domain.max, 2.0 * h);
+  // Density evolution (kernels/density_rate.cuh): D_i = 2 delta h c0 sum_j psi_ij (-F_ij) V_j,
+  // and the hydrostatic density gradient rho0 g / c0^2 of Fourtakas et al.'s psi.
+  P.density_rate = densityRateOf(cfg);
+  P.diffusion = float(2.0 * cfg.density_diffusion_coefficient * h * c0);
+  const double hg = rho0 / (c0 * c0);
+  P.hydrostatic_drho =
+      Vec3{float(hg * cfg.gravity[0]), float(hg * cfg.gravity[1]), float(hg * cfg.gravity[2])};
+  if (continuityDensity(P.density_rate)) setHydrostaticDensity(s, sc.n_fluid, P, dx);
   // Collision boxes: the container's inner faces and each obstacle's faces (the boundary
   // particles sit half a spacing behind them).
   auto v3 = [](const Vec3d& a, double d) {

@@ -29,12 +29,16 @@ struct PointProbe {             // [[probe]]
   std::string name;              // probe.name, required: [A-Za-z0-9_], unique among probes/gauges
   Vec3d position{0, 0, 0};       // probe.position (m), required
   std::string quantity = "pressure";  // probe.quantity: pressure | velocity | density
+  double diameter = 0;           // probe.diameter (m): a sensor disc on a wall face, the mean
+                                 // pressure over it (core/wall_sensor.h); 0 = a point, [0, 10]
 };
 
 struct HeightGauge {            // [[gauge]]
   std::string name;              // gauge.name, required
   double x = 0, y = 0;           // gauge.x, gauge.y (m), required
   double z0 = 0;                 // gauge.z0 (m): height is measured above this level
+  std::string method = "fraction";  // gauge.method: fraction (the kernel-interpolated fluid
+                                 // fraction falls below 1/2) | highest (the highest particle)
 };
 
 struct SceneConfig {
@@ -59,6 +63,11 @@ struct SceneConfig {
   std::string kernel = "cubic_spline";  // sph.kernel: cubic_spline | wendland_c2
   double h_factor = 1.2;             // sph.h_factor (1): h = h_factor * spacing, [0.5, 3]
   int max_block_particles = 16;      // sph.max_block_particles (1): N, [8, 1024]
+  std::string density = "summation";  // sph.density: summation | continuity (WCSPH)
+  std::string density_diffusion = "none";  // sph.density_diffusion: none | molteni | fourtakas
+                                     // (kernels/density_rate.cuh; needs continuity)
+  double density_diffusion_coefficient = 0.1;  // sph.density_diffusion_coefficient (1): delta,
+                                     // (0, 1]
 
   std::string solver = "wcsph";      // solver.method: wcsph | pcisph
   double density_error = 0.01;       // solver.density_error (1): PCISPH target max compression

@@ -238,6 +238,34 @@ const std::vector<Key>& keys() {
       {"sph", "max_block_particles", T::Integer, "1", false, nullptr, closed(8, 1024), kNone,
        "maximum particles per neighbour block", setI<&C::max_block_particles>,
        getI<&C::max_block_particles>},
+      {"sph",
+       "density",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"summation", "continuity"},
+       "WCSPH fluid density: summation (rho = sum_j m_j W_ij from the positions every step, the "
+       "paper) or continuity (drho/dt = sum_j m_j (v_i - v_j) . grad W_ij, integrated; starts "
+       "from the hydrostatic density of the water above each particle); PCISPH needs summation",
+       setS<&C::density>, getS<&C::density>},
+      {"sph",
+       "density_diffusion",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"none", "molteni", "fourtakas"},
+       "density diffusion term of the continuity equation (delta-SPH; needs sph.density = "
+       "\"continuity\"): molteni (Molteni & Colagrossi 2009: 2 delta h c0 sum_j (rho_j - rho_i) "
+       "(r_ji . grad W_ij) / |r_ij|^2 V_j over fluid neighbours) or fourtakas (Fourtakas et al. "
+       "2019: the same on the density minus its hydrostatic part, so water at rest has no flux)",
+       setS<&C::density_diffusion>, getS<&C::density_diffusion>},
+      {"sph", "density_diffusion_coefficient", T::Number, "1", false, nullptr, openClosed(0, 1),
+       kNone, "delta of the density diffusion term (0.1 is Molteni & Colagrossi's value)",
+       setD<&C::density_diffusion_coefficient>, getD<&C::density_diffusion_coefficient>},
       // solver
       {"solver",
        "method",
@@ -456,6 +484,12 @@ const std::vector<Key>& keys() {
        "Shepard-normalised SPH interpolation of the fluid within the support radius",
        [](C& c, std::size_t i, const Value& v) { c.probes.at(i).quantity = v.text; },
        [](const C& c, std::size_t i) { return textValue(c.probes.at(i).quantity); }},
+      {"probe", "diameter", T::Number, "m", false, nullptr, closed(0, 10), kNone,
+       "wall pressure sensor area: a disc of this diameter on the wall face the probe lies on "
+       "(container or obstacle), reading the mean pressure over points half a spacing apart in "
+       "it; 0 = a point (quantity = \"pressure\" only)",
+       [](C& c, std::size_t i, const Value& v) { c.probes.at(i).diameter = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.probes.at(i).diameter); }},
       // [[gauge]]
       {"gauge", "name", T::String, "", true, nullptr, none, kNone,
        "column name (letters, digits, _; unique)",
@@ -471,6 +505,20 @@ const std::vector<Key>& keys() {
        "level the water height is measured from",
        [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).z0 = v.number; },
        [](const C& c, std::size_t i) { return numberValue(c.gauges.at(i).z0); }},
+      {"gauge",
+       "method",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"fraction", "highest"},
+       "fraction: like a wave probe, the water level is where the fluid fraction sum_j V_j W "
+       "on the vertical line at (x, y), going up from z0, first falls below 1/2 (droplets and "
+       "thin sheets above the water do not count); highest: the highest fluid particle within h "
+       "of the line, plus dx/2",
+       [](C& c, std::size_t i, const Value& v) { c.gauges.at(i).method = v.text; },
+       [](const C& c, std::size_t i) { return textValue(c.gauges.at(i).method); }},
   };
   return k;
 }

@@ -33,6 +33,7 @@ void computeBoundaryMasses(ParticleStore& s, const PhysicsParams& phys, double r
   auto cpu = makeCpuBackend(opt);
   PhysicsParams p = phys;
   p.eos.clamp_negative = true;
+  p.density_rate = DensityRate::kSummation;  // the sum is what this pass is for
   cpu->setParams(p, SurfaceParams{0.0f, 0});
   cpu->upload(b);
   cpu->buildNeighbours();
@@ -144,6 +145,8 @@ void Simulation::prepareForces() {
     d.refresh(*m_backend, HaloField::kFluidRhoP);
     m_status = globalMotion(m_backend->computeNonPressureForces());
   } else {
+    // The continuity density advances here, by the step that brought x and v (solver.h).
+    m_backend->setDensityStep(float(m_dt));
     passThenRefresh(&Backend::computeFluidDensity, HaloField::kFluidRhoP);
     passThenRefresh(&Backend::computeWallPressure, HaloField::kWallRhoP);
     m_status = globalMotion(m_backend->computeForces());

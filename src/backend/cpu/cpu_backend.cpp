@@ -13,6 +13,7 @@
 
 #include "backend/backend.h"
 #include "backend/cpu/cpu_neighbours.h"
+#include "density_rate.cuh"
 #include "halo_select.cuh"
 #include "pair_terms.cuh"
 #include "pcisph.cuh"
@@ -61,8 +62,8 @@ class CpuBackend final : public Backend {
 
   void computeFluidDensity(Pieces part) override {
     Timer t(this, "density");
-    if (m_phys.kernel == KernelType::kWendlandC2) densityImpl(WendlandC2::make(m_phys.h), part);
-    else densityImpl(CubicSpline::make(m_phys.h), part);
+    if (m_phys.kernel == KernelType::kWendlandC2) densityPass(WendlandC2::make(m_phys.h), part);
+    else densityPass(CubicSpline::make(m_phys.h), part);
   }
   void computeWallPressure(Pieces part) override {
     Timer t(this, "density");
@@ -384,8 +385,10 @@ class CpuBackend final : public Backend {
 
   std::size_t memoryBytes() const override {
     const std::size_t n = m_s.size();
-    // PCISPH adds the predicted positions and the non-pressure accelerations: 24 B.
-    return n * (10 * 4 + 3 * 4 + 4 + (m_predictor ? 6 * 4 : 0)) +
+    // PCISPH adds the predicted positions and the non-pressure accelerations: 24 B; the
+    // continuity equation the densities before the pass: 4 B.
+    return n * (10 * 4 + 3 * 4 + 4 + (m_predictor ? 6 * 4 : 0) +
+                (continuityDensity(m_phys.density_rate) ? 4 : 0)) +
            m_blocks.block_keys.size() * 8 + m_blocks.piece_start.size() * 12;
   }
   std::map<std::string, double> stageTimesMs() const override { return m_times; }
@@ -448,6 +451,56 @@ class CpuBackend final : public Backend {
     const bool exporting =
         std::size_t(pc) < m_piece_exporting.size() && m_piece_exporting[std::size_t(pc)] != 0;
     return part == Pieces::kAll || exporting == (part == Pieces::kExporting);
+  }
+
+  // The fluid density pass: summation, or the continuity equation with the density rate (and
+  // diffusion) of kernels/density_rate.cuh as a template parameter, so that a scene without a
+  // term does not compute it.
+  template <class K>
+  void densityPass(const K& k, Pieces part) {
+    switch (m_phys.density_rate) {
+      case DensityRate::kContinuity: return continuityImpl<DensityRate::kContinuity>(k, part);
+      case DensityRate::kMolteni: return continuityImpl<DensityRate::kMolteni>(k, part);
+      case DensityRate::kFourtakas: return continuityImpl<DensityRate::kFourtakas>(k, part);
+      case DensityRate::kSummation: break;
+    }
+    densityImpl(k, part);
+  }
+
+  // rho_i += dt drho_i/dt over the owned fluid, from the neighbours' densities of before the
+  // pass (m_rho_prev: the first part of a split pass keeps them for the second).
+  template <DensityRate kRate, class K>
+  void continuityImpl(const K& k, Pieces part) {
+    if (part != Pieces::kRest) m_rho_prev = m_s.rho;
+    const float dt = densityStep();
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int pc = 0; pc < np; ++pc) {
+      progress(pc);
+      if (!covers(part, pc)) continue;
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
+        if (m_s.kind[i] != kFluid) continue;
+        const Vec3 xi{m_s.x[i], m_s.y[i], m_s.z[i]}, vi{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
+        const float rho_i = m_rho_prev[i];
+        float d = 0.0f;
+        for (int t = 0; t < 27; ++t)
+          for (uint32_t j = rb[t]; j < re[t]; ++j) {
+            const Vec3 r = xi - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
+            const float r2 = norm2(r);
+            if (r2 >= m_phys.support2) continue;
+            const bool fluid_j = baseKind(m_s.kind[j]) == kFluid;
+            const Vec3 vj = fluid_j ? Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]} : Vec3{0, 0, 0};
+            d += pairDensityRate<kRate>(m_phys, vi, rho_i, r, k.gradFactor(r2), vj, m_s.mass[j],
+                                        m_rho_prev[j], fluid_j);
+          }
+        const float rho = integrateDensity(rho_i, d, dt);
+        m_s.rho[i] = rho;
+        m_s.p[i] = m_phys.eos.pressure(rho);
+      }
+    }
   }
 
   template <class K>
@@ -654,6 +707,7 @@ class CpuBackend final : public Backend {
   bool m_predictor = false;                 // PCISPH arrays allocated
   std::vector<float> m_xp, m_yp, m_zp;      // predicted positions x* (walls: their own)
   std::vector<float> m_axn, m_ayn, m_azn;   // non-pressure accelerations of the step
+  std::vector<float> m_rho_prev;            // continuity: densities before the fluid pass
   std::vector<uint32_t> m_keys;
   BlockList m_blocks;
   // Distribution stages: splitters, keys and live flags before the sort, migrant, candidate,

@@ -13,7 +13,9 @@
 //   block_keys  -> the alternate key buffer        block_start -> value buffer 0
 //   block counts (scratch) -> value buffer 1       pieces B'   -> the alternate pos buffer
 //   accelerations -> the alternate vel buffer      surface flags/output -> alternate rhop
-// so after buildNeighbours nothing else is allocated per step. Density runs as the CPU's two
+// so after buildNeighbours nothing else is allocated per step. With the continuity equation
+// (sph.density = "continuity") the fluid density pass reads the densities of before it from
+// the alternate rhop buffer. Density runs as the CPU's two
 // passes: fluid density + Tait pressure, then the wall pressure of boundary particles.
 // Ghost particles (MPI halo) are neighbours only. The distribution stages (backend.h) run on the
 // device over buffers allocated only when used (m_dist: keys, flags, candidate, export and import
@@ -35,6 +37,7 @@
 #include "blocks.cuh"
 #include "cuda_check.cuh"
 #include "density.cuh"
+#include "density_rate.cuh"
 #include "forces.cuh"
 #include "distribution.cuh"
 #include "halo_select.cuh"
@@ -124,7 +127,14 @@ class CudaBackend final : public Backend {
   void computeFluidDensity(Pieces part) override {
     beginStage("density");
     const PieceView v = pieces(part);
-    launchFluidDensity(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp());
+    // The continuity density reads the neighbours' densities of before the pass from the
+    // alternate rhop buffer (free between the sort and the next one).
+    const bool continuity = continuityDensity(m_phys.density_rate);
+    if (continuity && part != Pieces::kRest && m_n > 0)
+      CUDA_CHECK(cudaMemcpyAsync(m_rhop[1 - m_cur], m_rhop[m_cur], m_n * sizeof(float2),
+                                 cudaMemcpyDeviceToDevice, m_stream));
+    launchFluidDensity(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp(),
+                       continuity ? m_rhop[1 - m_cur] : nullptr, densityStep());
     debugSync();
     endStage();
   }
