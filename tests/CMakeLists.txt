@@ -13,6 +13,7 @@ add_executable(sph_unit_tests
   unit/test_checkpoint.cpp
   render/test_surface.cpp
   unit/test_probes.cpp
+  unit/test_density_diffusion.cpp
   unit/test_block_overflow.cpp
   unit/test_validate_checks.cpp ${CMAKE_SOURCE_DIR}/src/app/validate_checks.cpp
   unit/test_reliability.cpp ${CMAKE_SOURCE_DIR}/src/app/run_messages.cpp

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/mpi_check.h"
+#include "core/wall_sensor.h"
 #include "smoothing.cuh"
 
 namespace sph {
@@ -18,6 +19,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kFixed = 4294967296.0;  // 2^32: fixed-point scale of the deviation sum
+constexpr double kFractionFixed = 1099511627776.0;  // 2^40: of the gauges' fluid fractions
+constexpr std::size_t kMaxLevels = 1u << 16;         // levels per "fraction" gauge at most
 
 int valuesOf(const std::string& quantity) { return quantity == "velocity" ? 3 : 1; }
 
@@ -35,12 +38,37 @@ std::string formatValue(double v) {
 
 ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cfg), m_phys(phys) {
   for (const auto& p : cfg.probes) {
+    m_point_first.push_back(m_points.size());
+    // A sensor disc (validated to lie on a wall face) is sampled every half spacing.
+    const int axis = p.diameter > 0 ? wallFaceAxis(cfg, p.position, 0.5 * cfg.spacing) : -1;
+    if (axis >= 0) {
+      for (const Vec3d& q : discPoints(p.position, axis, p.diameter, 0.5 * cfg.spacing))
+        m_points.push_back(q);
+    } else {
+      m_points.push_back(p.position);
+    }
     if (p.quantity == "pressure") m_columns.push_back(p.name + "_p [Pa]");
     else if (p.quantity == "density") m_columns.push_back(p.name + "_rho [kg/m^3]");
     else
       for (const char* c : {"_vx [m/s]", "_vy [m/s]", "_vz [m/s]"}) m_columns.push_back(p.name + c);
   }
-  for (const auto& g : cfg.gauges) m_columns.push_back(g.name + "_h [m]");
+  m_point_first.push_back(m_points.size());
+  for (const auto& g : cfg.gauges) {
+    m_columns.push_back(g.name + "_h [m]");
+    Levels lv;
+    if (g.method == "fraction") {
+      lv.z_lo = std::max(g.z0, cfg.domain.min[2]);
+      lv.dz = 0.25 * cfg.spacing;
+      const double span = cfg.domain.max[2] - lv.z_lo;
+      if (span >= 0) {
+        if (span / lv.dz >= double(kMaxLevels - 1)) lv.dz = span / double(kMaxLevels - 1);
+        lv.count = std::size_t(std::floor(span / lv.dz)) + 1;
+      }
+      lv.first = m_fraction_size;
+      m_fraction_size += lv.count;
+    }
+    m_levels.push_back(lv);
+  }
   if (cfg.surge_front) {
     m_columns.push_back("front [m]");
     const Vec3d& d = cfg.front_direction;
@@ -55,7 +83,8 @@ ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cf
 
 ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
   ProbePartial out;
-  out.terms.resize(m_cfg.probes.size());
+  out.terms.resize(m_points.size());
+  out.fraction.assign(m_fraction_size, 0);
   const std::size_t n_max = m_cfg.gauges.size() + (m_cfg.surge_front ? 1 : 0) +
                             (m_cfg.density_stats ? 1 : 0);
   out.maxima.assign(n_max, -std::numeric_limits<double>::infinity());
@@ -66,22 +95,43 @@ ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.kind[i] != kFluid) continue;
     const double x = s.x[i], y = s.y[i], z = s.z[i];
+    const double vol = double(s.mass[i]) / double(s.rho[i]);
     for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
       const PointProbe& pr = m_cfg.probes[k];
-      const double dx = x - pr.position[0], dy = y - pr.position[1], dz = z - pr.position[2];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 >= support2) continue;
-      const double wv = kernelW(m_phys, float(r2)) * double(s.mass[i]) / double(s.rho[i]);
-      ProbePartial::Term t{s.id[i], wv, {0, 0, 0}};
-      if (pr.quantity == "pressure") t.q[0] = wv * s.p[i];
-      else if (pr.quantity == "density") t.q[0] = wv * s.rho[i];
-      else t.q[0] = wv * s.vx[i], t.q[1] = wv * s.vy[i], t.q[2] = wv * s.vz[i];
-      out.terms[k].push_back(t);
+      for (std::size_t q = m_point_first[k]; q < m_point_first[k + 1]; ++q) {
+        const Vec3d& at = m_points[q];
+        const double dx = x - at[0], dy = y - at[1], dz = z - at[2];
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 >= support2) continue;
+        const double wv = kernelW(m_phys, float(r2)) * vol;
+        ProbePartial::Term t{s.id[i], wv, {0, 0, 0}};
+        if (pr.quantity == "pressure") t.q[0] = wv * s.p[i];
+        else if (pr.quantity == "density") t.q[0] = wv * s.rho[i];
+        else t.q[0] = wv * s.vx[i], t.q[1] = wv * s.vy[i], t.q[2] = wv * s.vz[i];
+        out.terms[q].push_back(t);
+      }
     }
     std::size_t m = 0;
-    for (const HeightGauge& g : m_cfg.gauges) {
-      const double dx = x - g.x, dy = y - g.y;
-      if (dx * dx + dy * dy <= h2) out.maxima[m] = std::max(out.maxima[m], z);
+    for (std::size_t gi = 0; gi < m_cfg.gauges.size(); ++gi) {
+      const HeightGauge& g = m_cfg.gauges[gi];
+      const double dx = x - g.x, dy = y - g.y, rh2 = dx * dx + dy * dy;
+      const Levels& lv = m_levels[gi];
+      if (lv.count == 0) {
+        if (rh2 <= h2) out.maxima[m] = std::max(out.maxima[m], z);
+      } else if (rh2 < support2) {
+        // This particle's share of phi at the levels within its support.
+        const double reach = std::sqrt(support2 - rh2);
+        const double k_lo = std::max(0.0, std::ceil((z - reach - lv.z_lo) / lv.dz));
+        const double k_hi =
+            std::min(double(lv.count - 1), std::floor((z + reach - lv.z_lo) / lv.dz));
+        for (double kk = k_lo; kk <= k_hi; kk += 1.0) {
+          const double dz = lv.z_lo + kk * lv.dz - z, r2 = rh2 + dz * dz;
+          if (r2 >= support2) continue;
+          const double phi = kernelW(m_phys, float(r2)) * vol;
+          out.fraction[lv.first + std::size_t(kk)] +=
+              static_cast<long long>(std::llround(phi * kFractionFixed));
+        }
+      }
       ++m;
     }
     if (m_cfg.surge_front) {
@@ -104,23 +154,38 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
   std::vector<double> v;
   v.reserve(m_columns.size());
   for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
-    auto& terms = all.terms[k];
-    std::sort(terms.begin(), terms.end(),
-              [](const ProbePartial::Term& a, const ProbePartial::Term& b) { return a.id < b.id; });
-    double w = 0, q[3] = {0, 0, 0};
-    for (const auto& t : terms) {
-      w += t.w;
-      for (int c = 0; c < 3; ++c) q[c] += t.q[c];
-    }
+    // The Shepard value at each sample point, then their mean (a sensor disc's points; a point
+    // probe has one).
     const std::string& quantity = m_cfg.probes[k].quantity;
+    double mean[3] = {0, 0, 0};
+    const std::size_t n_points = m_point_first[k + 1] - m_point_first[k];
+    for (std::size_t pt = m_point_first[k]; pt < m_point_first[k + 1]; ++pt) {
+      const bool first = pt == m_point_first[k];
+      auto& terms = all.terms[pt];
+      std::sort(terms.begin(), terms.end(),
+                [](const ProbePartial::Term& a, const ProbePartial::Term& b) { return a.id < b.id; });
+      double w = 0, q[3] = {0, 0, 0};
+      for (const auto& t : terms) {
+        w += t.w;
+        for (int c = 0; c < 3; ++c) q[c] += t.q[c];
+      }
+      for (int c = 0; c < valuesOf(quantity); ++c) {
+        const double at = w > 0 ? q[c] / w : (quantity == "pressure" ? 0.0 : kNaN);
+        mean[c] = first ? at : mean[c] + at;
+      }
+    }
     for (int c = 0; c < valuesOf(quantity); ++c)
-      v.push_back(w > 0 ? q[c] / w : (quantity == "pressure" ? 0.0 : kNaN));
+      v.push_back(n_points == 1 ? mean[c] : mean[c] / double(n_points));
   }
   const double half = 0.5 * m_cfg.spacing;
   std::size_t m = 0;
-  for (const HeightGauge& g : m_cfg.gauges) {
+  for (std::size_t gi = 0; gi < m_cfg.gauges.size(); ++gi) {
+    const HeightGauge& g = m_cfg.gauges[gi];
     const double top = all.maxima[m++];
-    v.push_back(std::isfinite(top) ? std::max(0.0, top + half - g.z0) : 0.0);
+    if (m_levels[gi].count > 0)
+      v.push_back(gaugeLevel(gi, all.fraction.data() + m_levels[gi].first));
+    else
+      v.push_back(std::isfinite(top) ? std::max(0.0, top + half - g.z0) : 0.0);
   }
   if (m_cfg.surge_front) {
     const double f = all.maxima[m++];
@@ -135,9 +200,26 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
   return v;
 }
 
+double ProbeSet::gaugeLevel(std::size_t g, const long long* phi) const {
+  // Going up from the lowest level: the water starts where phi reaches 1/2, and its surface is
+  // where phi next falls below 1/2 (linear between the two levels around the crossing).
+  const Levels& lv = m_levels[g];
+  const long long half = static_cast<long long>(0.5 * kFractionFixed);
+  std::size_t k = 0;
+  while (k < lv.count && phi[k] < half) ++k;
+  if (k == lv.count) return 0.0;  // dry
+  while (k + 1 < lv.count && phi[k + 1] >= half) ++k;
+  double level = lv.z_lo + double(k) * lv.dz;
+  if (k + 1 < lv.count) {
+    const double a = double(phi[k]) / kFractionFixed, b = double(phi[k + 1]) / kFractionFixed;
+    level += lv.dz * (a - 0.5) / (a - b);
+  }
+  return std::max(0.0, level - m_cfg.gauges[g].z0);
+}
+
 ProbePartial ProbeSet::reduce(MPI_Comm comm, const ProbePartial& local) const {
   const int rank = mpiRank(comm), size = mpiSize(comm);
-  // Terms as rows of 6 doubles: probe index, id, w, q0, q1, q2 (ids < 2^32 are exact).
+  // Terms as rows of 6 doubles: sample point, id, w, q0, q1, q2 (ids < 2^32 are exact).
   std::vector<double> rows;
   for (std::size_t k = 0; k < local.terms.size(); ++k)
     for (const auto& t : local.terms[k])
@@ -160,6 +242,10 @@ ProbePartial ProbeSet::reduce(MPI_Comm comm, const ProbePartial& local) const {
                          MPI_DOUBLE, MPI_MAX, 0, comm));
   long long sums[2] = {local.dev_sum_fixed, local.fluid_count}, total[2] = {0, 0};
   MPI_CHECK(MPI_Reduce(sums, total, 2, MPI_LONG_LONG, MPI_SUM, 0, comm));
+  out.fraction.assign(local.fraction.size(), 0);
+  if (!local.fraction.empty())
+    MPI_CHECK(MPI_Reduce(local.fraction.data(), out.fraction.data(), int(local.fraction.size()),
+                         MPI_LONG_LONG, MPI_SUM, 0, comm));
   if (rank != 0) return ProbePartial{};
   out.dev_sum_fixed = total[0];
   out.fluid_count = total[1];

@@ -5,14 +5,21 @@
 //              Boundary particles never contribute, so a probe on a wall's inner face is a wall
 //              pressure sensor reading the kernel-weighted fluid pressure next to the wall. With
 //              no fluid in reach a probe reads p = 0 (gauge pressure of air), rho and v = nan.
-//   [[gauge]]  water height above z0 at (x, y): the highest fluid particle within a horizontal
-//              distance h of (x, y), plus dx/2 (its half spacing); 0 when dry.
+//              With probe.diameter > 0 the sensor is a disc on that wall face (core/wall_sensor.h)
+//              and reads the mean of the pressures at its sample points.
+//   [[gauge]]  water height above z0 at (x, y). method = "fraction" (a wave probe): the fluid
+//              fraction phi(z) = sum_j V_j W(x - x_j) on the vertical line through (x, y) is
+//              sampled every dx/4 from z0 up to the domain's top; the level is where phi, going
+//              up, first falls below 1/2 after it has reached 1/2 (linear between samples), so a
+//              droplet or a thin sheet above the water, whose phi stays below 1/2, does not count;
+//              0 when phi never reaches 1/2. method = "highest": the highest fluid particle within
+//              a horizontal distance h of (x, y), plus dx/2 (its half spacing); 0 when dry.
 //   [probes]   surge_front: max over fluid of d.(x - o) + dx/2 (only particles less than
 //              front_max_height above o when that is set); density: max (rho - rho0) / rho0 and
 //              mean |rho - rho0| / rho0 over the fluid.
 // Results do not depend on the particle order or on how particles are spread over MPI ranks:
 // the point sums run over contributions sorted by particle id, maxima are exact, and the mean
-// deviation is summed in fixed point.
+// deviation and the gauges' fluid fractions are summed in fixed point.
 #pragma once
 
 #include <mpi.h>
@@ -32,13 +39,16 @@ namespace sph {
 
 // One sample's raw pieces from some of the particles (one rank's, or all of them).
 struct ProbePartial {
-  // Per point probe: (id, W V, W V q...) rows; q is p, rho or (vx, vy, vz).
+  // Per sample point of the point probes (one per probe, several for a sensor disc): (id, W V,
+  // W V q...) rows; q is p, rho or (vx, vy, vz).
   struct Term {
     uint32_t id;
     double w, q[3];
   };
   std::vector<std::vector<Term>> terms;
   std::vector<double> maxima;  // gauges, then the front, then the max compression
+  // The "fraction" gauges' phi at their levels, one after the other, in 2^-40 fixed point.
+  std::vector<long long> fraction;
   // Sum of |rho - rho0| / rho0 over the fluid in 2^-32 fixed point (exact, so in any order)
   // and the number of fluid particles.
   long long dev_sum_fixed = 0, fluid_count = 0;
@@ -62,10 +72,21 @@ class ProbeSet {
   std::vector<double> evaluate(const ParticleStore& s) const { return finish(evaluateLocal(s)); }
 
  private:
+  // A "fraction" gauge's levels: z_k = z_lo + k dz, k < count, at fraction[first + k].
+  struct Levels {
+    double z_lo = 0, dz = 1;
+    std::size_t count = 0, first = 0;
+  };
+  double gaugeLevel(std::size_t g, const long long* phi) const;
+
   SceneConfig m_cfg;
   PhysicsParams m_phys;
   Vec3d m_dir{1, 0, 0};
   std::vector<std::string> m_columns;
+  std::vector<Vec3d> m_points;             // sample points of the point probes
+  std::vector<std::size_t> m_point_first;  // probe k: points [first[k], first[k + 1])
+  std::vector<Levels> m_levels;            // per gauge (count 0 for "highest")
+  std::size_t m_fraction_size = 0;
 };
 
 // Writes probes.csv: a header naming each column with its unit, then

@@ -1,5 +1,6 @@
 // Probes (solver/probes.h): point interpolation, gauges, surge front, density statistics, order
 // independence, and the scene keys' checks.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 
 #include "core/config.h"
 #include "core/scene.h"
+#include "core/wall_sensor.h"
 #include "solver/probes.h"
 
 using namespace sph;
@@ -122,15 +124,18 @@ density = true
 name = "wet"
 x = 0.05
 y = 0.05
+method = "highest"
 [[gauge]]
 name = "raised"
 x = 0.05
 y = 0.05
 z0 = 0.04
+method = "highest"
 [[gauge]]
 name = "dry"
 x = 0.3
 y = 0.05
+method = "highest"
 )");
   setRest(sc);
   auto& s = sc.particles;
@@ -147,6 +152,118 @@ y = 0.05
   EXPECT_NEAR(v[3], 0.1, 1e-6);   // front = block face
   EXPECT_NEAR(v[4], 0.02, 1e-6);
   EXPECT_NEAR(v[5], (0.02 + 0.01) / double(n), 1e-8);
+}
+
+TEST(Probes, FractionGaugeIgnoresADropletThatTheHighestParticleReads) {
+  // The 0.1 m cube of water (dx = 0.01) under the gauges' line; method = "fraction" (the
+  // default) finds the level where the fluid fraction falls below 1/2, "highest" the top
+  // particle plus dx/2.
+  Scene sc = sceneWith(R"(
+[[gauge]]
+name = "wave"
+x = 0.05
+y = 0.05
+[[gauge]]
+name = "raised"
+x = 0.05
+y = 0.05
+z0 = 0.04
+[[gauge]]
+name = "top"
+x = 0.05
+y = 0.05
+method = "highest"
+[[gauge]]
+name = "dry"
+x = 0.3
+y = 0.05
+)");
+  setRest(sc);
+  ASSERT_EQ(sc.cfg.gauges[0].method, "fraction");
+  const double dx = sc.cfg.spacing;
+  const auto before = ProbeSet(sc.cfg, sc.phys).evaluate(sc.particles);
+  EXPECT_NEAR(before[0], 0.1, 0.25 * dx);  // the column's top face, within a quarter spacing
+  EXPECT_NEAR(before[1], before[0] - 0.04, 1e-9);
+  EXPECT_NEAR(before[2], 0.1, 1e-6);
+  EXPECT_EQ(before[3], 0.0);
+  // A droplet of two particles 0.1 m above the water, on the gauges' line.
+  for (float dy : {-0.005f, 0.005f}) {
+    sc.particles.push(0.05f, 0.05f + dy, 0.2f, 0, 0, -1.0f, sc.particles.mass[0], kFluid);
+    sc.particles.rho.back() = 1000.0f;
+  }
+  const auto after = ProbeSet(sc.cfg, sc.phys).evaluate(sc.particles);
+  EXPECT_EQ(after[0], before[0]) << "the droplet changed the fraction gauge";
+  EXPECT_NEAR(after[2], 0.205, 1e-6) << "the highest particle is the droplet's";
+  // Lower the water: the fraction gauge follows the column, a quarter spacing at most off.
+  Scene half = sceneWith("[[gauge]]\nname = \"w\"\nx = 0.05\ny = 0.05\n");
+  setRest(half);
+  ParticleStore low;
+  for (std::size_t i = 0; i < half.particles.size(); ++i)
+    if (half.particles.z[i] < 0.06f) low.pushRecord(half.particles.record(i));
+  EXPECT_NEAR(ProbeSet(half.cfg, half.phys).evaluate(low)[0], 0.06, 0.25 * dx);
+}
+
+TEST(Probes, WallSensorAveragesTheDiscOnItsWallFace) {
+  // Water 0.1 m deep in a tank; a sensor of 2 cm diameter on the x = 0 wall, and point probes
+  // at the disc's sample points (13 on a 5 mm grid within a radius of 1 cm).
+  const char* tank = R"(
+[domain]
+min = [-0.2, -0.2, -0.2]
+max = [0.4, 0.3, 0.4]
+[particles]
+spacing = 0.01
+[[fluid]]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.1, 0.1]
+[container]
+min = [0.0, 0.0, 0.0]
+max = [0.2, 0.1, 0.2]
+)";
+  auto scene = [&](const std::string& probes) {
+    return buildScene(parseScene(std::string(tank) + probes, "sensor_test.toml"));
+  };
+  const Vec3d centre{0.0, 0.05, 0.03};
+  const std::vector<Vec3d> pts = discPoints(centre, 0, 0.02, 0.005);
+  ASSERT_EQ(pts.size(), 13u);
+  for (const Vec3d& q : pts) EXPECT_EQ(q[0], 0.0) << "the disc lies in the wall's plane";
+  std::string points;
+  for (std::size_t k = 0; k < pts.size(); ++k)
+    points += fmt::format("[[probe]]\nname = \"p{}\"\nposition = [{}, {}, {}]\n", k, pts[k][0],
+                          pts[k][1], pts[k][2]);
+  Scene sc = scene(
+      "[[probe]]\nname = \"disc\"\nposition = [0.0, 0.05, 0.03]\ndiameter = 0.02\n"
+      "[[probe]]\nname = \"centre\"\nposition = [0.0, 0.05, 0.03]\n"
+      "[[probe]]\nname = \"surface\"\nposition = [0.0, 0.05, 0.1]\ndiameter = 0.06\n" +
+      points);
+  ASSERT_EQ(wallFaceAxis(sc.cfg, centre, 0.005), 0);
+  setRest(sc);
+  auto& s = sc.particles;
+  for (std::size_t i = 0; i < s.size(); ++i) s.p[i] = float(1e4 * s.z[i] * s.z[i]);  // curved
+  ProbeSet set(sc.cfg, sc.phys);
+  const auto v = set.evaluate(s);
+  double mean = 0;
+  for (std::size_t k = 0; k < pts.size(); ++k) mean += v[3 + k];
+  mean /= double(pts.size());
+  EXPECT_NEAR(v[0], mean, 1e-9 * mean) << "the disc reads the mean of its points";
+  EXPECT_GT(std::fabs(v[0] - v[1]), 1e-3 * v[1]) << "and not its centre's value";
+  // A disc across the water line: its points with no fluid within 2h are in air and read 0, the
+  // others the (Shepard-normalised) constant; the disc reads their mean.
+  for (std::size_t i = 0; i < s.size(); ++i) s.p[i] = 100.0f;
+  const auto c = set.evaluate(s);
+  EXPECT_NEAR(c[0], 100.0, 1e-6);
+  const auto surf = discPoints({0.0, 0.05, 0.1}, 0, 0.06, 0.005);
+  std::size_t air = 0;
+  for (const Vec3d& q : surf) {
+    bool wet = false;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double dx = s.x[i] - q[0], dy = s.y[i] - q[1], dz = s.z[i] - q[2];
+      wet |= s.kind[i] == kFluid && dx * dx + dy * dy + dz * dz < sc.phys.support2;
+    }
+    air += !wet;
+  }
+  EXPECT_GT(air, 0u);
+  EXPECT_LT(air, surf.size());
+  EXPECT_NEAR(c[2], 100.0 * double(surf.size() - air) / double(surf.size()), 1e-6);
 }
 
 TEST(Probes, FrontIgnoresAirborneFluidWithMaxHeight) {
@@ -178,6 +295,10 @@ position = [0.031, 0.047, 0.052]
 name = "u"
 position = [0.071, 0.022, 0.013]
 quantity = "velocity"
+[[gauge]]
+name = "g"
+x = 0.052
+y = 0.047
 )");
   auto& s = sc.particles;
   std::mt19937 rng(7);
@@ -225,11 +346,31 @@ TEST(Probes, SceneKeysAreChecked) {
             std::string::npos);
   EXPECT_NE(message("[probes]\ninterval_steps = 0\n").find("probes.interval_steps"),
             std::string::npos);
+  EXPECT_NE(message("[[gauge]]\nname = \"g\"\nx = 0\ny = 0\nmethod = \"top\"\n")
+                .find("gauge[0].method: unknown value \"top\"; allowed values: fraction, highest"),
+            std::string::npos);
+  // A sensor area: on a wall face, for pressure.
+  const std::string tank = "[container]\nmin = [0.0, 0.0, 0.0]\nmax = [0.2, 0.2, 0.2]\n";
+  EXPECT_NE(message(tank + "[[probe]]\nname = \"a\"\nposition = [0.05, 0.05, 0.05]\n"
+                           "diameter = 0.01\n")
+                .find("probe[0].diameter: a sensor disc (diameter = 0.01 m) lies on a wall face"),
+            std::string::npos);
+  EXPECT_NE(message(tank + "[[probe]]\nname = \"a\"\nposition = [0.0, 0.05, 0.05]\n"
+                           "diameter = 0.01\nquantity = \"velocity\"\n")
+                .find("probe[0].diameter: a sensor area"),
+            std::string::npos);
+  EXPECT_NE(message("[[probe]]\nname = \"a\"\nposition = [0, 0, 0]\ndiameter = -1\n")
+                .find("probe[0].diameter"),
+            std::string::npos);
+  EXPECT_EQ(message(tank + "[[probe]]\nname = \"a\"\nposition = [0.2, 0.05, 0.05]\n"
+                           "diameter = 0.01\n"),
+            "no error");
   // The resolved scene round-trips the probe sections.
   const SceneConfig c = parseScene(std::string(kBase) +
                                        "[probes]\nsurge_front = true\n[[probe]]\nname = \"a\"\n"
                                        "position = [0.1, 0.2, 0.3]\nquantity = \"density\"\n"
-                                       "[[gauge]]\nname = \"g\"\nx = 1\ny = 2\nz0 = 0.5\n",
+                                       "[[gauge]]\nname = \"g\"\nx = 1\ny = 2\nz0 = 0.5\n"
+                                       "method = \"highest\"\n",
                                    "probe_test.toml");
   const SceneConfig back = parseScene(resolvedSceneToml(c), "resolved.toml");
   ASSERT_EQ(back.probes.size(), 1u);
@@ -237,5 +378,6 @@ TEST(Probes, SceneKeysAreChecked) {
   EXPECT_EQ(back.probes[0].quantity, "density");
   EXPECT_EQ(back.probes[0].position[2], 0.3);
   EXPECT_EQ(back.gauges[0].z0, 0.5);
+  EXPECT_EQ(back.gauges[0].method, "highest");
   EXPECT_TRUE(back.surge_front);
 }
