@@ -37,6 +37,20 @@ expect_error unknown_key_set "time.ned" "$base" --set time.ned=2
 expect_error wrong_type "time.end" "$base" --set 'time.end="soon"'
 expect_error out_of_range "time.cfl" "$base" --set time.cfl=50
 expect_error bad_enum "cubic_spline" "$base" --set sph.kernel=gaussian
+# Issue 18: the density keys, the gauge method and the sensor area.
+expect_error bad_density "sph.density: unknown value \"sum\"" "$base" --set sph.density=sum
+expect_error bad_diffusion "sph.density_diffusion: unknown value \"molteny\" (did you mean 'molteni'?)" \
+  "$base" --set sph.density_diffusion=molteny
+expect_error diffusion_coefficient "sph.density_diffusion_coefficient" "$base" \
+  --set sph.density=continuity --set sph.density_diffusion=molteni --set sph.density_diffusion_coefficient=2
+expect_error diffusion_needs_continuity "sph.density_diffusion: sph.density_diffusion = \"fourtakas\" is a term of the continuity equation" \
+  "$base" --set sph.density_diffusion=fourtakas
+expect_error continuity_pcisph "sph.density: sph.density = \"continuity\" is a WCSPH option" "$base" \
+  --set sph.density=continuity --set solver.method=pcisph
+expect_error bad_gauge_method "gauge[0].method" "$base" --set 'gauge[0].name="g"' --set gauge[0].x=0.1 \
+  --set gauge[0].y=0.1 --set gauge[0].method=wave
+expect_error sensor_off_wall "probe[0].diameter: a sensor disc" "$base" --set 'probe[0].name="s"' \
+  --set 'probe[0].position=[0.8, 0.3, 0.1]' --set probe[0].diameter=0.01
 printf '[domain\nmin = [0,0,0]\n' >"$tmp/broken.toml"
 expect_error malformed "broken.toml" "$tmp/broken.toml"
 sed 's/^max = \[0.4, 0.6, 0.8\]/max = [0.4, 0.6, 5.0]/' "$base" >"$tmp/outside.toml"

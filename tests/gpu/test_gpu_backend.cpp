@@ -10,6 +10,10 @@
 //  - positions after 200 dam-break steps: max |dx| <= 1e-3 x domain extent (1.5 mm here). The
 //    FMA roundings above feed back through pressure and dt every step; the measured drift is
 //    printed and is far smaller (it is a bound, not an expectation).
+//  - the continuity density (sph.density = "continuity", with and without density diffusion)
+//    after one pass on random velocities and densities: within 1e-4 of the change plus 2.5e-4
+//    kg/m^3 (four float roundings of rho ~ 1000); after 200 dam-break steps as the positions
+//    above (DensityDiffusion*).
 //  - surface particles: exactly (the GPU surface kernel accumulates with explicit
 //    round-to-nearest operations in the CPU's order, so only a particle whose |x - x_cm|^2 lies
 //    within an ulp of the threshold could differ; such particles are checked and at most 2 of
@@ -607,6 +611,105 @@ TEST(GpuBackend, StageTimesAndMemory) {
   EXPECT_LE(per, 120.0);
   g->resetStageTimes();
   EXPECT_TRUE(g->stageTimesMs().empty());
+}
+
+// The small dam break with the continuity density and the given diffusion term.
+Scene damBreakContinuity(const std::string& diffusion) {
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
+  SceneConfig cfg = loadScene(
+      path, {"particles.spacing=0.04", "output.interval=0", "container.max=[0.8, 0.6, 0.85]",
+             "domain.min=[-0.2, -0.2, -0.2]", "domain.max=[1.0, 0.8, 1.2]",
+             "sph.density=\"continuity\"", "sph.density_diffusion=\"" + diffusion + "\""});
+  Scene sc = buildScene(cfg);
+  computeBoundaryMasses(sc.particles, sc.phys, cfg.rest_density);
+  return sc;
+}
+
+TEST(GpuBackend, DensityDiffusionPassMatchesCpu) {
+  SPH_NEED_GPU();
+  for (const char* diffusion : {"none", "molteni", "fourtakas"}) {
+    SCOPED_TRACE(std::string("continuity, diffusion ") + diffusion);
+    Scene sc = damBreakContinuity(diffusion);
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    ParticleStore& s = sc.particles;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (s.kind[i] != kFluid) continue;
+      s.vx[i] = 0.2f * u(rng), s.vy[i] = 0.2f * u(rng), s.vz[i] = 0.2f * u(rng);
+      s.rho[i] *= 1.0f + 0.002f * u(rng);
+    }
+    for (int tpp : {1, 2}) {
+      BackendOptions opt;
+      opt.max_block_particles = 64;
+      opt.threads_per_particle = tpp;
+      opt.gpu_debug = true;
+      std::string why;
+      auto g = makeCudaBackend(opt, &why);
+      ASSERT_TRUE(g) << why;
+      auto c = cpu();
+      buildBoth(*c, *g, s, sc.phys, sc.surf);
+      const float dt = 2e-4f;
+      c->setDensityStep(dt);
+      g->setDensityStep(dt);
+      c->computeFluidDensity(Pieces::kAll);
+      g->computeFluidDensity(Pieces::kAll);
+      ParticleStore a, b;
+      c->download(a);
+      g->download(b);
+      ASSERT_EQ(a.size(), b.size());
+      double change = 0, diff = 0, dp = 0;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        ASSERT_EQ(a.id[i], b.id[i]);
+        if (a.kind[i] != kFluid) continue;
+        change = std::max(change, std::abs(double(a.rho[i]) - s.rho[a.id[i]]));
+        diff = std::max(diff, std::abs(double(a.rho[i]) - b.rho[i]));
+        dp = std::max(dp, std::abs(double(a.p[i]) - b.p[i]) / (std::abs(a.p[i]) + sc.phys.eos.B));
+      }
+      std::printf("    %s, tpp %d: max |drho| %.4g, CPU vs GPU %.3g kg/m^3, |dp| / (|p| + B) %.3g\n",
+                  diffusion, tpp, change, diff, dp);
+      EXPECT_GT(change, 0.05) << "the pass must change the densities";
+      EXPECT_LE(diff, 1e-4 * change + 2.5e-4);
+      EXPECT_LE(dp, 1e-4);
+    }
+  }
+}
+
+TEST(GpuBackend, DensityDiffusionDamBreakMatchesCpu) {
+  SPH_NEED_GPU();
+  for (const char* diffusion : {"molteni", "fourtakas"}) {
+    SCOPED_TRACE(std::string("continuity, diffusion ") + diffusion);
+    Scene base = damBreakContinuity(diffusion);
+    Simulation sc(base, cpu(), 64);
+    Simulation sg(base, gpu(), 64);
+    sc.initialise();
+    sg.initialise();
+    for (int s = 0; s < 200; ++s) {
+      sc.step();
+      sg.step();
+    }
+    EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
+    ParticleStore a = sc.snapshot(), b = sg.snapshot();
+    ASSERT_EQ(a.size(), b.size());
+    std::vector<std::size_t> where(a.size());
+    for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
+    const double extent = std::max({base.cfg.domain.max[0] - base.cfg.domain.min[0],
+                                    base.cfg.domain.max[1] - base.cfg.domain.min[1],
+                                    base.cfg.domain.max[2] - base.cfg.domain.min[2]});
+    double dx = 0, drho = 0, moved = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::size_t j = where[a.id[i]];
+      dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
+                     std::abs(double(a.z[i]) - b.z[j])});
+      if (a.kind[i] == kFluid) drho = std::max(drho, std::abs(double(a.rho[i]) - b.rho[j]));
+      moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[a.id[i]]));
+    }
+    std::printf("    %s, 200 steps (t = %.4f s): max |dx| CPU vs GPU = %.3g m, max |drho| = %.3g "
+                "kg/m^3, max fall = %.3g m\n",
+                diffusion, sc.time(), dx, drho, moved);
+    EXPECT_LE(dx, 1e-3 * extent);
+    EXPECT_LE(drho, 0.002 * base.cfg.rest_density);
+    EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
+  }
 }
 
 }  // namespace

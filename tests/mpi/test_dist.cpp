@@ -391,6 +391,16 @@ TEST(DamBreak, WithoutOverlapBitwiseEqualToOneRank) {
   expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.overlap=false"}), 60, false);
 }
 
+TEST(DamBreak, ContinuityDensityBitwiseEqualToOneRank) {
+  // rho is state here: migrants and ghosts carry it, and the split density pass must read the
+  // neighbours' densities of before its first part (kernels/density_rate.cuh).
+  for (const char* diffusion : {"molteni", "fourtakas"})
+    expectBitwiseEqualToOneRank(coarseDamBreak({"sph.density=\"continuity\"",
+                                                std::string("sph.density_diffusion=\"") +
+                                                    diffusion + "\""}),
+                                100, false);
+}
+
 TEST(DamBreak, PcisphBitwiseEqualToOneRank) {
   // A ghost refresh of x* and of rho/p per pressure iteration, and the global error decides.
   expectBitwiseEqualToOneRank(coarseDamBreak({"solver.method=\"pcisph\""}), 40, false);
@@ -592,6 +602,13 @@ TEST(DeviceStages, SplitPassesEqualTheWholePass) {
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {
   SPH_NEED_GPU();
   expectBitwiseEqualToOneRank(coarseDamBreak(), 100, true);
+}
+
+TEST(DeviceStages, CudaContinuityRanksBitwiseEqualToOneRank) {
+  SPH_NEED_GPU();
+  expectBitwiseEqualToOneRank(
+      coarseDamBreak({"sph.density=\"continuity\"", "sph.density_diffusion=\"fourtakas\""}), 100,
+      true);
 }
 
 TEST(DeviceStages, CudaPcisphRanksBitwiseEqualToOneRank) {

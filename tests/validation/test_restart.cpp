@@ -1,6 +1,7 @@
 // Restart is exact: N steps, checkpoint, a new Simulation restored from the checkpoint runs N
-// more, and every particle's position and velocity equals (bitwise) those of 2N uninterrupted
-// steps.
+// more, and every particle's position, velocity, density and pressure equals (bitwise) those of
+// 2N uninterrupted steps; also with the continuity density, whose rho is state (advanced in the
+// next step by the last step's dt, which the checkpoint keeps).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -27,10 +28,11 @@ bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 }  // namespace
 
-TEST(Restart, CheckpointedDamBreakContinuesBitwise) {
+void expectRestartBitwise(std::vector<std::string> sets) {
   constexpr int kSteps = 40;
   const std::string scene = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
-  const SceneConfig cfg = loadScene(scene, {"particles.spacing=0.05", "output.interval=0"});
+  sets.insert(sets.begin(), {"particles.spacing=0.05", "output.interval=0"});
+  const SceneConfig cfg = loadScene(scene, sets);
   const fs::path dir = fs::temp_directory_path() / ("sph_restart_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / checkpointName(kSteps)).string();
@@ -69,13 +71,20 @@ TEST(Restart, CheckpointedDamBreakContinuesBitwise) {
     const std::size_t j = it->second;
     ASSERT_EQ(a.kind[i], b.kind[j]);
     for (auto [u, v] : {std::pair{a.x[i], b.x[j]}, {a.y[i], b.y[j]}, {a.z[i], b.z[j]},
-                        {a.vx[i], b.vx[j]}, {a.vy[i], b.vy[j]}, {a.vz[i], b.vz[j]}})
+                        {a.vx[i], b.vx[j]}, {a.vy[i], b.vy[j]}, {a.vz[i], b.vz[j]},
+                        {a.rho[i], b.rho[j]}, {a.p[i], b.p[j]}})
       ASSERT_TRUE(sameBits(u, v)) << "id " << a.id[i] << ": " << u << " vs " << v;
     moved += a.kind[i] == kFluid && a.vz[i] != 0.0f;
   }
   EXPECT_GT(moved, 0u) << "the water must be moving";
   std::error_code ec;
   fs::remove_all(dir, ec);
+}
+
+TEST(Restart, CheckpointedDamBreakContinuesBitwise) { expectRestartBitwise({}); }
+
+TEST(Restart, ContinuityDensityContinuesBitwise) {
+  expectRestartBitwise({"sph.density=\"continuity\"", "sph.density_diffusion=\"fourtakas\""});
 }
 
 TEST(Restart, RestoreAfterInitialiseIsRejected) {
