@@ -29,7 +29,8 @@
 //              them). Their rho^H = rho0 ((1 + rho0 g z_ji / B)^(1/gamma) - 1) is used here to
 //              first order in x = rho0 g z_ji / B (B = rho0 c0^2 / gamma), whose relative error is
 //              about (1 - 1/gamma) x / 2: over a support radius x <= 2 gamma g h / c0^2, which
-//              is gamma h / (100 H) at c0 = 10 sqrt(2 g H) (4e-4 for h = 1.2 cm, H = 0.2 m).
+//              is gamma h / (100 H) at c0 = 10 sqrt(2 g H) (0.004 for h = 1.2 cm, H = 0.2 m:
+//              an error of 0.2%).
 //              The linear form is exactly antisymmetric in i and j and costs no powf per pair.
 // D_i runs over fluid neighbours only: wall particles carry no evolved density (theirs is the
 // Adami extrapolation, recomputed every step), so a flux into them would create or destroy fluid

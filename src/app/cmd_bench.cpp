@@ -171,7 +171,8 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"fluid_particle_steps_per_s\": {}, "
       "\"mean_neighbours\": {}, \"mean_candidates\": {}, \"interactions_per_s\": {}, "
       "\"pieces\": {}, \"mean_particles_per_piece\": {}, \"memory_bytes\": {}, "
-      "\"bytes_per_particle\": {}, \"solver\": \"{}\", \"viscosity_alpha\": {}, "
+      "\"bytes_per_particle\": {}, \"solver\": \"{}\", \"density\": \"{}\", "
+      "\"density_diffusion\": \"{}\", \"viscosity_alpha\": {}, "
       "\"pcisph_mean_iterations\": {}, \"pcisph_max_iterations\": {}, "
       "\"pcisph_max_density_error\": {}, \"pcisph_cap_hits\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
@@ -181,7 +182,8 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
       jsonNumber(r.interactionsPerS()), r.pieces,
       jsonNumber(r.pieces ? double(r.particles()) / double(r.pieces) : 0.0), r.memory,
-      jsonNumber(double(r.memory) / n), base.solver, jsonNumber(base.viscosity_alpha),
+      jsonNumber(double(r.memory) / n), base.solver, base.density, base.density_diffusion,
+      jsonNumber(base.viscosity_alpha),
       jsonNumber(r.pcisph.meanIterations()), r.pcisph.max_iterations_used,
       jsonNumber(r.pcisph.max_density_error), r.pcisph.cap_hits);
 }
@@ -405,10 +407,12 @@ std::function<int()> addBenchCommand(CLI::App& app) {
 #endif
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
-    fmt::print("scene {} ({}), solver {}, kernel {}, h = {} x spacing, viscosity alpha {}, N = {}, "
-               "tpp = {}, {} warm-up + {} timed steps x {} repeats (median)\n",
-               path, base.name, base.solver, base.kernel, base.h_factor, base.viscosity_alpha,
-               a->block, a->tpp, a->warmup, a->steps, a->repeats);
+    fmt::print("scene {} ({}), solver {}, density {}{}, kernel {}, h = {} x spacing, viscosity "
+               "alpha {}, N = {}, tpp = {}, {} warm-up + {} timed steps x {} repeats (median)\n",
+               path, base.name, base.solver, base.density,
+               base.density_diffusion == "none" ? "" : " + " + base.density_diffusion + " diffusion",
+               base.kernel, base.h_factor, base.viscosity_alpha, a->block, a->tpp, a->warmup,
+               a->steps, a->repeats);
     const bool pcisph = base.solver == "pcisph";
     if (pcisph)
       fmt::print("PCISPH: density error target {}%, iterations {}..{}; the pcisph column is the "

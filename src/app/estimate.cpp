@@ -168,6 +168,7 @@ double hostBytesPerParticle(const SceneConfig& cfg, bool cuda, int ranks) {
   const bool pcisph = cfg.solver == "pcisph";
   double b = 44 + 44 + 16 + 44 + 32;
   if (pcisph && !cuda) b += 24;  // predicted positions and non-pressure accelerations
+  if (cfg.density == "continuity" && !cuda) b += 4;  // the densities of before the fluid pass
   if (cuda) b = 44 + 44 + 32 + 60;  // store, snapshot, buffers, pinned staging (x1.5 growth)
   (void)ranks;  // a rank's owned + ghost particles cost what one rank's particles cost
   return b;
