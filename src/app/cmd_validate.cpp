@@ -55,12 +55,20 @@ struct ValidateArgs {
 
 // ---- suite file --------------------------------------------------------------------------------
 
-// The scene overrides of a suite solver: "wcsph", "pcisph", or "pcisph_warm" (PCISPH with
-// solver.warm_start = true), so that one report compares all three.
-bool knownSolver(const std::string& s) { return s == "wcsph" || s == "pcisph" || s == "pcisph_warm"; }
+// The scene overrides of a suite solver: "wcsph", "pcisph", "pcisph_warm" (PCISPH with
+// solver.warm_start = true), or "wcsph_molteni" / "wcsph_fourtakas" (WCSPH with the continuity
+// density and that density diffusion term), so that one report compares them.
+constexpr const char* kSolverNames = "wcsph, pcisph, pcisph_warm, wcsph_molteni or wcsph_fourtakas";
+bool knownSolver(const std::string& s) {
+  return s == "wcsph" || s == "pcisph" || s == "pcisph_warm" || s == "wcsph_molteni" ||
+         s == "wcsph_fourtakas";
+}
 
 std::vector<std::string> solverSets(const std::string& solver) {
   if (solver == "pcisph_warm") return {"solver.method=\"pcisph\"", "solver.warm_start=true"};
+  if (solver == "wcsph_molteni" || solver == "wcsph_fourtakas")
+    return {"solver.method=\"wcsph\"", "sph.density=\"continuity\"",
+            fmt::format("sph.density_diffusion=\"{}\"", solver.substr(6))};
   return {fmt::format("solver.method=\"{}\"", solver)};
 }
 
@@ -131,7 +139,7 @@ Suite loadSuite(const std::string& path) {
   s.solvers = strList(path, su, "suite", "solvers", s.solvers);
   for (const auto& x : s.solvers)
     if (!knownSolver(x))
-      suiteError(path, fmt::format("suite.solvers: '{}' is not wcsph, pcisph or pcisph_warm", x));
+      suiteError(path, fmt::format("suite.solvers: '{}' is not {}", x, kSolverNames));
   s.backend = str(path, su, "suite", "backend", "auto");
   if (s.backend != "auto" && s.backend != "cpu" && s.backend != "cuda")
     suiteError(path, fmt::format("suite.backend: '{}' is not auto, cpu or cuda", s.backend));
@@ -518,7 +526,7 @@ int runSuite(const ValidateArgs& a) {
   if (!a.solvers.empty()) suite.solvers = a.solvers;
   for (const auto& x : suite.solvers)
     if (!knownSolver(x)) {
-      logError(fmt::format("--solvers: '{}' is not wcsph, pcisph or pcisph_warm", x));
+      logError(fmt::format("--solvers: '{}' is not {}", x, kSolverNames));
       return 2;
     }
   if (!a.cases.empty()) {
@@ -739,7 +747,8 @@ std::function<int()> addValidateCommand(CLI::App& app) {
   cmd->add_option("suite", a->suite, "Suite file, e.g. configs/validation/suite_ci.toml");
   cmd->add_option("--out", a->out, "Report folder (report.md, CSVs, plots/)");
   cmd->add_option("--solvers", a->solvers, "Solvers to run (overrides suite.solvers): wcsph, pcisph, pcisph_warm (PCISPH with "
-                  "solver.warm_start)")
+                  "solver.warm_start), wcsph_molteni, wcsph_fourtakas (WCSPH with the continuity "
+                  "density and that density diffusion)")
       ->delimiter(',');
   cmd->add_option("--cases", a->cases, "Run only these cases of the suite (comma-separated names)")
       ->delimiter(',');
