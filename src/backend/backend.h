@@ -1,7 +1,8 @@
 // The one interface between solvers and the compute backends (CPU reference, CUDA).
 // Stage order of a WCSPH step (paper Figure 4), as the solver calls it:
 //   buildNeighbours: 1 keys, 2 sort (key, index) and permute every array, 3 block list
-//   computeDensity:  4 density and pressure (Tait) over the 27 neighbour blocks
+//   computeDensity:  4 density and pressure (Tait) over the 27 neighbour blocks (the density by
+//                    summation, or advanced by the continuity equation: setDensityStep)
 //   computeForces:   5 pressure + viscosity + gravity accelerations; max |v|, max |a|
 //   integrate(dt):   6 symplectic Euler (v += a dt, x += v dt), guards, new keys
 // After buildNeighbours the particles are held in key order (ties by id); download() returns

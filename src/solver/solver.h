@@ -1,5 +1,7 @@
 // Time stepping of one simulation on one backend. The step order (paper Figure 4):
 //   buildNeighbours -> computeDensity -> computeForces -> dt (CFL) -> integrate -> guards
+// (with sph.density = "continuity" computeDensity advances rho by the previous step's dt, from
+// the velocities and positions that step produced: kernels/density_rate.cuh)
 // With solver.method = "pcisph" (Solenthaler & Pajarola 2009) the pressure comes from the
 // predictive-corrective loop instead of the equation of state:
 //   buildNeighbours -> density at x (predict(0), predictedDensity with delta = 0) ->
