@@ -472,6 +472,8 @@ class CpuBackend final : public Backend {
   template <DensityRate kRate, class K>
   void continuityImpl(const K& k, Pieces part) {
     if (part != Pieces::kRest) m_rho_prev = m_s.rho;
+    else if (m_rho_prev.size() != m_s.size())
+      throw std::logic_error("cpu backend: the rest of a split density pass before its first part");
     const float dt = densityStep();
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
