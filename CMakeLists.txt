@@ -114,6 +114,7 @@ add_library(sph_core STATIC
   src/core/config_checks.cpp
   src/core/schema.cpp
   src/core/scene.cpp
+  src/core/emitters.cpp
   src/core/particle_store.cpp
   src/core/log.cpp
   src/core/run_checks.cpp)
@@ -166,6 +167,7 @@ target_link_libraries(sph_dist PUBLIC sph_backend PRIVATE sph_warnings)
 
 # solver: time stepping, WCSPH, guards, the distributed (MPI) driver
 add_library(sph_solver STATIC src/solver/solver.cpp src/solver/guards.cpp src/solver/probes.cpp
+  src/solver/emission.cpp
   src/solver/diagnostics.cpp)
 target_link_libraries(sph_solver PUBLIC sph_backend sph_io sph_dist PRIVATE sph_warnings)
 

@@ -17,17 +17,28 @@ uint32_t gridFor(uint32_t n) { return (n + kThreads - 1) / kThreads; }
 
 __device__ uint32_t kindOf(const float4& v) { return __float_as_uint(v.w); }
 
-__global__ void assignOwnersKernel(const float4* __restrict__ vel, const uint32_t* __restrict__ id,
+__global__ void assignOwnersKernel(const float4* __restrict__ pos,
+                                   const float4* __restrict__ vel, const uint32_t* __restrict__ id,
                                    const uint32_t* __restrict__ keys, uint32_t n,
                                    const uint64_t* __restrict__ split, int num_ranks,
-                                   int me, uint8_t* __restrict__ live,
-                                   uint8_t* __restrict__ migrant) {
+                                   int me, PhysicsParams P, uint8_t* __restrict__ live,
+                                   uint8_t* __restrict__ migrant, int* __restrict__ removed) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= n) return;
-  if (isGhost(kindOf(vel[i]))) {
+  const uint32_t kind = kindOf(vel[i]);
+  if (isGhost(kind)) {
     live[i] = 0;
     migrant[i] = 0;
     return;
+  }
+  if (P.outflow_remove && kind == kFluid) {
+    const float4 x = pos[i];
+    if (outsideDomain(P, x.x, x.y, x.z)) {
+      live[i] = 0;
+      migrant[i] = 0;
+      atomicAdd(removed, 1);
+      return;
+    }
   }
   const int r = ownerOfSortKey(split, num_ranks, sortKeyHD(keys[i], id[i]));
   live[i] = r == me;
@@ -177,12 +188,13 @@ __global__ void invertFlagsKernel(uint8_t* __restrict__ flag, uint32_t n) {
 
 }  // namespace
 
-void launchAssignOwners(const float4* vel, const uint32_t* id, const uint32_t* keys, uint32_t n,
-                        const uint64_t* split, int num_ranks, int me, uint8_t* live,
-                        uint8_t* migrant, cudaStream_t stream) {
+void launchAssignOwners(const float4* pos, const float4* vel, const uint32_t* id,
+                        const uint32_t* keys, uint32_t n, const uint64_t* split, int num_ranks,
+                        int me, const PhysicsParams& phys, uint8_t* live, uint8_t* migrant,
+                        int* removed, cudaStream_t stream) {
   if (n == 0) return;
-  assignOwnersKernel<<<gridFor(n), kThreads, 0, stream>>>(vel, id, keys, n, split, num_ranks, me,
-                                                          live, migrant);
+  assignOwnersKernel<<<gridFor(n), kThreads, 0, stream>>>(pos, vel, id, keys, n, split, num_ranks,
+                                                          me, phys, live, migrant, removed);
   CUDA_CHECK_LAUNCH();
 }
 

@@ -10,16 +10,20 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "params.cuh"
 #include "particle_record.cuh"
 #include "sort_keys.cuh"
 
 namespace sph {
 
 // live[i] = particle i is owned here and stays; migrant[i] = owned here but its (key, id) lies in
-// another rank's range. Ghosts (kGhostFlag) are neither: they are dropped.
-void launchAssignOwners(const float4* vel, const uint32_t* id, const uint32_t* keys, uint32_t n,
-                        const uint64_t* split, int num_ranks, int me, uint8_t* live,
-                        uint8_t* migrant, cudaStream_t stream);
+// another rank's range. Ghosts (kGhostFlag) are neither: they are dropped. With
+// phys.outflow_remove, a fluid particle outside the domain (outsideDomain) is neither too: it
+// leaves the run, counted into *removed (an integer count: order-independent).
+void launchAssignOwners(const float4* pos, const float4* vel, const uint32_t* id,
+                        const uint32_t* keys, uint32_t n, const uint64_t* split, int num_ranks,
+                        int me, const PhysicsParams& phys, uint8_t* live, uint8_t* migrant,
+                        int* removed, cudaStream_t stream);
 
 // out[k] = record of particle idx[k]; with split set, aux = the owner rank of its (key, id).
 void launchPackRecords(DeviceParticles p, const uint32_t* keys, const uint32_t* idx, uint32_t n,

@@ -93,7 +93,6 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
   }
 }
 
-__device__ __forceinline__ bool finite(float v) { return isfinite(v); }
 
 // Symplectic Euler and wall collisions (integrateParticle, shared with the CPU backend), then
 // the guards.
@@ -110,17 +109,7 @@ __global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ v
   integrateParticle(P.walls, dt, Vec3{a4.x, a4.y, a4.z}, x, v);
   vel[i] = make_float4(v.x, v.y, v.z, v4.w);
   pos[i] = make_float4(x.x, x.y, x.z, x4.w);
-  const float rho = rhop[i].x;
-  uint32_t f = 0;
-  if (!finite(x.x) || !finite(x.y) || !finite(x.z) || !finite(v.x) || !finite(v.y) ||
-      !finite(v.z) || !finite(rho)) {
-    f = kStatusNaN;
-  } else {
-    if (x.x < P.domain_min.x || x.y < P.domain_min.y || x.z < P.domain_min.z ||
-        x.x > P.domain_max.x || x.y > P.domain_max.y || x.z > P.domain_max.z)
-      f |= kStatusEscaped;
-    if (rho > P.density_max || rho < P.density_min) f |= kStatusDensity;
-  }
+  const uint32_t f = guardFlags(P, x, v, rhop[i].x);
   if (f) {
     atomicOr(&scalars->status, f);
     atomicMin(&scalars->first_bad, i);

@@ -1,6 +1,8 @@
 // The small POD of everything the per-particle kernels need; built once from the scene.
 #pragma once
 
+#include <cmath>
+
 #include "collision.cuh"
 #include "common.cuh"
 #include "eos.cuh"
@@ -24,7 +26,37 @@ struct PhysicsParams {
   KernelType kernel;
   GridParams grid;
   CollisionParams walls;  // container and obstacle boxes
+  uint32_t outflow_remove;  // domain.outflow = "remove": fluid outside the domain leaves the run
 };
+
+// Outside [domain_min, domain_max]: the escape guard's test, and what domain.outflow = "remove"
+// takes out of the run (the distribution stages drop such fluid particles).
+SPH_HD bool outsideDomain(const PhysicsParams& P, float x, float y, float z) {
+  return x < P.domain_min.x || y < P.domain_min.y || z < P.domain_min.z || x > P.domain_max.x ||
+         y > P.domain_max.y || z > P.domain_max.z;
+}
+
+SPH_HD bool finiteValue(float v) {
+#if defined(__CUDA_ARCH__)
+  return isfinite(v);
+#else
+  return std::isfinite(v);
+#endif
+}
+
+// The guards of a fluid particle after integration (both backends): StatusBits for a
+// non-finite position, velocity or density; a position outside the domain (escaped; not with
+// domain.outflow = "remove": the particle leaves the run at the next redistribution); a density
+// outside [density_min, density_max].
+SPH_HD uint32_t guardFlags(const PhysicsParams& P, Vec3 x, Vec3 v, float rho) {
+  if (!finiteValue(x.x) || !finiteValue(x.y) || !finiteValue(x.z) || !finiteValue(v.x) ||
+      !finiteValue(v.y) || !finiteValue(v.z) || !finiteValue(rho))
+    return kStatusNaN;
+  uint32_t f = 0;
+  if (!P.outflow_remove && outsideDomain(P, x.x, x.y, x.z)) f |= kStatusEscaped;
+  if (rho > P.density_max || rho < P.density_min) f |= kStatusDensity;
+  return f;
+}
 
 // Surface-particle thresholds (paper 4.1).
 struct SurfaceParams {

@@ -119,7 +119,13 @@ ParticleCounts countParticles(const SceneConfig& cfg) {
                             latticeCount(f.min[2], f.max[2], dx)};
     if (nb > 0) checkCorners(cfg, lo, n, dx, "fluid blocks");
   }
-  if (c.fluid == 0)
+  if (!cfg.emitters.empty()) {
+    for (const Emitter& e : cfg.emitters) {
+      const NozzleLattice L = nozzleLattice(e, dx);
+      c.emitted += uint64_t(L.perLayer()) * uint64_t(layersBy(e, L, cfg.end_time));
+    }
+  }
+  if (c.fluid == 0 && cfg.emitters.empty())
     throw ConfigError(fmt::format("{}: the fluid blocks hold no particle at spacing {} m "
                                   "(particles.spacing larger than the blocks?)",
                                   cfg.name, dx));
@@ -216,7 +222,12 @@ RunEstimate estimateRun(const SceneConfig& cfg, int ranks, bool cuda) {
     v0 = std::max(v0, std::sqrt(f.velocity[0] * f.velocity[0] + f.velocity[1] * f.velocity[1] +
                                 f.velocity[2] * f.velocity[2]));
   }
-  e.max_speed = cfg.max_speed > 0 ? cfg.max_speed : std::max(std::sqrt(2.0 * g * height), v0);
+  double v_jet = v0;  // as buildScene: the jets' speed plus their fall
+  if (!cfg.emitters.empty()) {
+    for (const Emitter& em : cfg.emitters)
+      v_jet = std::max(v_jet, emitterMaxSpeed(cfg, em, nozzleLattice(em, dx)));
+  }
+  e.max_speed = cfg.max_speed > 0 ? cfg.max_speed : std::max(std::sqrt(2.0 * g * height), v_jet);
   if (e.max_speed <= 0) e.max_speed = 1.0;
   e.c0 = cfg.sound_speed_factor * e.max_speed;
   const double hf = double(float(e.h));
@@ -284,9 +295,10 @@ void checkRunFits(const RunEstimate& e, const MemoryLimits& lim, const std::stri
   const uint64_t total = e.counts.total();
   if (total > uint64_t(std::numeric_limits<uint32_t>::max()))
     throw ConfigError(fmt::format(
-        "{}: {} particles ({} fluid + {} wall) exceed the 32-bit particle id range ({}); use a "
-        "coarser particles.spacing",
-        scene, total, e.counts.fluid, e.counts.wall, std::numeric_limits<uint32_t>::max()));
+        "{}: {} particles ({} fluid + {} wall + {} emitted) exceed the 32-bit particle id range "
+        "({}); use a coarser particles.spacing",
+        scene, total, e.counts.fluid, e.counts.wall, e.counts.emitted,
+        std::numeric_limits<uint32_t>::max()));
   if (e.cuda && e.particles_per_rank >= (uint64_t(1) << 31))
     throw ConfigError(fmt::format(
         "{}: {} particles per rank on one device; the CUDA backend takes at most 2^31 - 1 (32-bit "
@@ -370,8 +382,14 @@ bool estimateWallSeconds(const std::string& path, const RunEstimate& e, const st
 
 std::string estimateText(const SceneConfig& cfg, const RunEstimate& e, const MemoryLimits& lim) {
   std::string t;
-  t += fmt::format("particles: {} fluid + {} wall = {} (spacing {} m, h = {:.4g} m)\n",
-                   e.counts.fluid, e.counts.wall, e.counts.total(), cfg.spacing, e.h);
+  if (e.counts.emitted > 0 || !cfg.emitters.empty())
+    t += fmt::format("particles: {} fluid + {} wall + {} emitted by time.end = {} at most "
+                     "(spacing {} m, h = {:.4g} m)\n",
+                     e.counts.fluid, e.counts.wall, e.counts.emitted, e.counts.total(), cfg.spacing,
+                     e.h);
+  else
+    t += fmt::format("particles: {} fluid + {} wall = {} (spacing {} m, h = {:.4g} m)\n",
+                     e.counts.fluid, e.counts.wall, e.counts.total(), cfg.spacing, e.h);
   if (e.ranks > 1)
     t += fmt::format("ranks: {}; largest rank about {} particles ({} of them ghosts, estimated)\n",
                      e.ranks, e.particles_per_rank, e.ghosts_per_rank);

@@ -15,9 +15,11 @@ namespace sph::app {
 // Fluid and wall (container + obstacle) particles exactly as buildScene(cfg) creates them.
 // Throws ConfigError for the geometry errors buildScene throws (no fluid at this spacing,
 // particles outside the domain, too many obstacles).
+// emitted: the particles the [[emitter]]s add by time.end (exact from the nozzle lattice and the
+// layer times; an upper bound on what the run holds, since domain.outflow may remove some).
 struct ParticleCounts {
-  uint64_t fluid = 0, wall = 0;
-  uint64_t total() const { return fluid + wall; }
+  uint64_t fluid = 0, wall = 0, emitted = 0;
+  uint64_t total() const { return fluid + wall + emitted; }
 };
 ParticleCounts countParticles(const SceneConfig& cfg);
 

@@ -59,7 +59,9 @@ std::string restartSceneHash(SceneConfig cfg) {
   cfg.checkpoint_interval_steps = defaults.checkpoint_interval_steps;
   cfg.checkpoint_keep = defaults.checkpoint_keep;
   cfg.checkpoint_wall_limit = defaults.checkpoint_wall_limit;
-  return hashText(resolvedSceneToml(cfg));
+  // Keys newer than checkpoint format 4 count only where a scene uses them: a format-4
+  // checkpoint of the same scene still restarts.
+  return hashText(resolvedSceneToml(cfg, true));
 }
 
 bool loadRestartCheckpoint(const std::string& out, const std::string& restart,

@@ -131,10 +131,22 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
                                    &error)
                  ? 1
                  : 0;
-    if (ok && ckpt.particles.size() != scene.particles.size()) {
+    // Open scenes: the scene's particles plus those emitted, minus those removed.
+    const long long expect =
+        (long long)scene.particles.size() + ckpt.emitted - ckpt.removed;
+    if (ok && (long long)ckpt.particles.size() != expect) {
       ok = 0;
-      error = fmt::format("--restart: checkpoint '{}' holds {} particles, the scene {}", ckpt_path,
-                          ckpt.particles.size(), scene.particles.size());
+      error = fmt::format("--restart: checkpoint '{}' holds {} particles, the scene {}{}", ckpt_path,
+                          ckpt.particles.size(), scene.particles.size(),
+                          cfg.openScene() ? fmt::format(" + {} emitted - {} removed = {}",
+                                                        ckpt.emitted, ckpt.removed, expect)
+                                          : std::string());
+    }
+    if (ok && !ckpt.emitter_layers.empty() && ckpt.emitter_layers.size() != cfg.emitters.size()) {
+      ok = 0;
+      error = fmt::format("--restart: checkpoint '{}' holds the state of {} emitter(s), the scene "
+                          "has {}",
+                          ckpt_path, ckpt.emitter_layers.size(), cfg.emitters.size());
     }
     int all_ok = 0;
     MPI_CHECK(MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm));
@@ -221,6 +233,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   // Probes: each rank evaluates its owned particles, rank 0 combines (probes.h).
   auto sampleProbes = [&](bool last) {
     if (!probes.due(sim.stepCount(), last)) return;  // the same answer on every rank
+    probes.setCounts((long long)sim.emittedCount(), (long long)sim.removedCount());
     if (size == 1)
       probes.sample(sim.stepCount(), sim.time(), [&] { return sim.snapshot(); }, last);
     else
@@ -243,7 +256,15 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     MPI_CHECK(MPI_Bcast(&outputs, 1, MPI_LONG_LONG, 0, comm));
     outputs_before = outputs;
     next_out = ckpt.next_output;
-    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt, ckpt.dt_limit);
+    EmitterState emit;
+    const bool saved_emitters = !ckpt.emitter_layers.empty();
+    if (saved_emitters) {
+      emit.layers.assign(ckpt.emitter_layers.begin(), ckpt.emitter_layers.end());
+      emit.next_id = std::uint64_t(ckpt.next_id);
+      emit.emitted = std::uint64_t(ckpt.emitted);
+    }
+    sim.restore(std::move(ckpt.particles), ckpt.time, ckpt.step, ckpt.dt, ckpt.dt_limit,
+                saved_emitters ? &emit : nullptr, std::uint64_t(ckpt.removed));
     sim.initialise();
     logInfo(fmt::format("restarted from {} at step {}, t = {:.6g} s, on {} ranks", ckpt_path,
                         sim.stepCount(), sim.time(), size));
@@ -278,12 +299,16 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   {
     const ParticleStore all = sim.gather(0);
     if (rank == 0) diag0 = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+    if (cfg.openScene())
+      diag0.emitted = (long long)sim.emittedCount(), diag0.removed = (long long)sim.removedCount();
     if (!restart) start_kinetic = diag0.kinetic, start_potential = diag0.potential;
   }
   auto diagnose = [&](const std::string& outcome, const std::string& msg) {
     const ParticleStore all = sim.gather(0);
     if (rank != 0) return;
-    const Diagnostics d = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+    Diagnostics d = computeDiagnostics(all, cfg, h, sim.stepCount(), sim.time());
+    if (cfg.openScene())
+      d.emitted = (long long)sim.emittedCount(), d.removed = (long long)sim.removedCount();
     const double run_drift = wholeRunEnergyDrift(start_kinetic, start_potential, d.energy());
     writeDiagnosticsFile(o.out + "/diagnostics.json", diag0, d, outcome, msg, run_drift);
     if (restart) logInfo(fmt::format("  energy drift over the whole run (from step 0): {:+.4g}", run_drift));
@@ -305,6 +330,11 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     st.scene_hash = ckpt_hash;
     st.start_kinetic = start_kinetic;
     st.start_potential = start_potential;
+    const EmitterState& es = sim.emitterState();
+    st.emitter_layers.assign(es.layers.begin(), es.layers.end());
+    st.next_id = (long long)es.next_id;
+    st.emitted = (long long)es.emitted;
+    st.removed = (long long)sim.removedCount();
     const std::string path = o.out + "/" + checkpointName(st.step);
     if (rank == 0) {
       writeCheckpoint(path, st);
@@ -318,7 +348,9 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   const long long ckpt_every = cfg.checkpoint_interval_steps;
   long long last_out_step = restart ? -1 : 0;
   ProgressLine progress(cfg.end_time);
-  const std::size_t n = sim.globalCount();
+  // Open scenes: the count changes (emitters, outflow), kept by the Simulation on every rank.
+  const long long removed_shown = cfg.outflow == "remove" ? 0 : -1;
+  auto removedNow = [&] { return removed_shown < 0 ? -1LL : (long long)sim.removedCount(); };
   const auto t0 = std::chrono::steady_clock::now();
   const Domain::Stats dist0 = sim.domain().stats();
   const auto xfer0 = sim.backend().transferBytes();
@@ -334,7 +366,8 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
       }
       if (frames && sim.stepCount() % frame_every == 0) frames->write(sim.stepCount(), sim.backend());
       if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
-      progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n);
+      progress.update(sim.stepCount(), sim.time(), sim.lastDt(), sim.particleCount(), false,
+                      removedNow());
       // A signal may reach only some ranks (or reach them in different steps), and wall clocks
       // differ: all ranks take the stop decision together, from the maximum over the ranks.
       const double wall =
@@ -353,7 +386,8 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
                                    ? o.out + "/" + checkpointName(sim.stepCount())
                                    : checkpoint();
         const std::string reason = stopReason(any[0], cfg.checkpoint_wall_limit);
-        progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+        progress.update(sim.stepCount(), sim.time(), sim.lastDt(), sim.particleCount(), true,
+                        removedNow());
         diagnose("stopped", reason);
         logInfo(fmt::format("{} at step {} (t = {:.6g} s): {} stopped; checkpoint "
                             "written to {}{}; continue (at any rank count) with: {}",
@@ -377,10 +411,12 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   // A run that checkpoints ends with a checkpoint of its final state, so it can be extended.
   if (ckpt_every > 0 && last_ckpt != sim.stepCount()) checkpoint();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  progress.update(sim.stepCount(), sim.time(), sim.lastDt(), n, true);
+  progress.update(sim.stepCount(), sim.time(), sim.lastDt(), sim.particleCount(), true,
+                  removedNow());
   diagnose("completed", "");
   if (size > 1) logCommunication(sim, dist0, xfer0);
-  logInfo(runDoneMessage(RunTotals{first_step, sim.stepCount(), sim.time(), wall, n, outputs,
+  logInfo(runDoneMessage(RunTotals{first_step, sim.stepCount(), sim.time(), wall,
+                                   std::size_t(sim.particleCount()), outputs,
                                    outputs_before, o.out}) +
           (size > 1 ? fmt::format(" ({} MPI ranks)", size) : std::string()));
   if (sim.pcisph() && rank == 0) {

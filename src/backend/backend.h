@@ -105,8 +105,12 @@ class Backend {
   // ---- distribution stages (src/dist/domain.h runs them, in this order, every step) ---------
   // split: the P + 1 sort-key splitters (dist/decomposition.h); me: this rank.
   // 1. Keys of the owned particles at their positions and their owner ranks; the ghosts of the
-  //    last step are dropped. Returns the number of migrants (owned here, owner elsewhere).
+  //    last step are dropped, and so (domain.outflow = "remove", PhysicsParams::outflow_remove)
+  //    are fluid particles outside the domain: neither owned nor migrants, they leave the run
+  //    with the compacting sort. Returns the number of migrants (owned here, owner elsewhere).
   virtual std::size_t assignOwners(const std::vector<uint64_t>& split, int me) = 0;
+  //    Fluid particles the last assignOwners dropped for leaving the domain.
+  virtual std::size_t removedCount() const = 0;
   // 2. The migrants as records (aux = destination rank), in index order; they leave this rank.
   //    The pointer is valid until the next stage call.
   virtual const ParticleRecord* packMigrants() = 0;

@@ -404,6 +404,9 @@ void checkCount(const Context& cx, const toml::table& root, std::string_view sec
   if (section == "obstacle" && count > max_obstacles)
     cx.fail("obstacle", fmt::format("{} [[obstacle]] boxes, more than the limit of {}", count,
                                     max_obstacles));
+  if (section == "emitter" && count > kMaxEmitters)
+    cx.fail("emitter", fmt::format("{} [[emitter]] tables, more than the limit of {}", count,
+                                   kMaxEmitters));
   if (section == "probe" || section == "gauge") {
     auto size = [&](const char* name) {
       const toml::array* a = root.get(name) ? root.get(name)->as_array() : nullptr;
@@ -486,6 +489,7 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
       checkCount(cx, root, s.name, count);
       if (std::string_view(s.name) == "fluid") cfg.fluids.resize(count);
       if (std::string_view(s.name) == "obstacle") cfg.obstacles.resize(count);
+      if (std::string_view(s.name) == "emitter") cfg.emitters.resize(count);
       if (std::string_view(s.name) == "probe") cfg.probes.resize(count);
       if (std::string_view(s.name) == "gauge") cfg.gauges.resize(count);
       for (std::size_t i = 0; i < count; ++i)
@@ -534,13 +538,15 @@ SceneConfig loadScene(const std::string& path, const std::vector<std::string>& o
   return parseScene(text, path, overrides);
 }
 
-std::string resolvedSceneToml(const SceneConfig& scene) {
+std::string resolvedSceneToml(const SceneConfig& scene, bool legacy_hash) {
+  const SceneConfig defaults;
   std::string out =
       "# Resolved sph scene: every key with defaults filled in.\n"
       "# Comments give each key's type, unit, description and range.\n";
   auto emitTable = [&](const Section& s, std::size_t index, bool array) {
     out += array ? fmt::format("\n[[{}]]\n", s.name) : fmt::format("\n[{}]\n", s.name);
     for (const Key* k : schema::keysOf(s.name)) {
+      if (legacy_hash && k->path() == "domain.outflow" && scene.outflow == defaults.outflow) continue;
       const std::string range = schema::rangeText(*k);
       const bool listed = k->type == Type::Enum || k->type == Type::StringList;
       out += fmt::format("# {}: {}; {}{}\n", k->name, schema::typeDescription(*k), k->description,
@@ -553,6 +559,7 @@ std::string resolvedSceneToml(const SceneConfig& scene) {
     if (s.kind == SectionKind::ArrayOfTables) {
       const std::size_t count = name == "fluid"      ? scene.fluids.size()
                                 : name == "obstacle" ? scene.obstacles.size()
+                                : name == "emitter"  ? scene.emitters.size()
                                 : name == "probe"    ? scene.probes.size()
                                                      : scene.gauges.size();
       for (std::size_t i = 0; i < count; ++i) emitTable(s, i, true);
@@ -599,7 +606,9 @@ std::string schemaHelp() {
                        r.unit, w[2], r.def, w[3], r.range, w[4], r.desc);
   out +=
       "\nSections: [container] is optional (its min and max are required when present);\n"
-      "[[fluid]] appears one or more times, [[obstacle]] zero or more times.\n"
+      "[[fluid]] appears one or more times (zero when an [[emitter]] brings the water),\n"
+      "[[obstacle]] and [[emitter]] zero or more times. An emitter needs radius or width and\n"
+      "height, and speed or volume_flow_rate.\n"
       "Override any key with --set section.key=value (TOML value; a bare word is a string),\n"
       "e.g. --set time.end=2 --set sph.kernel=wendland_c2 --set fluid[0].velocity=[1,0,0]\n";
   return out;

@@ -21,6 +21,8 @@ class ConfigError : public std::runtime_error {
 constexpr std::size_t kMaxSceneFileBytes = std::size_t(16) << 20;  // scene file / text
 constexpr std::size_t kMaxFluidBoxes = 4096;                        // [[fluid]] tables
 constexpr std::size_t kMaxProbes = 4096;                            // [[probe]] + [[gauge]] tables
+constexpr std::size_t kMaxEmitters = 64;                            // [[emitter]] tables
+constexpr std::size_t kMaxNozzleParticles = std::size_t(1) << 20;  // lattice points of one nozzle
 constexpr std::size_t kMaxSceneNameLength = 64;                     // scene.name
 // The rest lattice must give every fluid particle at least this many neighbours within the
 // kernel support 2h (h_factor >= 0.71; the default 1.2 gives 56).
@@ -44,7 +46,10 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
 
 // The fully resolved scene (every key, defaults filled in) as TOML that loadScene reads back
 // to an identical SceneConfig.
-std::string resolvedSceneToml(const SceneConfig& scene);
+// legacy_hash: leave out the keys added after checkpoint format 4 (domain.outflow) while they
+// hold their defaults, so that the restart hash of a scene that does not use them is the one a
+// format-4 checkpoint recorded (app/run_control.h: restartSceneHash).
+std::string resolvedSceneToml(const SceneConfig& scene, bool legacy_hash = false);
 
 // Hex digest (64-bit FNV-1a) of a text, used for the scene hash in run metadata.
 std::string hashText(const std::string& text);

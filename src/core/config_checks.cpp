@@ -14,6 +14,8 @@
 
 #include "collision.cuh"
 #include "core/config_context.h"
+#include "core/emitters.h"
+#include "core/scene.h"
 #include "core/schema.h"
 
 namespace sph::config_detail {
@@ -122,6 +124,95 @@ void checkFluidPlacement(const Context& cx, const SceneConfig& c) {
   }
 }
 
+// [[emitter]]: one nozzle shape, one of speed and volume flow rate, a direction, a stop after
+// the start, and a nozzle whose lattice points lie in the domain and in the water's space (not
+// behind the container's walls or inside an obstacle).
+void checkEmitters(const Context& cx, const SceneConfig& c) {
+  if (c.fluids.empty() && c.emitters.empty())
+    cx.fail("fluid", "at least one [[fluid]] box or one [[emitter]] is required (the scene has "
+                     "no water)");
+  const double dx = c.spacing;
+  const int layers = c.container_layers > 0 ? c.container_layers
+                                            : int(std::ceil(2.0 * c.h_factor - 1e-9));
+  for (std::size_t i = 0; i < c.emitters.size(); ++i) {
+    const Emitter& e = c.emitters[i];
+    const std::string p = fmt::format("emitter[{}]", i);
+    const Vec3d& d = e.direction;
+    if (!(d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > 1e-24))
+      cx.fail(p + ".direction", fmt::format("the jet direction {} has zero length", vecText(d)));
+    const bool rect = e.width > 0 || e.height > 0;
+    if (e.radius > 0 && rect)
+      cx.fail(p + ".radius",
+              fmt::format("give either {0}.radius (a circular nozzle) or {0}.width and {0}.height "
+                          "(a rectangular one), not both (radius = {1} m, width = {2} m, height = "
+                          "{3} m)",
+                          p, e.radius, e.width, e.height));
+    if (!(e.radius > 0) && !rect)
+      cx.fail(p + ".radius", fmt::format("the nozzle has no size: give {0}.radius, or {0}.width "
+                                         "and {0}.height (m)", p));
+    if (rect && !(e.width > 0 && e.height > 0))
+      cx.fail(p + (e.width > 0 ? ".height" : ".width"),
+              fmt::format("a rectangular nozzle needs both {0}.width and {0}.height > 0 (width = "
+                          "{1} m, height = {2} m)",
+                          p, e.width, e.height));
+    if ((e.speed > 0) == (e.volume_flow_rate > 0))
+      cx.fail(p + ".speed",
+              fmt::format("give exactly one of {0}.speed (m/s) and {0}.volume_flow_rate (m^3/s), "
+                          "> 0 (speed = {1}, volume_flow_rate = {2})",
+                          p, e.speed, e.volume_flow_rate));
+    if (e.stop > 0 && !(e.stop > e.start))
+      cx.fail(p + ".stop", fmt::format("stop = {} s must be after start = {} s (or 0: never)",
+                                       e.stop, e.start));
+    const std::uint64_t bound = nozzlePointBound(e, dx);
+    if (bound > kMaxNozzleParticles)
+      cx.fail(p + (e.radius > 0 ? ".radius" : ".width"),
+              fmt::format("the nozzle holds about {} lattice points at spacing {} m per layer, more "
+                          "than the limit of {}",
+                          bound, dx, kMaxNozzleParticles));
+    const NozzleLattice L = nozzleLattice(e, dx);
+    if (L.offsets.empty())
+      cx.fail(p + (e.radius > 0 ? ".radius" : ".width"),
+              fmt::format("the nozzle holds no lattice point at spacing {} m (radius {} m, width "
+                          "{} m, height {} m): make it at least one spacing across",
+                          dx, e.radius, e.width, e.height));
+    for (std::size_t j = 0; j < L.perLayer(); ++j) {
+      const Vec3d x = L.point(e, j);
+      for (int a = 0; a < 3; ++a)
+        if (!(x[a] >= c.domain.min[a] && x[a] <= c.domain.max[a]))
+          cx.fail(p + ".position",
+                  fmt::format("the nozzle reaches outside the domain: its point {} m lies outside "
+                              "domain {}..{} m on axis {}",
+                              vecText(x), vecText(c.domain.min), vecText(c.domain.max), "xyz"[a]));
+      if (c.has_container) {
+        const BoxRegion& in = c.container;
+        bool in_outer = true, in_inner = true;
+        for (int a = 0; a < 3; ++a) {
+          const double lo = in.min[a] - layers * dx;
+          const double hi = in.max[a] + (a == 2 && c.container_open_top ? 1e300 : layers * dx);
+          in_outer &= x[a] > lo && x[a] < hi;
+          in_inner &= x[a] > in.min[a] && (x[a] < in.max[a] || (a == 2 && c.container_open_top));
+        }
+        if (in_outer && !in_inner)
+          cx.fail(p + ".position",
+                  fmt::format("the nozzle point {} m lies in the container's walls (inner faces "
+                              "{}..{} m, {} layer(s) of {} m): new particles would start behind "
+                              "the wall",
+                              vecText(x), vecText(in.min), vecText(in.max), layers, dx));
+      }
+      for (std::size_t o = 0; o < c.obstacles.size(); ++o) {
+        const BoxRegion& b = c.obstacles[o].box;
+        bool inside = true;
+        for (int a = 0; a < 3; ++a)
+          inside &= x[a] > b.min[a] - 0.5 * dx && x[a] < b.max[a] + 0.5 * dx;
+        if (inside)
+          cx.fail(p + ".position",
+                  fmt::format("the nozzle point {} m lies inside obstacle[{}] {}..{} m", vecText(x),
+                              o, vecText(b.min), vecText(b.max)));
+      }
+    }
+  }
+}
+
 }  // namespace
 
 void crossChecks(const Context& cx, const SceneConfig& c) {
@@ -208,6 +299,7 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
                         c.h_factor, neighbours, 2 * c.h_factor, kMinLatticeNeighbours,
                         latticeNeighbours(1.2)));
   checkFluidPlacement(cx, c);
+  checkEmitters(cx, c);
 }
 
 }  // namespace sph::config_detail

@@ -30,7 +30,9 @@ void logError(const std::string& msg);
 class ProgressLine {
  public:
   explicit ProgressLine(double end_time, double interval_s = 2.0);
-  void update(long long step, double time, double dt, std::size_t particles, bool force = false);
+  // removed >= 0 (open scenes): also the fluid particles removed so far (domain.outflow).
+  void update(long long step, double time, double dt, std::size_t particles, bool force = false,
+              long long removed = -1);
 
  private:
   using Clock = std::chrono::steady_clock;

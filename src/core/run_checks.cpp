@@ -59,9 +59,10 @@ std::string domainExitMessage(const SceneConfig& cfg, unsigned id, const double 
   const double speed = std::sqrt(vel[0] * vel[0] + vel[1] * vel[1] + vel[2] * vel[2]);
   return fmt::format(
       "fluid particle {} left the domain at step {} (t = {:.6g} s) {}, at [{:.4g}, {:.4g}, {:.4g}] "
-      "m moving at {:.3g} m/s [{:.3g}, {:.3g}, {:.3g}]. If this is a splash, give it room: change "
-      "{} (sph has no outflow boundary yet); if the speed is unphysical, the run blew up: lower "
-      "time.cfl",
+      "m moving at {:.3g} m/s [{:.3g}, {:.3g}, {:.3g}] (domain.outflow = \"stop\"). If this is "
+      "a splash, give it room: change {}, or set domain.outflow = \"remove\" to take fluid that "
+      "leaves the domain out of the run (counted); if the speed is unphysical, the run blew up: "
+      "lower time.cfl",
       id, step, time, crossed, pos[0], pos[1], pos[2], speed, vel[0], vel[1], vel[2],
       advice.empty() ? "domain.min / domain.max" : advice);
 }

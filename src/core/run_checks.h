@@ -32,8 +32,8 @@ void checkTimeAdvances(double time, double dt, double end_time, long long step,
                        long long max_steps, const std::string& dt_cause);
 
 // The message for fluid particle `id` found at `pos` with velocity `vel` outside the domain at
-// `step` / `time`: which face it crossed, by how much, and what to change (domain.min/max to a
-// suggested value; there is no outflow boundary yet).
+// `step` / `time` (domain.outflow = "stop"): which face it crossed, by how much, and what to
+// change (domain.min/max to a suggested value, or domain.outflow = "remove").
 std::string domainExitMessage(const SceneConfig& cfg, unsigned id, const double pos[3],
                               const double vel[3], long long step, double time);
 

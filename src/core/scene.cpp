@@ -121,13 +121,14 @@ Scene buildScene(const SceneConfig& cfg) {
     sc.fluid_height = std::max(sc.fluid_height, f.box.max[2] - f.box.min[2]);
   }
   sc.n_fluid = s.size();
+  for (const Emitter& e : cfg.emitters) sc.nozzles.push_back(nozzleLattice(e, dx));
   // Walls as thick as the support radius continue the fluid lattice and carry its mass, so a
   // fluid particle at a flat wall or in a corner sees exactly the rest density. Thinner walls
   // get Akinci volumes psi_b (mass 0 here, set by the solver).
   const int L_full = int(std::ceil(2.0 * h / dx - 1e-9));
   const int L = cfg.container_layers > 0 ? cfg.container_layers : L_full;
   const float wall_mass = L >= L_full ? float(sc.fluid_mass) : 0.0f;
-  if (sc.n_fluid == 0)
+  if (sc.n_fluid == 0 && cfg.emitters.empty())
     throw ConfigError(fmt::format("{}: the fluid blocks hold no particle at spacing {} m "
                                   "(particles.spacing larger than the blocks?)",
                                   cfg.name, dx));
@@ -180,6 +181,8 @@ Scene buildScene(const SceneConfig& cfg) {
     vmax_init = std::max(vmax_init, std::sqrt(f.velocity[0] * f.velocity[0] +
                                               f.velocity[1] * f.velocity[1] +
                                               f.velocity[2] * f.velocity[2]));
+  for (std::size_t i = 0; i < cfg.emitters.size(); ++i)
+    vmax_init = std::max(vmax_init, emitterMaxSpeed(cfg, cfg.emitters[i], sc.nozzles[i]));
   sc.max_speed = cfg.max_speed > 0 ? cfg.max_speed
                                    : std::max(std::sqrt(2.0 * g * sc.fluid_height), vmax_init);
   if (sc.max_speed <= 0) sc.max_speed = 1.0;
@@ -198,6 +201,7 @@ Scene buildScene(const SceneConfig& cfg) {
   P.density_max = float(cfg.density_max_ratio * rho0);
   P.density_min = float(cfg.density_min_ratio * rho0);
   P.kernel = kernel;
+  P.outflow_remove = cfg.outflow == "remove" ? 1u : 0u;
   P.grid = makeGrid(cfg.domain.min, cfg.domain.max, 2.0 * h);
   // Collision boxes: the container's inner faces and each obstacle's faces (the boundary
   // particles sit half a spacing behind them).

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "core/emitters.h"
 #include "core/particle_store.h"
 #include "core/scene_config.h"
 #include "params.cuh"
@@ -20,6 +21,7 @@ struct Scene {
   double fluid_mass = 0;    // kg per fluid particle
   double fluid_height = 0;  // m, tallest fluid block (sets the default max speed)
   double max_speed = 0;     // m/s, expected maximum speed
+  std::vector<NozzleLattice> nozzles;  // one per cfg.emitters[i] (core/emitters.h)
 };
 
 // Throws ConfigError (naming the offending scene key) when the geometry is impossible.

@@ -25,6 +25,20 @@ struct ObstacleBox {       // [[obstacle]]
   BoxRegion box;           // obstacle.min, obstacle.max (m), required
 };
 
+// A nozzle that adds fluid particles while the run goes (src/core/emitters.h builds its lattice):
+// a circular (radius) or rectangular (width x height) cross-section perpendicular to direction.
+struct Emitter {                  // [[emitter]]
+  Vec3d position{0, 0, 0};        // emitter.position (m), required: centre of the nozzle exit
+  Vec3d direction{0, 0, -1};      // emitter.direction (1), required: jet direction (normalised)
+  double radius = 0.0;            // emitter.radius (m): circular nozzle (or width and height)
+  double width = 0.0;             // emitter.width (m): rectangular nozzle, across (horizontal)
+  double height = 0.0;            // emitter.height (m): rectangular nozzle, up
+  double speed = 0.0;             // emitter.speed (m/s) (or volume_flow_rate)
+  double volume_flow_rate = 0.0;  // emitter.volume_flow_rate (m^3/s): sets the speed
+  double start = 0.0;             // emitter.start (s): first layer
+  double stop = 0.0;              // emitter.stop (s): no layer from then on; 0 = never
+};
+
 struct PointProbe {             // [[probe]]
   std::string name;              // probe.name, required: [A-Za-z0-9_], unique among probes/gauges
   Vec3d position{0, 0, 0};       // probe.position (m), required
@@ -42,6 +56,8 @@ struct SceneConfig {
   std::string description;           // scene.description, default ""
 
   BoxRegion domain;                  // domain.min, domain.max (m), required
+  std::string outflow = "stop";      // domain.outflow: stop (a fluid particle leaving the domain
+                                     // stops the run, exit 3) | remove (it leaves the run)
 
   double spacing = 0.0;              // particles.spacing (m), required, (0, 1]
 
@@ -51,6 +67,7 @@ struct SceneConfig {
   bool container_open_top = true;    // container.open_top
   int container_layers = 0;          // container.layers, [0, 8]; 0 = ceil(2h / spacing)
   std::vector<ObstacleBox> obstacles;  // [[obstacle]]
+  std::vector<Emitter> emitters;     // [[emitter]]
 
   Vec3d gravity{0, 0, -9.81};        // physics.gravity (m/s^2)
   double rest_density = 1000.0;      // physics.rest_density (kg/m^3), [1, 1e5]
@@ -133,6 +150,10 @@ struct SceneConfig {
   int checkpoint_keep = 3;           // checkpoint.keep (1): checkpoints kept, [1, 100]
   double checkpoint_wall_limit = 0.0;  // checkpoint.wall_limit (s): checkpoint and stop after this
                                      // much wall time, 0 = none, [0, 1e7]
+
+  // The particle count changes during the run (emitters add, outflow removes): the staged
+  // redistribution runs on one rank too (src/dist/domain.h). Closed scenes pay nothing.
+  bool openScene() const { return !emitters.empty() || outflow == "remove"; }
 };
 
 }  // namespace sph

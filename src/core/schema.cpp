@@ -172,8 +172,11 @@ const std::vector<Section>& sections() {
       {"distribution", SectionKind::Table, 0, "MPI domain decomposition"},
       {"checkpoint", SectionKind::Table, 0, "restart checkpoints (sph run --restart)"},
       {"render", SectionKind::Table, 0, "headless frames: surface, distance field, raycasting"},
-      {"fluid", SectionKind::ArrayOfTables, 1, "boxes filled with fluid particles (one or more)"},
+      {"fluid", SectionKind::ArrayOfTables, 0,
+       "boxes filled with fluid particles (one or more, unless an [[emitter]] brings the water)"},
       {"obstacle", SectionKind::ArrayOfTables, 0, "solid boxes of boundary particles"},
+      {"emitter", SectionKind::ArrayOfTables, 0,
+       "nozzles adding fluid particles during the run (jets, inflow)"},
       {"probes", SectionKind::Table, 0, "probe sampling into OUTDIR/probes.csv"},
       {"probe", SectionKind::ArrayOfTables, 0, "point probes (pressure, velocity or density)"},
       {"gauge", SectionKind::ArrayOfTables, 0, "water-height gauges at (x, y)"},
@@ -197,6 +200,10 @@ const std::vector<Key>& keys() {
        setBox<&C::domain, &BoxRegion::min>, getBox<&C::domain, &BoxRegion::min>},
       {"domain", "max", T::Vec3, "m", true, nullptr, none, kNone, "upper corner of the domain",
        setBox<&C::domain, &BoxRegion::max>, getBox<&C::domain, &BoxRegion::max>},
+      {"domain", "outflow", T::Enum, "", false, nullptr, none, {"stop", "remove"},
+       "a fluid particle leaving the domain: stop the run (exit 3, naming it) or remove it from "
+       "the run (counted)",
+       setS<&C::outflow>, getS<&C::outflow>},
       // particles
       {"particles", "spacing", T::Number, "m", true, nullptr, openClosed(0, 1), kNone,
        "initial particle spacing dx", setD<&C::spacing>, getD<&C::spacing>},
@@ -417,6 +424,43 @@ const std::vector<Key>& keys() {
        "upper corner of the obstacle box",
        [](C& c, std::size_t i, const Value& v) { c.obstacles.at(i).box.max = v.vec; },
        [](const C& c, std::size_t i) { return vecValue(c.obstacles.at(i).box.max); }},
+      // [[emitter]]
+      {"emitter", "position", T::Vec3, "m", true, nullptr, none, kNone,
+       "centre of the nozzle exit",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).position = v.vec; },
+       [](const C& c, std::size_t i) { return vecValue(c.emitters.at(i).position); }},
+      {"emitter", "direction", T::Vec3, "1", true, nullptr, none, kNone,
+       "direction of the jet (normalised; not zero)",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).direction = v.vec; },
+       [](const C& c, std::size_t i) { return vecValue(c.emitters.at(i).direction); }},
+      {"emitter", "radius", T::Number, "m", false, nullptr, closed(0, 1e3), kNone,
+       "circular nozzle of this radius (or width and height; one of the two)",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).radius = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).radius); }},
+      {"emitter", "width", T::Number, "m", false, nullptr, closed(0, 1e3), kNone,
+       "rectangular nozzle: extent across the jet, horizontal (x for a vertical jet)",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).width = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).width); }},
+      {"emitter", "height", T::Number, "m", false, nullptr, closed(0, 1e3), kNone,
+       "rectangular nozzle: extent across the jet, upwards (y for a vertical jet)",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).height = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).height); }},
+      {"emitter", "speed", T::Number, "m/s", false, nullptr, closed(0, 1e3), kNone,
+       "speed of the water leaving the nozzle (or volume_flow_rate; one of the two)",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).speed = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).speed); }},
+      {"emitter", "volume_flow_rate", T::Number, "m^3/s", false, nullptr, closed(0, 1e6), kNone,
+       "volume of water at rest density per second; sets the speed",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).volume_flow_rate = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).volume_flow_rate); }},
+      {"emitter", "start", T::Number, "s", false, nullptr, closed(0, 1e6), kNone,
+       "time of the first layer",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).start = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).start); }},
+      {"emitter", "stop", T::Number, "s", false, "0 (never)", closed(0, 1e6), kNone,
+       "no layer is emitted from this time on; 0 = never stops",
+       [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).stop = v.number; },
+       [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).stop); }},
       // [probes]
       {"probes", "interval_steps", T::Integer, "1", false, nullptr, closed(1, 1e9), kNone,
        "sample the probes every this many steps (each sample copies the particles to the host)",
@@ -500,6 +544,7 @@ SceneConfig defaultsForHelp() {
   SceneConfig c;
   c.fluids.resize(1);
   c.obstacles.resize(1);
+  c.emitters.resize(1);
   c.probes.resize(1);
   c.gauges.resize(1);
   return c;

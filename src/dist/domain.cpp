@@ -40,14 +40,43 @@ void Domain::balance(const std::vector<SortKey>& local, const std::vector<std::u
   if (distributed()) m_decomp->balance(local, weights(wall));
 }
 
-void Domain::redistribute(Backend& b, double rebalance_threshold, long long step) {
+void Domain::appendArrivals(Backend& b, const Arrivals* arrivals) {
+  if (!arrivals || arrivals->records.empty()) return;
   if (!distributed()) {
-    b.buildNeighbours();
+    b.appendOwned(arrivals->records.data(), arrivals->records.size());
+    return;
+  }
+  // Every rank holds the same list: each appends the records whose sort key it owns.
+  std::vector<ParticleRecord> mine;
+  for (std::size_t k = 0; k < arrivals->records.size(); ++k)
+    if (m_decomp->owner(arrivals->keys[k]) == m_rank) mine.push_back(arrivals->records[k]);
+  if (mine.empty()) return;
+  ParticleRecord* in = inbox(b, mine.size());
+  std::copy(mine.begin(), mine.end(), in);
+  b.appendOwned(in, mine.size());
+}
+
+void Domain::redistribute(Backend& b, double rebalance_threshold, long long step,
+                          const Arrivals* arrivals) {
+  if (!distributed()) {
+    if (!m_open) {
+      b.buildNeighbours();
+      return;
+    }
+    // The stages with one rank's split: what leaves the domain is dropped, the arrivals are
+    // appended, and the compacting sort orders the rest by (key, id) as buildNeighbours would.
+    static const std::vector<std::uint64_t> kOneRank{0, kSortKeyEnd};
+    b.assignOwners(kOneRank, 0);
+    m_removed += b.removedCount();
+    appendArrivals(b, arrivals);
+    b.sortParticles();
     return;
   }
   ++m_stats.steps;
   const double t0 = commClock();
   migrate(b, b.assignOwners(m_decomp->splitters(), m_rank));
+  m_removed += b.removedCount();
+  appendArrivals(b, arrivals);
   const double imb = m_decomp->imbalance(load(b.ownedCount()));
   if (imb > rebalance_threshold) {
     // Rare: the owned sort keys come to the host once for the bisection of the splitters. The

@@ -1,11 +1,18 @@
 // The domain decomposition of one simulation over the ranks of a communicator, run on each
 // rank's backend (its device for CUDA). One rank is the case with nothing to exchange:
 // redistribute() is then the backend's plain sort and block list, refresh() does nothing.
+// Open scenes (emitters or domain.outflow = "remove", setOpen) change the particle count: on one
+// rank redistribute() then runs the stages with the trivial split (owners, arrivals appended,
+// the compacting sort), which is bitwise the plain sort of the same particles; closed scenes
+// keep the plain sort and pay nothing.
 // Step order on every rank (collective; backend.h names the stages):
 //   1 owners     keys of the owned particles, owner rank by binary search in the splitters;
 //                the ghosts of the last step are dropped            (backend.assignOwners)
+//                With domain.outflow = "remove" fluid outside the domain is dropped here.
 //   2 migrate    migrants packed on the device -> grouped by destination on the host ->
-//                exchanged -> appended as owned (packMigrants, appendOwned); a rebalance
+//                exchanged -> appended as owned (packMigrants, appendOwned); then the arrivals
+//                (new particles of the emitters, the same list on every rank) whose (key, id)
+//                this rank owns are appended (appendOwned: no communication); a rebalance
 //                (max/mean load - 1 > distribution.rebalance_threshold) downloads the owned sort
 //                keys once, moves the splitters and migrates again
 //   3 halo       candidates (blocks with a neighbour block in another rank's range); for each
@@ -69,8 +76,21 @@ class Domain {
   // wall[i] says whether particle i is a wall particle. These are the particles this rank then
   // uploads.
   void balance(const std::vector<SortKey>& local, const std::vector<std::uint8_t>& wall);
-  // Steps 1-5 on b. `step` names the step in the rebalance log line.
-  void redistribute(Backend& b, double rebalance_threshold, long long step);
+  // New particles entering the run this step (src/solver/emission.h): records and their sort keys
+  // (key, id), the same on every rank.
+  struct Arrivals {
+    std::vector<ParticleRecord> records;
+    std::vector<SortKey> keys;
+  };
+  // Steps 1-5 on b. `step` names the step in the rebalance log line. arrivals: appended where
+  // their sort key is owned (may be null).
+  void redistribute(Backend& b, double rebalance_threshold, long long step,
+                    const Arrivals* arrivals = nullptr);
+  // The particle count may change (emitters, outflow): the staged path on one rank too.
+  void setOpen(bool open) { m_open = open; }
+  bool open() const { return m_open; }
+  // Fluid particles this rank dropped for leaving the domain (domain.outflow), since the start.
+  std::uint64_t removedLocal() const { return m_removed; }
   // Ghost refresh of f after a pass (no-op on one rank). With `rest`, the pass ran over
   // Pieces::kExporting only, and rest() runs the other pieces while the messages are in flight.
   void refresh(Backend& b, HaloField f, const std::function<void()>& rest = {});
@@ -113,6 +133,9 @@ class Domain {
   std::vector<std::uint32_t> m_refresh;
   std::size_t m_num_ghosts = 0;
   bool m_overlap = true;
+  bool m_open = false;
+  std::uint64_t m_removed = 0;
+  void appendArrivals(Backend& b, const Arrivals* arrivals);
   std::uint32_t m_fluid_weight = 1000, m_wall_weight = 100;
   std::size_t m_owned_walls = 0;  // wall particles among the owned (walls migrate only on a rebalance)
   std::vector<std::uint32_t> weights(const std::vector<std::uint8_t>& wall) const;

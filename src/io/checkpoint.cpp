@@ -31,12 +31,16 @@ constexpr const char* kFormat = "sph-checkpoint";
 // of a root attribute, which HDF5 limits to 64 KiB (scenes of a few hundred boxes or probes
 // failed to checkpoint); "start_kinetic" / "start_potential", the energies of the run's step 0,
 // so that a restarted run can still report the drift over the whole run.
-constexpr int64_t kFormatVersion = 4;
+// Version 5: the emitter state of open scenes: the dataset "/emitter_layers" (layers emitted per
+// [[emitter]]) and the root attributes "next_id", "emitted", "removed". Version 4 files are still
+// read (nothing emitted or removed then; emitters did not exist).
+constexpr int64_t kFormatVersion = 5;
+constexpr int64_t kOldestReadable = 4;
 constexpr const char* kChecksumAttr = "fnv1a64";
 constexpr const char* kMetaChecksumAttr = "meta_fnv1a64";
 
 // Checksum over everything a checkpoint holds besides the datasets, in a fixed byte layout.
-uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
+uint64_t metaChecksum(int64_t count, const CheckpointState& st, int64_t version) {
   std::string b;
   auto put = [&b](const void* p, std::size_t n) { b.append(static_cast<const char*>(p), n); };
   const int64_t step = st.step, outputs = st.outputs;
@@ -45,6 +49,7 @@ uint64_t metaChecksum(int64_t count, const CheckpointState& st) {
   put(&st.start_kinetic, 8), put(&st.start_potential, 8);
   const uint64_t a = st.scene_toml.size(), c = st.scene_hash.size();
   put(&a, 8), b += st.scene_toml, put(&c, 8), b += st.scene_hash;
+  if (version >= 5) put(&st.next_id, 8), put(&st.emitted, 8), put(&st.removed, 8);
   return fnv1a64(b.data(), b.size());
 }
 
@@ -291,7 +296,11 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     writeAttr(f, path, "start_kinetic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_kinetic);
     writeAttr(f, path, "start_potential", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_potential);
     writeString(f, path, "scene_hash", st.scene_hash);
-    const uint64_t meta = metaChecksum(count, st);
+    writeArray(f, path, "emitter_layers", st.emitter_layers);
+    writeAttr(f, path, "next_id", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.next_id);
+    writeAttr(f, path, "emitted", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.emitted);
+    writeAttr(f, path, "removed", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.removed);
+    const uint64_t meta = metaChecksum(count, st, kFormatVersion);
     writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
     check(file.close(), path, "cannot close file");
     appendTrailer(tmp, path);
@@ -313,12 +322,13 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path, std::size_t
   if (has_format <= 0 || readString(f, path, "format") != kFormat)
     bad(path, "not an sph checkpoint (root attribute 'format' is not '" + std::string(kFormat) + "')");
   const auto version = readScalar<int64_t>(f, path, "format_version", H5T_INTEGER, H5T_NATIVE_INT64);
-  if (version != kFormatVersion)
+  if (version < kOldestReadable || version > kFormatVersion)
     bad(path, "unsupported checkpoint format version " + std::to_string(version) + " (this sph "
-              "reads version " + std::to_string(kFormatVersion) + ")" +
-              (version < kFormatVersion ? "; it was written by an older sph: continue that run "
-                                          "with the build that wrote it, or start it again"
-                                        : ""));
+              "reads versions " + std::to_string(kOldestReadable) + " to " +
+              std::to_string(kFormatVersion) + ")" +
+              (version < kOldestReadable ? "; it was written by an older sph: continue that run "
+                                           "with the build that wrote it, or start it again"
+                                         : ""));
   CheckpointState st;
   const auto count = readScalar<int64_t>(f, path, "particles", H5T_INTEGER, H5T_NATIVE_INT64);
   if (count < 0) bad(path, "negative particle count");
@@ -340,9 +350,20 @@ CheckpointState readOpenCheckpoint(hid_t f, const std::string& path, std::size_t
   st.start_kinetic = readScalar<double>(f, path, "start_kinetic", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.start_potential = readScalar<double>(f, path, "start_potential", H5T_FLOAT, H5T_NATIVE_DOUBLE);
   st.scene_hash = readString(f, path, "scene_hash");
+  if (version >= 5) {
+    const hsize_t ne = datasetLength(f, path, "emitter_layers", 1u << 20);
+    readArray(f, path, "emitter_layers", st.emitter_layers, ne);
+    st.next_id = readScalar<int64_t>(f, path, "next_id", H5T_INTEGER, H5T_NATIVE_INT64);
+    st.emitted = readScalar<int64_t>(f, path, "emitted", H5T_INTEGER, H5T_NATIVE_INT64);
+    st.removed = readScalar<int64_t>(f, path, "removed", H5T_INTEGER, H5T_NATIVE_INT64);
+    if (st.emitted < 0 || st.removed < 0 || st.next_id < -1)
+      bad(path, "negative emitter counts (next_id, emitted or removed); the file is corrupted");
+    for (int64_t k : st.emitter_layers)
+      if (k < 0) bad(path, "a negative layer count in /emitter_layers; the file is corrupted");
+  }
   const uint64_t stored =
       readScalar<uint64_t>(f, path, kMetaChecksumAttr, H5T_INTEGER, H5T_NATIVE_UINT64);
-  if (stored != metaChecksum(count, st))
+  if (stored != metaChecksum(count, st, version))
     bad(path, "checksum mismatch in the step counters, times or scene text (root attributes); "
               "the file is corrupted");
   return st;

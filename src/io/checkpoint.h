@@ -1,7 +1,8 @@
 // Restart checkpoints: the complete particle state of a run (every array, native precision, the
 // backend's current sorted order) plus the time-stepping and output counters and the resolved
-// scene (a dataset: format 4), in one HDF5 file. Other format versions are refused, naming
-// theirs. The particle arrays are the datasets /x, /y, ..., /kind: one per field of
+// scene (a dataset: format 4), and the emitter state and removed count of open scenes (format 5),
+// in one HDF5 file. Format 4 files are read too (as a state with nothing emitted or removed);
+// other versions are refused, naming theirs. The particle arrays are the datasets /x, /y, ..., /kind: one per field of
 // ParticleStore::forEachField, named and ordered as there, so a field added to the store is
 // checkpointed without a change here. Each dataset carries a 64-bit FNV-1a checksum of its raw bytes, and
 // the root attributes (counters, times, scene text and hash) one more; readCheckpoint verifies
@@ -32,6 +33,12 @@ struct CheckpointState {
   // reports the energy drift over the whole run; NaN where unknown.
   double start_kinetic = std::numeric_limits<double>::quiet_NaN();
   double start_potential = std::numeric_limits<double>::quiet_NaN();
+  // Open scenes (format 5): layers emitted per [[emitter]], the id of the next emitted particle
+  // (-1: after the largest id in `particles`), particles emitted and fluid removed (domain.outflow)
+  // so far. A format 4 checkpoint (no emitters existed) reads as empty / -1 / 0 / 0.
+  std::vector<int64_t> emitter_layers;
+  int64_t next_id = -1;
+  int64_t emitted = 0, removed = 0;
 };
 
 // The largest scene text a checkpoint stores (a dataset since format 4; far above the scene

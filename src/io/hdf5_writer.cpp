@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <limits>
 #include <numeric>
@@ -506,19 +507,39 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
   const std::string path = joinPath(m_dir, name);
   const std::string tmp = path + ".tmp";
 
-  // Rows are particle ids: fluid particles are numbered 0..n-1 at creation, so each rank writes
-  // its own fluid particles straight into their rows, and the file is ordered by id.
+  // Rows in id order. Closed scenes number their fluid 0..n-1, so a particle's row is its id and
+  // each rank writes its own fluid straight into its rows. Open scenes (emitters: ids after the
+  // walls'; outflow: ids missing) have gaps: then every rank learns every fluid id (one
+  // all-gather of 4 bytes a particle) and a particle's row is the rank of its id among them.
   const std::vector<std::size_t> idx = selectById(owned, kFluid);
   unsigned long long local = idx.size(), total = 0, max_id = 0, local_max = 0;
   for (std::size_t i : idx) local_max = std::max<unsigned long long>(local_max, owned.id[i]);
   MPI_Allreduce(&local, &total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm);
   MPI_Allreduce(&local_max, &max_id, 1, MPI_UNSIGNED_LONG_LONG, MPI_MAX, comm);
-  if (total > 0 && max_id + 1 != total)
-    throw std::runtime_error("OutputWriter::writeStepCollective: fluid ids are not 0..n-1");
+  std::vector<hsize_t> rows(idx.size());
+  if (total == 0 || max_id + 1 == total) {
+    for (std::size_t k = 0; k < idx.size(); ++k) rows[k] = owned.id[idx[k]];
+  } else {
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    if (total > uint64_t(std::numeric_limits<int>::max()))
+      throw std::runtime_error("OutputWriter::writeStepCollective: more than 2^31 fluid particles "
+                               "with gaps in their ids");
+    std::vector<uint32_t> mine(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) mine[k] = owned.id[idx[k]];
+    int n = int(mine.size());
+    std::vector<int> counts(size), displs(size + 1, 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+    for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
+    std::vector<uint32_t> all(std::size_t(displs[size]));
+    MPI_Allgatherv(mine.data(), n, MPI_UINT32_T, all.data(), counts.data(), displs.data(),
+                   MPI_UINT32_T, comm);
+    std::sort(all.begin(), all.end());
+    for (std::size_t k = 0; k < idx.size(); ++k)
+      rows[k] = hsize_t(std::lower_bound(all.begin(), all.end(), mine[k]) - all.begin());
+  }
   if (rank == 0) std::remove(tmp.c_str());
   MPI_Barrier(comm);
-  std::vector<hsize_t> rows(idx.size());
-  for (std::size_t k = 0; k < idx.size(); ++k) rows[k] = owned.id[idx[k]];
   {
     ErrorSilencer quiet;
     H5Out out(tmp, path, comm);

@@ -107,13 +107,15 @@ std::string jsonObject(const Diagnostics& d) {
       "\"outside_walls\": {}, "
       "\"outside_domain\": {}, \"min_pair_distance\": {}, \"isolated\": {}, \"max_speed\": {}, "
       "\"kinetic\": {}, "
-      "\"potential\": {}, \"energy\": {}}}",
+      "\"potential\": {}, \"energy\": {}{}}}",
       d.step, jsonNumber(d.time), d.fluid, d.boundary, d.non_finite,
       jsonNumber(d.max_density_error), jsonNumber(d.mean_density_error),
       jsonNumber(d.min_density_ratio), d.outside_walls,
       d.outside_domain, jsonNumber(d.min_pair_distance), d.isolated, jsonNumber(d.max_speed),
       jsonNumber(d.kinetic),
-      jsonNumber(d.potential), jsonNumber(d.energy()));
+      jsonNumber(d.potential), jsonNumber(d.energy()),
+      d.emitted >= 0 ? fmt::format(", \"emitted\": {}, \"removed\": {}", d.emitted, d.removed)
+                     : std::string());
 }
 
 }  // namespace
@@ -189,7 +191,12 @@ std::string diagnosticsSummary(const Diagnostics& a, const Diagnostics& b) {
       b.step, b.time, b.fluid, b.max_density_error, a.max_density_error, b.mean_density_error,
       b.min_density_ratio,
       b.outside_walls, b.outside_domain, b.non_finite, b.min_pair_distance, a.min_pair_distance,
-      b.isolated, b.max_speed, b.kinetic, b.potential, b.energy(), energyDrift(a, b));
+      b.isolated, b.max_speed, b.kinetic, b.potential, b.energy(), energyDrift(a, b)) +
+         (b.emitted >= 0
+              ? fmt::format("\n  open scene: {} particles emitted, {} fluid particles removed "
+                            "(domain.outflow) since step 0; the energy counts what came and went",
+                            b.emitted, b.removed)
+              : std::string());
 }
 
 std::string diagnosticsJson(const Diagnostics& start, const Diagnostics& end,

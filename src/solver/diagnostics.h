@@ -34,6 +34,9 @@ struct Diagnostics {
   double max_speed = 0;              // max over fluid of |v| (m/s)
   double kinetic = 0;                // sum over fluid 1/2 m |v|^2 (J)
   double potential = 0;              // sum over fluid -m g . (x - domain.min) (J)
+  // Open scenes (emitters, domain.outflow): particles emitted and fluid removed since the run's
+  // step 0 (set by the caller; -1 in closed scenes, which leave them out of the JSON).
+  long long emitted = -1, removed = -1;
   double energy() const { return kinetic + potential; }
 };
 

@@ -51,6 +51,9 @@ ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cf
     m_columns.push_back("rho_compression_max [1]");
     m_columns.push_back("rho_dev_mean [1]");
   }
+  m_counts = cfg.openScene() && !m_columns.empty();
+  if (m_counts)
+    for (const char* c : {"fluid [1]", "emitted [1]", "removed [1]"}) m_columns.push_back(c);
 }
 
 ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
@@ -65,6 +68,7 @@ ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
   const Vec3d& o = m_cfg.front_origin;
   for (std::size_t i = 0; i < s.size(); ++i) {
     if (s.kind[i] != kFluid) continue;
+    ++out.fluid_all;
     const double x = s.x[i], y = s.y[i], z = s.z[i];
     for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
       const PointProbe& pr = m_cfg.probes[k];
@@ -132,6 +136,11 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
     v.push_back(all.fluid_count > 0 ? double(all.dev_sum_fixed) / kFixed / double(all.fluid_count)
                                     : kNaN);
   }
+  if (m_counts) {
+    v.push_back(double(all.fluid_all));
+    v.push_back(double(all.emitted));
+    v.push_back(double(all.removed));
+  }
   return v;
 }
 
@@ -158,11 +167,13 @@ ProbePartial ProbeSet::reduce(MPI_Comm comm, const ProbePartial& local) const {
   if (!local.maxima.empty())
     MPI_CHECK(MPI_Reduce(local.maxima.data(), out.maxima.data(), int(local.maxima.size()),
                          MPI_DOUBLE, MPI_MAX, 0, comm));
-  long long sums[2] = {local.dev_sum_fixed, local.fluid_count}, total[2] = {0, 0};
-  MPI_CHECK(MPI_Reduce(sums, total, 2, MPI_LONG_LONG, MPI_SUM, 0, comm));
+  long long sums[3] = {local.dev_sum_fixed, local.fluid_count, local.fluid_all},
+            total[3] = {0, 0, 0};
+  MPI_CHECK(MPI_Reduce(sums, total, 3, MPI_LONG_LONG, MPI_SUM, 0, comm));
   if (rank != 0) return ProbePartial{};
   out.dev_sum_fixed = total[0];
   out.fluid_count = total[1];
+  out.fluid_all = total[2];
   out.terms.resize(local.terms.size());
   for (std::size_t r = 0; r + 5 < all.size(); r += 6)
     out.terms[std::size_t(all[r])].push_back(ProbePartial::Term{
@@ -241,7 +252,9 @@ void ProbeRecorder::sample(long long step, double time,
   const auto t0 = std::chrono::steady_clock::now();
   if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
   const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
-  writeRow(step, time, wall, m_set.evaluate(snapshot()));
+  ProbePartial part = m_set.evaluateLocal(snapshot());
+  part.emitted = m_emitted, part.removed = m_removed;
+  writeRow(step, time, wall, m_set.finish(std::move(part)));
   m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -253,6 +266,7 @@ void ProbeRecorder::sampleDistributed(MPI_Comm comm, long long step, double time
   if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
   const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
   ProbePartial all = m_set.reduce(comm, m_set.evaluateLocal(owned));
+  all.emitted = m_emitted, all.removed = m_removed;
   if (m_file.is_open()) writeRow(step, time, wall, m_set.finish(std::move(all)));
   m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -10,6 +10,9 @@
 //   [probes]   surge_front: max over fluid of d.(x - o) + dx/2 (only particles less than
 //              front_max_height above o when that is set); density: max (rho - rho0) / rho0 and
 //              mean |rho - rho0| / rho0 over the fluid.
+//   open scenes ([[emitter]] or domain.outflow = "remove"), when any of the above is sampled:
+//              "fluid [1]" (fluid particles in the run), "emitted [1]" and "removed [1]" (particles
+//              emitted and fluid removed since step 0).
 // Results do not depend on the particle order or on how particles are spread over MPI ranks:
 // the point sums run over contributions sorted by particle id, maxima are exact, and the mean
 // deviation is summed in fixed point.
@@ -42,6 +45,9 @@ struct ProbePartial {
   // Sum of |rho - rho0| / rho0 over the fluid in 2^-32 fixed point (exact, so in any order)
   // and the number of fluid particles.
   long long dev_sum_fixed = 0, fluid_count = 0;
+  // Open scenes: every fluid particle (whatever the density columns), and the run's counters
+  // (the same on every rank; set by the recorder).
+  long long fluid_all = 0, emitted = 0, removed = 0;
 };
 
 class ProbeSet {
@@ -65,6 +71,7 @@ class ProbeSet {
   SceneConfig m_cfg;
   PhysicsParams m_phys;
   Vec3d m_dir{1, 0, 0};
+  bool m_counts = false;  // open scene: the fluid / emitted / removed columns
   std::vector<std::string> m_columns;
 };
 
@@ -94,6 +101,8 @@ class ProbeRecorder {
   void sampleDistributed(MPI_Comm comm, long long step, double time, const ParticleStore& owned,
                          bool last = false);
   void flush();
+  // The run's emitted and removed counts for the next sample (open scenes).
+  void setCounts(long long emitted, long long removed) { m_emitted = emitted, m_removed = removed; }
   double samplingSeconds() const { return m_probe_seconds; }
   std::string path() const { return m_path; }
 
@@ -107,6 +116,7 @@ class ProbeRecorder {
   std::chrono::steady_clock::time_point m_t0;
   double m_probe_seconds = 0;
   long long m_last_step = -1;
+  long long m_emitted = 0, m_removed = 0;
   bool m_started = false;
   std::chrono::steady_clock::time_point m_last_flush;
 };

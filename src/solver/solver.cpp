@@ -66,13 +66,23 @@ Simulation::Simulation(MPI_Comm comm, Scene scene, std::unique_ptr<Backend> back
       m_backend(std::move(backend)),
       m_domain(std::make_unique<Domain>(comm)) {
   m_pcisph = m_scene.cfg.solver == "pcisph";
+  if (!m_scene.nozzles.empty()) fillMortonTables(m_tables);
 }
 
 Simulation::~Simulation() = default;
 
 void Simulation::restore(ParticleStore particles, double time, long long step, double last_dt,
-                         double dt_limit) {
+                         double dt_limit, const EmitterState* emitters, std::uint64_t removed) {
   if (m_initialised) throw std::logic_error("Simulation::restore: call it before initialise()");
+  if (emitters) {
+    if (emitters->layers.size() != m_scene.cfg.emitters.size())
+      throw std::invalid_argument(fmt::format(
+          "Simulation::restore: the saved state has {} emitter(s), the scene {}",
+          emitters->layers.size(), m_scene.cfg.emitters.size()));
+    m_emit = *emitters;
+    m_emit_restored = true;
+  }
+  m_removed = removed;
   m_scene.particles = std::move(particles);
   m_time = time;
   m_step = step;
@@ -82,7 +92,15 @@ void Simulation::restore(ParticleStore particles, double time, long long step, d
 }
 
 void Simulation::initialise() {
-  // Every rank holds the same whole scene; boundary masses come out identical everywhere.
+  // Every rank holds the same whole scene (or saved state); the emitters start after its ids.
+  if (!m_emit_restored) {
+    m_emit = initialEmitterState(m_scene);
+    for (uint32_t id : m_scene.particles.id)
+      m_emit.next_id = std::max<uint64_t>(m_emit.next_id, uint64_t(id) + 1);
+  }
+  m_count = m_scene.particles.size();
+  m_domain->setOpen(m_scene.cfg.openScene());
+  // Boundary masses come out identical on every rank.
   if (!m_restored)
     computeBoundaryMasses(m_scene.particles, m_scene.phys, m_scene.cfg.rest_density);
   m_backend->setParams(m_scene.phys, m_scene.surf);
@@ -134,7 +152,20 @@ StepStatus Simulation::globalMotion(StepStatus st) const {
 
 void Simulation::prepareForces() {
   Domain& d = *m_domain;
-  d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step);
+  if (d.open()) {
+    // Open scene: the emitters' layers due now join, what left the domain goes (counted).
+    Domain::Arrivals arrivals;
+    if (!m_scene.nozzles.empty())
+      emitLayers(m_scene, m_tables, m_time, m_step, m_emit, arrivals);
+    const uint64_t before = d.removedLocal();
+    d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step, &arrivals);
+    uint64_t gone = d.removedLocal() - before;
+    if (m_scene.phys.outflow_remove) gone = uint64_t(d.sumAll((long long)gone));
+    m_removed += gone;
+    m_count = m_count + arrivals.records.size() - gone;
+  } else {
+    d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step);
+  }
   if (m_pcisph) {
     // rho(t) for the viscosity term, keeping the pressure (warm start): the predicted-density
     // pass at x* = x with no correction (x* of a ghost is its x too: no refresh needed).

@@ -9,6 +9,9 @@
 //   most solver.max_iterations) -> integrate -> guards
 // Boundary particle masses psi_b = rho0 / sum_k W_bk (Akinci et al. 2012) are computed once at
 // initialisation on the CPU backend.
+// Open scenes (src/core/emitters.h, domain.outflow): each step's redistribute first takes out
+// the fluid that left the domain (outflow = "remove") and brings in the layers the emitters are
+// due (solver/emission.h); the global particle count is kept on every rank.
 // The same Simulation runs on 1..P MPI ranks: every step starts with the domain's redistribute
 // (src/dist/domain.h: owners, migration, halo, sort; on one rank just the sort and block list),
 // ghost refreshes follow each pass that changes what neighbours read (rho and p after the
@@ -27,6 +30,7 @@
 #include "backend/backend.h"
 #include "core/scene.h"
 #include "dist/domain.h"
+#include "solver/emission.h"
 
 namespace sph {
 
@@ -95,8 +99,11 @@ class Simulation {
   // at the given time and step count. Call before initialise(), which then uses these particles
   // as they are (no boundary masses computed).
   // dt_limit: the PCISPH adaptive time-step limit of the saved run (dtLimit(); 0 = none).
+  // emitters: the emitter state of the saved run (nullptr: nothing emitted yet, the scene's
+  // initial state); removed: fluid particles the saved run had removed (domain.outflow).
   void restore(ParticleStore particles, double time, long long step, double last_dt = 0,
-               double dt_limit = 0);
+               double dt_limit = 0, const EmitterState* emitters = nullptr,
+               std::uint64_t removed = 0);
 
   // Boundary masses (not after restore()), the initial split over the ranks, upload, and the
   // first neighbour/density/force passes. Collective.
@@ -132,6 +139,12 @@ class Simulation {
   // On one rank the snapshot.
   ParticleStore gather(int root = 0);
   std::size_t globalCount();  // collective: owned particles over all ranks
+  // Particles of the run over all ranks (no collective: kept up to date by every step; it
+  // changes only in open scenes), particles emitted and fluid removed so far (all ranks).
+  std::uint64_t particleCount() const { return m_count; }
+  const EmitterState& emitterState() const { return m_emit; }
+  std::uint64_t emittedCount() const { return m_emit.emitted; }
+  std::uint64_t removedCount() const { return m_removed; }
 
  private:
   void stepWcsph();
@@ -157,6 +170,11 @@ class Simulation {
   double m_grad_square_sum = 0; // PCISPH: sum |grad W|^2 over the prototype lattice
   double m_dt_limit = 0;        // PCISPH adaptive dt: limit for the next step (0 = none yet)
   PcisphStats m_pcisph_stats;
+  EmitterState m_emit;           // emitters: layers emitted, next id (checkpointed)
+  bool m_emit_restored = false;
+  std::uint64_t m_removed = 0;   // fluid removed by domain.outflow = "remove", all ranks
+  std::uint64_t m_count = 0;     // particles over all ranks
+  MortonTables m_tables;         // keys of the emitted particles (their owner rank)
 };
 
 // "rank 0 -> host -> cpu: 1234 particles (1000 fluid)" for every rank, gathered on rank 0

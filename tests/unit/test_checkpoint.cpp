@@ -329,6 +329,6 @@ TEST(Checkpoint, Format3IsRefusedWithItsVersion) {
   std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
   const std::string msg = errorOf(path);
   EXPECT_NE(msg.find("unsupported checkpoint format version 3"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("reads version 4"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("reads versions 4 to 5"), std::string::npos) << msg;
   EXPECT_NE(msg.find(path), std::string::npos) << msg;
 }

@@ -200,7 +200,8 @@ TEST(DomainExit, NamesParticleFaceAndWhatToChange) {
   EXPECT_NE(m.find("step 900"), std::string::npos) << m;
   EXPECT_NE(m.find("z = max face"), std::string::npos) << m;
   EXPECT_NE(m.find("domain.max[2] = 1 m to about 1.45 m"), std::string::npos) << m;
-  EXPECT_NE(m.find("outflow"), std::string::npos) << m;
+  EXPECT_NE(m.find("domain.outflow = \"remove\""), std::string::npos) << m;
+  EXPECT_NE(m.find("domain.outflow = \"stop\""), std::string::npos) << m;
 }
 
 // The hint after a stop must be a command that works: OUT/scene.toml holds the --set

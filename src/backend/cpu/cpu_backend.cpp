@@ -34,6 +34,7 @@ class CpuBackend final : public Backend {
   void upload(const ParticleStore& s) override {
     m_s = s;
     m_n_owned = s.size();
+    m_n_removed = 0;
     m_n_imp_fluid = m_n_imp_wall = 0;
     m_exp_fluid.clear();
     m_exp_wall.clear();
@@ -80,13 +81,19 @@ class CpuBackend final : public Backend {
     m_live.assign(n, 0);
     m_mig.clear();
     const int P = int(split.size()) - 1;
+    m_n_removed = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (isGhost(m_s.kind[i])) continue;
+      if (m_phys.outflow_remove && m_s.kind[i] == kFluid &&
+          outsideDomain(m_phys, m_s.x[i], m_s.y[i], m_s.z[i])) {
+        ++m_n_removed;  // leaves the run: neither live nor a migrant
+        continue;
+      }
       const int r = ownerOfSortKey(split.data(), P, sortKeyHD(m_dkeys[i], m_s.id[i]));
       if (r == me) m_live[i] = 1;
       else m_mig.push_back(uint32_t(i));
     }
-    m_n_owned = n - ghosts - m_mig.size();
+    m_n_owned = n - ghosts - m_mig.size() - m_n_removed;
     m_n_imp_fluid = m_n_imp_wall = 0;
     m_exp_fluid.clear();
     m_exp_wall.clear();
@@ -117,6 +124,7 @@ class CpuBackend final : public Backend {
       }
   }
   std::size_t ownedCount() const override { return m_n_owned; }
+  std::size_t removedCount() const override { return m_n_removed; }
   std::size_t haloCandidates(int* lo, int* hi) override {
     Timer t(this, "distribution");
     const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
@@ -623,17 +631,8 @@ class CpuBackend final : public Backend {
   }
 
   uint32_t guardFlags(std::size_t i) const {
-    const PhysicsParams& P = m_phys;
-    uint32_t f = 0;
-    const float vals[7] = {m_s.x[i], m_s.y[i], m_s.z[i], m_s.vx[i], m_s.vy[i], m_s.vz[i], m_s.rho[i]};
-    for (float v : vals)
-      if (!std::isfinite(v)) f |= kStatusNaN;
-    if (f) return f;
-    if (m_s.x[i] < P.domain_min.x || m_s.y[i] < P.domain_min.y || m_s.z[i] < P.domain_min.z ||
-        m_s.x[i] > P.domain_max.x || m_s.y[i] > P.domain_max.y || m_s.z[i] > P.domain_max.z)
-      f |= kStatusEscaped;
-    if (m_s.rho[i] > P.density_max || m_s.rho[i] < P.density_min) f |= kStatusDensity;
-    return f;
+    return sph::guardFlags(m_phys, Vec3{m_s.x[i], m_s.y[i], m_s.z[i]},
+                           Vec3{m_s.vx[i], m_s.vy[i], m_s.vz[i]}, m_s.rho[i]);
   }
 
   void describe(uint32_t i, StepStatus& st) const {
@@ -666,6 +665,7 @@ class CpuBackend final : public Backend {
   std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes); empty: none
   std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
+  std::size_t m_n_removed = 0;  // fluid dropped by the last assignOwners (domain.outflow)
   std::vector<ParticleRecord> m_rec;
   std::vector<uint32_t> m_words;
   std::map<std::string, double> m_times;

@@ -18,7 +18,7 @@ void CudaBackend::upload(const ParticleStore& s) {
   m_num_blocks = m_num_pieces = 0;
   m_n_fluid = 0;
   m_dist.n_owned = n;
-  m_dist.n_mig = m_dist.n_cand = 0;
+  m_dist.n_mig = m_dist.n_cand = m_dist.n_removed = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
   m_dist.pieces_split = false;
   m_dist.n_exp_pieces = 0;
@@ -354,16 +354,7 @@ void CudaBackend::describe(uint32_t i, StepStatus& st) {
   CUDA_CHECK(cudaMemcpyAsync(&q, m_rhop[m_cur] + i, sizeof q, cudaMemcpyDeviceToHost, m_stream));
   CUDA_CHECK(cudaMemcpyAsync(&id, m_id[m_cur] + i, sizeof id, cudaMemcpyDeviceToHost, m_stream));
   CUDA_CHECK(cudaStreamSynchronize(m_stream));
-  const PhysicsParams& P = m_phys;
-  uint32_t f = 0;
-  for (float val : {x.x, x.y, x.z, v.x, v.y, v.z, q.x})
-    if (!std::isfinite(val)) f |= kStatusNaN;
-  if (!f) {
-    if (x.x < P.domain_min.x || x.y < P.domain_min.y || x.z < P.domain_min.z ||
-        x.x > P.domain_max.x || x.y > P.domain_max.y || x.z > P.domain_max.z)
-      f |= kStatusEscaped;
-    if (q.x > P.density_max || q.x < P.density_min) f |= kStatusDensity;
-  }
+  const uint32_t f = guardFlags(m_phys, Vec3{x.x, x.y, x.z}, Vec3{v.x, v.y, v.z}, q.x);
   st.flags = f;
   st.particle_index = i;
   st.particle_id = id;

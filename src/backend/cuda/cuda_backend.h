@@ -229,6 +229,7 @@ class CudaBackend final : public Backend {
   void appendOwned(const ParticleRecord* r, std::size_t n) override;
   void ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>& wall) override;
   std::size_t ownedCount() const override { return m_dist.n_owned; }
+  std::size_t removedCount() const override { return m_dist.n_removed; }
 
   std::size_t haloCandidates(int* lo, int* hi) override;
   void facingBlocks(int peer, std::vector<uint32_t>& blocks) override;
@@ -268,6 +269,7 @@ class CudaBackend final : public Backend {
     std::size_t split_cap = 0;
     int num_ranks = 1, me = 0;
     std::size_t n_mig = 0, n_cand = 0, n_owned = 0;
+    std::size_t n_removed = 0;       // fluid outside the domain dropped by the last assignOwners
     uint32_t *exp_fluid = nullptr, *exp_wall = nullptr, *imp = nullptr, *blocks = nullptr;
     std::size_t exp_fluid_cap = 0, exp_wall_cap = 0, imp_cap = 0, blocks_cap = 0;
     std::size_t n_exp_fluid = 0, n_exp_wall = 0;

@@ -3,6 +3,10 @@
 // only packed records, refresh words, block lists and counts cross PCIe (pinned staging).
 #include "backend/cuda/cuda_backend.h"
 
+#include <fmt/format.h>
+
+#include "core/log.h"
+
 namespace sph {
 
 std::size_t CudaBackend::assignOwners(const std::vector<uint64_t>& split, int me) {
@@ -18,11 +22,15 @@ std::size_t CudaBackend::assignOwners(const std::vector<uint64_t>& split, int me
   const uint32_t n = uint32_t(m_n);
   const std::size_t ghosts = m_dist.n_imp_fluid + m_dist.n_imp_wall;
   launchComputeKeys(m_pos[m_cur], m_dist.keys, m_dist.scratch, n, m_phys.grid, m_stream);
-  launchAssignOwners(m_vel[m_cur], m_id[m_cur], m_dist.keys, n, m_dist.split, P, me,
-                     m_dist.live, m_dist.flag, m_stream);
+  // The removed count (domain.outflow = "remove") in ints[2]; read with the migrant count.
+  if (m_phys.outflow_remove) CUDA_CHECK(cudaMemsetAsync(m_dist.ints + 2, 0, sizeof(int), m_stream));
+  launchAssignOwners(m_pos[m_cur], m_vel[m_cur], m_id[m_cur], m_dist.keys, n, m_dist.split, P, me,
+                     m_phys, m_dist.live, m_dist.flag, m_dist.ints + 2, m_stream);
   debugSync();
   m_dist.n_mig = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.idx) : 0;
-  m_dist.n_owned = m_n - ghosts - m_dist.n_mig;
+  m_dist.n_removed = m_phys.outflow_remove && n > 0 ? std::size_t(readScalar(m_dist.ints + 2)) : 0;
+  if (m_phys.outflow_remove) m_xfer["control"] += sizeof(int);
+  m_dist.n_owned = m_n - ghosts - m_dist.n_mig - m_dist.n_removed;
   m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = 0;
   m_dist.n_cand = 0;
@@ -300,7 +308,10 @@ void CudaBackend::reserveParticles(std::size_t need) {
     throw std::runtime_error("CUDA backend: " + std::to_string(need) +
                              " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
   CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  // Geometric growth (1.5x): a growing particle count (emitters, migrants) reallocates
+  // O(log n) times, never every step.
   const std::size_t c = std::max(need, m_cap * 3 / 2);
+  const std::size_t bytes_before = m_alloc_bytes;
   float4 *pos = alloc<float4>(c), *vel = alloc<float4>(c);
   float2* rhop = alloc<float2>(c);
   uint32_t* id = alloc<uint32_t>(c);
@@ -326,6 +337,10 @@ void CudaBackend::reserveParticles(std::size_t need) {
                        compactTempBytes(uint32_t(c))}));
   ensurePredictor();
   ensureDist();
+  logInfo(fmt::format("CUDA backend: particle capacity grown from {} to {} ({} particles needed; "
+                      "device memory {:.1f} -> {:.1f} MiB)",
+                      old, c, need, double(bytes_before) / 1048576.0,
+                      double(m_alloc_bytes) / 1048576.0));
 }
 
 std::size_t CudaBackend::selectCount(const uint32_t* in, const uint8_t* flags, uint32_t n, uint32_t* out) {
