@@ -11,6 +11,7 @@ add_executable(sph_unit_tests
   unit/test_config.cpp
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp
+  unit/test_emitters.cpp
   render/test_surface.cpp
   unit/test_probes.cpp
   unit/test_block_overflow.cpp

@@ -257,7 +257,12 @@ uint64_t fnv1a64(const void* data, std::size_t bytes) {
   return h;
 }
 
-void writeCheckpoint(const std::string& path, const CheckpointState& st) {
+void writeCheckpoint(const std::string& path, const CheckpointState& st, int version) {
+  const int64_t format = version == 0 ? kFormatVersion : version;
+  if (format < kOldestReadable || format > kFormatVersion)
+    throw std::invalid_argument("writeCheckpoint: format version " + std::to_string(format));
+  if (format < 5 && (!st.emitter_layers.empty() || st.emitted != 0 || st.removed != 0))
+    throw std::invalid_argument("writeCheckpoint: format 4 holds no emitter state");
   const ParticleStore& s = st.particles;
   const std::size_t n = s.size();
   s.forEachField([n](const char* name, const auto& v) {
@@ -279,7 +284,7 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     // the file): float32 and uint32, little-endian.
     s.forEachField([&](const char* name, const auto& v) { writeArray(f, path, name, v); });
     writeString(f, path, "format", kFormat);
-    writeAttr(f, path, "format_version", H5T_STD_I64LE, H5T_NATIVE_INT64, &kFormatVersion);
+    writeAttr(f, path, "format_version", H5T_STD_I64LE, H5T_NATIVE_INT64, &format);
     const int64_t count = int64_t(n), step = st.step, outputs = st.outputs;
     writeAttr(f, path, "particles", H5T_STD_I64LE, H5T_NATIVE_INT64, &count);
     writeAttr(f, path, "step", H5T_STD_I64LE, H5T_NATIVE_INT64, &step);
@@ -296,11 +301,13 @@ void writeCheckpoint(const std::string& path, const CheckpointState& st) {
     writeAttr(f, path, "start_kinetic", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_kinetic);
     writeAttr(f, path, "start_potential", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &st.start_potential);
     writeString(f, path, "scene_hash", st.scene_hash);
-    writeArray(f, path, "emitter_layers", st.emitter_layers);
-    writeAttr(f, path, "next_id", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.next_id);
-    writeAttr(f, path, "emitted", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.emitted);
-    writeAttr(f, path, "removed", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.removed);
-    const uint64_t meta = metaChecksum(count, st, kFormatVersion);
+    if (format >= 5) {
+      writeArray(f, path, "emitter_layers", st.emitter_layers);
+      writeAttr(f, path, "next_id", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.next_id);
+      writeAttr(f, path, "emitted", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.emitted);
+      writeAttr(f, path, "removed", H5T_STD_I64LE, H5T_NATIVE_INT64, &st.removed);
+    }
+    const uint64_t meta = metaChecksum(count, st, format);
     writeAttr(f, path, kMetaChecksumAttr, H5T_STD_U64LE, H5T_NATIVE_UINT64, &meta);
     check(file.close(), path, "cannot close file");
     appendTrailer(tmp, path);

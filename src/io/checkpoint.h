@@ -48,7 +48,9 @@ constexpr std::size_t kMaxCheckpointSceneBytes = std::size_t(256) << 20;
 // 64-bit FNV-1a of raw bytes.
 uint64_t fnv1a64(const void* data, std::size_t bytes);
 
-void writeCheckpoint(const std::string& path, const CheckpointState& state);
+// version: the format to write, 0 = the current one; 4 writes the previous format (no emitter
+// state; refused when `state` has emitted or removed anything), for tests of the reader.
+void writeCheckpoint(const std::string& path, const CheckpointState& state, int version = 0);
 // Throws std::runtime_error naming the file (and the dataset, where one is concerned) when the
 // file is missing, truncated, not HDF5, or a dataset has the wrong shape or checksum.
 CheckpointState readCheckpoint(const std::string& path);

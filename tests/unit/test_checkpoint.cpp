@@ -165,7 +165,7 @@ TEST(Checkpoint, EveryStoreFieldRoundTripsUnderItsName) {
   ASSERT_GE(f, 0);
   H5G_info_t info{};
   H5Gget_info(f, &info);
-  EXPECT_EQ(info.nlinks, hsize_t(ParticleStore::kNumFields) + 1);
+  EXPECT_EQ(info.nlinks, hsize_t(ParticleStore::kNumFields) + 2);  // + scene text, emitter layers
   st.particles.forEachField([&](const char* name, const auto& v) {
     using T = typename std::decay_t<decltype(v)>::value_type;
     hid_t d = H5Dopen2(f, name, H5P_DEFAULT);
@@ -292,6 +292,84 @@ TEST(Checkpoint, LargeSceneTextRoundTrips) {
   CheckpointState u = sampleState(5);
   writeCheckpoint(dir.file("u.h5"), u);
   EXPECT_TRUE(std::isnan(readCheckpoint(dir.file("u.h5")).start_kinetic));
+}
+
+// Format 5: the emitter state of an open scene round-trips, and is covered by the checksums.
+TEST(Checkpoint, EmitterStateRoundTripsAndIsChecksummed) {
+  TempDir dir;
+  CheckpointState st = sampleState(40);
+  st.emitter_layers = {17, 0, 123456789012LL};
+  st.next_id = 4000000000LL;
+  st.emitted = 987654321LL;
+  st.removed = 4242;
+  const std::string path = dir.file("e.h5");
+  writeCheckpoint(path, st);
+  const CheckpointState r = readCheckpoint(path);
+  EXPECT_EQ(r.emitter_layers, st.emitter_layers);
+  EXPECT_EQ(r.next_id, st.next_id);
+  EXPECT_EQ(r.emitted, st.emitted);
+  EXPECT_EQ(r.removed, st.removed);
+  // A changed counter (with the file's own checksums made to match) is caught by the counters'
+  // checksum: flip "removed" in place through HDF5 and re-seal the trailer.
+  {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    hid_t a = H5Aopen(f, "removed", H5P_DEFAULT);
+    const int64_t other = 4243;
+    H5Awrite(a, H5T_NATIVE_INT64, &other);
+    H5Aclose(a);
+    H5Fclose(f);
+  }
+  std::vector<char> bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  // Re-seal: the trailer for the bytes before the old trailer (if HDF5 kept it), so that only the
+  // counters' own checksum can catch the change.
+  const char magic[8] = {'S', 'P', 'H', 'C', 'K', 'S', 'U', 'M'};
+  std::size_t at = bytes.size();
+  for (std::size_t k = 0; k + 8 <= bytes.size(); ++k)
+    if (std::memcmp(&bytes[k], magic, 8) == 0) at = k;
+  bytes.resize(at);
+  const uint64_t n = bytes.size(), sum = fnv1a64(bytes.data(), bytes.size());
+  bytes.insert(bytes.end(), magic, magic + 8);
+  for (uint64_t x : {n, sum})
+    for (int k = 0; k < 8; ++k) bytes.push_back(char(x >> (8 * k)));
+  std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+  const std::string msg = errorOf(path);
+  EXPECT_NE(msg.find("checksum mismatch in the step counters"), std::string::npos) << msg;
+}
+
+// Format 4 (before emitters) is still read: a state with nothing emitted or removed.
+TEST(Checkpoint, Format4IsReadAsNothingEmitted) {
+  TempDir dir;
+  const CheckpointState st = sampleState(30);
+  const std::string path = dir.file("v4.h5");
+  writeCheckpoint(path, st, 4);
+  {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    EXPECT_EQ(H5Lexists(f, "emitter_layers", H5P_DEFAULT), 0);
+    EXPECT_EQ(H5Aexists(f, "removed"), 0);
+    int64_t v = 0;
+    hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_INT64, &v);
+    H5Aclose(a);
+    EXPECT_EQ(v, 4);
+    H5Fclose(f);
+  }
+  const CheckpointState r = readCheckpoint(path);
+  EXPECT_TRUE(r.emitter_layers.empty());
+  EXPECT_EQ(r.next_id, -1);
+  EXPECT_EQ(r.emitted, 0);
+  EXPECT_EQ(r.removed, 0);
+  EXPECT_EQ(r.step, st.step);
+  ASSERT_EQ(r.particles.size(), st.particles.size());
+  EXPECT_EQ(r.particles.id, st.particles.id);
+  CheckpointState with = st;
+  with.removed = 1;
+  EXPECT_THROW(writeCheckpoint(dir.file("bad.h5"), with, 4), std::invalid_argument);
 }
 
 // A checkpoint of an older format (3: the scene text as an attribute) is refused with its
