@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <map>
 #include <numeric>
 #include <random>
 #include <set>
@@ -443,6 +444,77 @@ TEST(Guards, FirstFlaggedRankStopsEveryRankWithTheSerialMessage) {
   EXPECT_EQ(msg.substr(0, ref.size()), ref);
 }
 
+// ---- open scenes: emitters and outflow on ranks -------------------------------------------------
+
+// The water jet (coarse) with a second nozzle just inside the domain's +x face: its particles
+// leave the domain within ~50 steps and are removed (domain.outflow = "remove").
+SceneConfig coarseJet(std::vector<std::string> extra = {}) {
+  std::vector<std::string> sets{"particles.spacing=0.025", "emitter[1].position=[0.58,0.25,0.9]",
+                                "emitter[1].direction=[1,0,0]", "emitter[1].radius=0.02",
+                                "emitter[1].speed=2"};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  return loadScene(std::string(SPH_SOURCE_DIR) + "/configs/water_jet.toml", sets);
+}
+
+// `steps` steps of an open scene on all ranks against one rank, bitwise by particle id (ids have
+// gaps: the emitters count from the walls' last id, the outflow takes some out), and the same
+// emitted and removed counts. Returns the removed count.
+std::uint64_t expectOpenSceneBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu,
+                                                   std::uint64_t min_rebalances = 0) {
+  auto sim = makeDist(cfg, gpu);
+  for (int i = 0; i < steps; ++i) sim->step();
+  if (sizeOf() > 1) {
+    EXPECT_GE(sim->domain().stats().rebalances, min_rebalances);
+  }
+  const ParticleStore dist = sim->gather(0);
+  const std::size_t n = sim->globalCount();
+  EXPECT_EQ(std::uint64_t(n), sim->particleCount()) << "the count every rank keeps";
+  const std::uint64_t removed = sim->removedCount(), emitted = sim->emittedCount();
+  std::uint64_t r[2] = {removed, emitted}, mx[2] = {0, 0};
+  MPI_Allreduce(r, mx, 2, MPI_UINT64_T, MPI_MAX, MPI_COMM_WORLD);
+  EXPECT_EQ(mx[0], removed) << "every rank counts the same removals";
+  EXPECT_EQ(mx[1], emitted);
+  if (rankOf() != 0) return removed;
+  Simulation serial(buildScene(cfg), makeBackend(cfg, gpu));
+  for (int i = 0; i < steps; ++i) serial.step();
+  const ParticleStore ref = serial.snapshot();
+  EXPECT_EQ(serial.time(), sim->time());
+  EXPECT_EQ(serial.removedCount(), removed);
+  EXPECT_EQ(serial.emittedCount(), emitted);
+  EXPECT_EQ(ref.size(), n);
+  EXPECT_EQ(dist.size(), n);
+  std::map<uint32_t, std::size_t> at;
+  for (std::size_t i = 0; i < dist.size(); ++i) at[dist.id[i]] = i;
+  std::size_t differ = 0, missing = 0;
+  for (std::size_t a = 0; a < ref.size(); ++a) {
+    auto it = at.find(ref.id[a]);
+    if (it == at.end()) {
+      ++missing;
+      continue;
+    }
+    const ParticleRecord ra = ref.record(a), rb = dist.record(it->second);
+    differ += std::memcmp(&ra, &rb, sizeof ra) != 0;
+  }
+  EXPECT_EQ(missing, 0u) << "ids of the one-rank run missing on the ranks";
+  EXPECT_EQ(differ, 0u) << "particles that differ bitwise from the one-rank run";
+  return removed;
+}
+
+TEST(OpenScene, JetWithOutflowBitwiseEqualToOneRank) {
+  const SceneConfig cfg = coarseJet();
+  const std::uint64_t removed = expectOpenSceneBitwiseEqualToOneRank(cfg, 120, false);
+  if (rankOf() == 0) {
+    EXPECT_GT(removed, 0u) << "the second nozzle's particles left the domain";
+  }
+}
+
+TEST(OpenScene, JetThroughRebalancesBitwiseEqualToOneRank) {
+  // The growing count unbalances the ranks: a tight threshold re-splits them while particles
+  // arrive.
+  expectOpenSceneBitwiseEqualToOneRank(coarseJet({"distribution.rebalance_threshold=0.001"}), 80,
+                                       false, 1);
+}
+
 // ---- the CUDA backend's distribution stages (GPU machine: SPH_REQUIRE_GPU=1) ----------------
 
 // Records compared bitwise, field by field.
@@ -592,6 +664,14 @@ TEST(DeviceStages, SplitPassesEqualTheWholePass) {
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {
   SPH_NEED_GPU();
   expectBitwiseEqualToOneRank(coarseDamBreak(), 100, true);
+}
+
+TEST(DeviceStages, CudaJetWithOutflowRanksBitwiseEqualToOneRank) {
+  SPH_NEED_GPU();
+  const std::uint64_t removed = expectOpenSceneBitwiseEqualToOneRank(coarseJet(), 120, true);
+  if (rankOf() == 0) {
+    EXPECT_GT(removed, 0u);
+  }
 }
 
 TEST(DeviceStages, CudaPcisphRanksBitwiseEqualToOneRank) {
