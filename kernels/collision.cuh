@@ -14,6 +14,11 @@ struct CollisionBox {
   Vec3 min, max;
   int keep_inside;  // 1: container (fluid stays inside), 0: obstacle (fluid stays outside)
   int open_top;     // container only: no lid at max.z
+  // Container with an open top in a scene with domain.outflow = "remove": fluid may leave over
+  // the rim. The faces hold only fluid that was inside (within the walls, not above the rim)
+  // before the drift; fluid above the rim or outside the walls moves freely (the walls' particles
+  // still repel it). Otherwise the side faces reach up without end and hold all fluid inside.
+  int release;
 };
 
 struct CollisionParams {
@@ -51,22 +56,31 @@ SPH_HD void collideOutside(const CollisionBox& b, Vec3& x, Vec3& v) {
   }
 }
 
-// Returns true when the particle was moved.
-SPH_HD bool collide(const CollisionParams& C, Vec3& x, Vec3& v) {
+// Whether x lies in a container: within its side faces and not above its rim.
+SPH_HD bool inContainer(const CollisionBox& b, Vec3 x) {
+  return x.x >= b.min.x && x.x <= b.max.x && x.y >= b.min.y && x.y <= b.max.y && x.z <= b.max.z;
+}
+
+// Returns true when the particle was moved. x_old: its position before the drift (for a
+// releasing container, CollisionBox::release).
+SPH_HD bool collide(const CollisionParams& C, Vec3 x_old, Vec3& x, Vec3& v) {
   const Vec3 x0 = x;
   for (int k = 0; k < C.count; ++k) {
-    if (C.box[k].keep_inside) collideInside(C.box[k], x, v);
-    else collideOutside(C.box[k], x, v);
+    const CollisionBox& b = C.box[k];
+    if (!b.keep_inside) collideOutside(b, x, v);
+    else if (!b.release || inContainer(b, x_old)) collideInside(b, x, v);
   }
   return x.x != x0.x || x.y != x0.y || x.z != x0.z;
 }
+SPH_HD bool collide(const CollisionParams& C, Vec3& x, Vec3& v) { return collide(C, x, x, v); }
 
 // Symplectic (semi-implicit) Euler for one fluid particle: kick with the new acceleration, drift
 // with the new velocity, then resolve wall collisions.
 SPH_HD void integrateParticle(const CollisionParams& C, float dt, Vec3 a, Vec3& x, Vec3& v) {
   v = v + dt * a;
+  const Vec3 x_old = x;
   x = x + dt * v;
-  collide(C, x, v);
+  collide(C, x_old, x, v);
 }
 
 }  // namespace sph

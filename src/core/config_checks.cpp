@@ -183,6 +183,9 @@ void checkEmitters(const Context& cx, const SceneConfig& c) {
                   fmt::format("the nozzle reaches outside the domain: its point {} m lies outside "
                               "domain {}..{} m on axis {}",
                               vecText(x), vecText(c.domain.min), vecText(c.domain.max), "xyz"[a]));
+    }
+    for (std::size_t j = 0; j < L.perLayer(); ++j) {
+      const Vec3d x = L.point(e, j);
       if (c.has_container) {
         const BoxRegion& in = c.container;
         bool in_outer = true, in_inner = true;
@@ -192,6 +195,16 @@ void checkEmitters(const Context& cx, const SceneConfig& c) {
           in_outer &= x[a] > lo && x[a] < hi;
           in_inner &= x[a] > in.min[a] && (x[a] < in.max[a] || (a == 2 && c.container_open_top));
         }
+        // Without a releasing open top (CollisionBox::release) the container's faces hold every
+        // fluid particle inside: a nozzle outside would have its particles pulled in.
+        const bool release = c.container_open_top && c.outflow == "remove";
+        if (!release && !in_outer && !in_inner)
+          cx.fail(p + ".position",
+                  fmt::format("the nozzle point {} m lies outside the container (inner faces "
+                              "{}..{} m), whose faces hold every fluid particle inside: place the "
+                              "nozzle in or above the container, or let fluid leave it with "
+                              "container.open_top = true and domain.outflow = \"remove\"",
+                              vecText(x), vecText(in.min), vecText(in.max)));
         if (in_outer && !in_inner)
           cx.fail(p + ".position",
                   fmt::format("the nozzle point {} m lies in the container's walls (inner faces "

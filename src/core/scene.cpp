@@ -214,14 +214,14 @@ Scene buildScene(const SceneConfig& cfg) {
   const double margin = 0.5 * dx;
   P.walls.count = 0;
   if (cfg.has_container)
-    P.walls.box[P.walls.count++] = CollisionBox{v3(cfg.container.min, margin),
-                                                v3(cfg.container.max, -margin), 1,
-                                                cfg.container_open_top ? 1 : 0};
+    P.walls.box[P.walls.count++] = CollisionBox{
+        v3(cfg.container.min, margin), v3(cfg.container.max, -margin), 1,
+        cfg.container_open_top ? 1 : 0, cfg.container_open_top && cfg.outflow == "remove" ? 1 : 0};
   if (cfg.obstacles.size() + P.walls.count > std::size_t(kMaxCollisionBoxes))
     throw ConfigError(fmt::format("{}: at most {} obstacles are supported", cfg.name,
                                   kMaxCollisionBoxes - P.walls.count));
   for (const auto& o : cfg.obstacles)
-    P.walls.box[P.walls.count++] = CollisionBox{v3(o.box.min, -margin), v3(o.box.max, margin), 0, 0};
+    P.walls.box[P.walls.count++] = CollisionBox{v3(o.box.min, -margin), v3(o.box.max, margin), 0, 0, 0};
   sc.surf.com_threshold = float(cfg.surface_com_threshold);
   sc.surf.min_neighbours = cfg.surface_min_neighbours;
   return sc;

@@ -47,3 +47,28 @@ TEST(Collision, ObstaclePushesOutThroughNearestFace) {
   Vec3 z{0.2f, 0.2f, 0.2f}, u{1, 1, 1};
   EXPECT_FALSE(collide(c, z, u)) << "a particle in free fluid is untouched";
 }
+
+TEST(Collision, ReleasingOpenTopLetsFluidOverTheRim) {
+  // domain.outflow = "remove" with an open top (CollisionBox::release): the side faces hold the
+  // fluid that was inside, not what is above the rim or already outside the walls.
+  auto c = tank(true);
+  c.box[0].release = 1;
+  Vec3 above{0.99f, 0.5f, 1.05f}, va{3.0f, 0.0f, 0.0f};
+  integrateParticle(c, 0.01f, Vec3{0, 0, 0}, above, va);
+  EXPECT_FLOAT_EQ(above.x, 1.02f) << "over the rim and out";
+  EXPECT_EQ(va.x, 3.0f);
+  Vec3 outside{1.1f, 0.5f, 0.5f}, vo{0.0f, 0.0f, -1.0f};
+  integrateParticle(c, 0.01f, Vec3{0, 0, 0}, outside, vo);
+  EXPECT_FLOAT_EQ(outside.x, 1.1f) << "fluid outside the walls is not pulled in";
+  EXPECT_FLOAT_EQ(outside.z, 0.49f);
+  Vec3 inside{0.99f, 0.5f, 0.5f}, vi{3.0f, 0.0f, 0.0f};
+  integrateParticle(c, 0.01f, Vec3{0, 0, 0}, inside, vi);
+  EXPECT_EQ(inside.x, 1.0f) << "fluid inside still stops at the side face";
+  EXPECT_EQ(vi.x, 0.0f);
+  // Without release the side faces reach up without end (the old behaviour, kept for scenes
+  // without outflow).
+  c.box[0].release = 0;
+  Vec3 held{0.99f, 0.5f, 1.05f}, vh{3.0f, 0.0f, 0.0f};
+  integrateParticle(c, 0.01f, Vec3{0, 0, 0}, held, vh);
+  EXPECT_EQ(held.x, 1.0f);
+}

@@ -209,6 +209,14 @@ TEST(EmitterKeys, BadValuesNameTheirKey) {
   EXPECT_NE(at("[0.29, 0.1, 0.25]").find("outside the domain"), std::string::npos);
   EXPECT_NE(at("[0.21, 0.1, 0.1]").find("container's walls"), std::string::npos);
   EXPECT_EQ(at("[0.1, 0.1, 0.1]"), "") << "inside the basin is fine";
+  // Outside the container: its faces would pull the particles in, unless the open top lets
+  // fluid go (domain.outflow = "remove").
+  EXPECT_NE(at("[0.26, 0.1, 0.1]").find("outside the container"), std::string::npos);
+  EXPECT_EQ(errorOf(ok, {"emitter[0].position=[0.26, 0.1, 0.1]", "domain.outflow=\"remove\""}), "");
+  EXPECT_NE(errorOf(ok, {"emitter[0].position=[0.26, 0.1, 0.1]", "domain.outflow=\"remove\"",
+                         "container.open_top=false"})
+                .find("outside the container"),
+            std::string::npos);
   const std::string obst = errorOf(ok + "[[obstacle]]\nmin = [0.05, 0.05, 0.2]\nmax = [0.15, 0.15, 0.28]\n");
   EXPECT_NE(obst.find("inside obstacle[0]"), std::string::npos) << obst;
   EXPECT_NE(errorOf(ok, {"emitter[0].direction=[0,0,0]"}).find("zero length"), std::string::npos);
