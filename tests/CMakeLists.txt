@@ -101,6 +101,12 @@ sph_script_test(cli.probes cli/probes.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(cli.probes PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 
+# Open scenes (issue 16): emitted/removed counts, restart mid-fill bitwise at 1-3 ranks, the
+# collective step files with gaps in the ids, the outflow splash with and without removal.
+sph_script_test(cli.water_jet cli/water_jet.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.water_jet PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 600
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
 # Output at several ranks equals the one-rank output (collective parallel-HDF5 writes).
 foreach(np 2 4)
   sph_script_test(mpi.output_np${np} mpi/collective_output.sh NP=${np} MPIEXEC=${MPIEXEC_EXECUTABLE})

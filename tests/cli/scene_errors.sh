@@ -51,6 +51,22 @@ else
   echo "skip unreadable: running as root, which reads mode-000 files (scene_is_directory covers open failures)"
 fi
 
+# [[emitter]] and domain.outflow (configs/water_jet.toml): each bad key named.
+jet="$src/configs/water_jet.toml"
+expect_error emitter_speed_and_flow "emitter[0].speed" "$jet" --set emitter[0].speed=2
+expect_error emitter_no_size "emitter[0].radius" "$jet" --set emitter[0].radius=0
+expect_error emitter_two_shapes "not both" "$jet" --set emitter[0].width=0.1 --set emitter[0].height=0.1
+expect_error emitter_half_rect "emitter[0].height" "$jet" --set emitter[0].radius=0 --set emitter[0].width=0.1
+expect_error emitter_no_point "no lattice point" "$jet" --set emitter[0].radius=0.004
+expect_error emitter_direction "emitter[0].direction" "$jet" --set 'emitter[0].direction=[0,0,0]'
+expect_error emitter_stop "emitter[0].stop" "$jet" --set emitter[0].start=5 --set emitter[0].stop=4
+expect_error emitter_outside "emitter[0].position" "$jet" --set 'emitter[0].position=[0.25,0.25,1.2]'
+expect_error emitter_in_wall "container's walls" "$jet" --set 'emitter[0].position=[0.52,0.25,0.3]'
+expect_error emitter_negative "emitter[0].volume_flow_rate" "$jet" --set emitter[0].volume_flow_rate=-1
+expect_error emitter_typo "did you mean 'emitter[0].radius'" "$jet" --set emitter[0].radus=0.05
+expect_error emitter_missing "emitter[1].position" "$jet" --set 'emitter[1].direction=[1,0,0]'
+expect_error outflow_enum "domain.outflow" "$jet" --set 'domain.outflow="drain"'
+
 # Output paths that cannot be used; checked before any simulation work.
 expect_out_error() {  # name, fragment, out path, args...
   local name=$1 frag=$2 o=$3
