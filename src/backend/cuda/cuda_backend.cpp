@@ -327,7 +327,8 @@ void CudaBackend::ensureTemp(std::size_t bytes) {
   CUDA_CHECK(cudaStreamSynchronize(m_stream));
   release(m_temp, m_temp_bytes);
   m_temp = nullptr;
-  m_temp_bytes = std::max<std::size_t>(bytes, 256);
+  // Geometric too (a growing particle count asks for a little more every few steps).
+  m_temp_bytes = std::max<std::size_t>({bytes, 256, m_temp_bytes * 3 / 2});
   m_temp = alloc<unsigned char>(m_temp_bytes);
 }
 

@@ -334,7 +334,7 @@ void CudaBackend::reserveParticles(std::size_t need) {
   m_key_sel = m_val_sel = 0;
   m_blocks_valid = false;
   ensureTemp(std::max({sortTempBytes(uint32_t(c), kKeyBits), blocksTempBytes(uint32_t(c)),
-                       compactTempBytes(uint32_t(c))}));
+                       compactTempBytes(uint32_t(c)), selectTempBytes(uint32_t(c))}));
   ensurePredictor();
   ensureDist();
   logInfo(fmt::format("CUDA backend: particle capacity grown from {} to {} ({} particles needed; "
