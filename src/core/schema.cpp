@@ -450,7 +450,7 @@ const std::vector<Key>& keys() {
        [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).speed = v.number; },
        [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).speed); }},
       {"emitter", "volume_flow_rate", T::Number, "m^3/s", false, nullptr, closed(0, 1e6), kNone,
-       "volume of water at rest density per second; sets the speed",
+       "volume of water per second, Q = n dx^2 U (n: the nozzle's lattice points); sets the speed",
        [](C& c, std::size_t i, const Value& v) { c.emitters.at(i).volume_flow_rate = v.number; },
        [](const C& c, std::size_t i) { return numberValue(c.emitters.at(i).volume_flow_rate); }},
       {"emitter", "start", T::Number, "s", false, nullptr, closed(0, 1e6), kNone,

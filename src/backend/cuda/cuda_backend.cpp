@@ -133,9 +133,9 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_num_pieces = readScalar(&m_scalars->num_pieces);
   }
   endStage();
-  if (compact) {
+  if (compact && m_dist.num_ranks > 1) {
     partitionPieces();
-  } else {
+  } else {  // one rank (also an open scene's staged sort): no piece holds an export
     m_dist.pieces_split = false;
     m_dist.n_exp_pieces = 0;
   }
