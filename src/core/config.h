@@ -22,7 +22,7 @@ constexpr std::size_t kMaxSceneFileBytes = std::size_t(16) << 20;  // scene file
 constexpr std::size_t kMaxFluidBoxes = 4096;                        // [[fluid]] tables
 constexpr std::size_t kMaxProbes = 4096;                            // [[probe]] + [[gauge]] tables
 constexpr std::size_t kMaxEmitters = 64;                            // [[emitter]] tables
-constexpr std::size_t kMaxNozzleParticles = std::size_t(1) << 20;  // lattice points of one nozzle
+constexpr std::size_t kMaxNozzleParticles = std::size_t(1) << 20;  // lattice points, all nozzles
 constexpr std::size_t kMaxSceneNameLength = 64;                     // scene.name
 // The rest lattice must give every fluid particle at least this many neighbours within the
 // kernel support 2h (h_factor >= 0.71; the default 1.2 gives 56).

@@ -134,6 +134,7 @@ void checkEmitters(const Context& cx, const SceneConfig& c) {
   const double dx = c.spacing;
   const int layers = c.container_layers > 0 ? c.container_layers
                                             : int(std::ceil(2.0 * c.h_factor - 1e-9));
+  std::uint64_t points = 0;  // lattice points per layer of the nozzles so far (bounded)
   for (std::size_t i = 0; i < c.emitters.size(); ++i) {
     const Emitter& e = c.emitters[i];
     const std::string p = fmt::format("emitter[{}]", i);
@@ -164,11 +165,13 @@ void checkEmitters(const Context& cx, const SceneConfig& c) {
       cx.fail(p + ".stop", fmt::format("stop = {} s must be after start = {} s (or 0: never)",
                                        e.stop, e.start));
     const std::uint64_t bound = nozzlePointBound(e, dx);
-    if (bound > kMaxNozzleParticles)
+    points += bound;
+    if (points > kMaxNozzleParticles)
       cx.fail(p + (e.radius > 0 ? ".radius" : ".width"),
-              fmt::format("the nozzle holds about {} lattice points at spacing {} m per layer, more "
-                          "than the limit of {}",
-                          bound, dx, kMaxNozzleParticles));
+              fmt::format("the nozzle{} hold{} about {} lattice points at spacing {} m per layer, "
+                          "more than the limit of {} for all emitters",
+                          i > 0 ? "s up to this one" : "", i > 0 ? "" : "s", points, dx,
+                          kMaxNozzleParticles));
     const NozzleLattice L = nozzleLattice(e, dx);
     if (L.offsets.empty())
       cx.fail(p + (e.radius > 0 ? ".radius" : ".width"),

@@ -192,6 +192,7 @@ TEST(EmitterKeys, BadValuesNameTheirKey) {
       {"radius = 0.02\nspeed = -1\n", "", "emitter[0].speed", "out of range"},
       {"radius = 0.02\nspeed = 1\nnozzle = 2\n", "", "emitter[0].nozzle", "unknown key"},
       {"radius = 0.02\nspeed = 1\nradius_ = 1\n", "", "emitter[0].radius_", "did you mean"},
+      {"radius = 20\nspeed = 1\n", "", "emitter[0].radius", "more than the limit"},
   };
   for (const Case& c : cases) {
     const std::string msg = errorOf(jetScene(c.emitter, c.more));
