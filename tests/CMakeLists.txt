@@ -11,6 +11,7 @@ add_executable(sph_unit_tests
   unit/test_config.cpp
   unit/test_hdf5.cpp
   unit/test_checkpoint.cpp
+  unit/test_emitters.cpp
   render/test_surface.cpp
   unit/test_probes.cpp
   unit/test_density_diffusion.cpp
@@ -31,14 +32,15 @@ add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/t
   validation/test_restart.cpp
   validation/test_pcisph.cpp
   validation/test_martin_moyce.cpp
-  validation/test_density_diffusion.cpp)
+  validation/test_density_diffusion.cpp
+  validation/test_water_jet.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
 add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp
-  gpu/test_gpu_reliability.cpp)
+  gpu/test_gpu_reliability.cpp gpu/test_gpu_jet.cpp)
 target_link_libraries(sph_gpu_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_gpu_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)
@@ -104,6 +106,12 @@ set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi 
 # probes.csv of sph run: header and rows, restart continuation, 2 and 3 ranks equal to one.
 sph_script_test(cli.probes cli/probes.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(cli.probes PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300
+  ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+
+# Open scenes (issue 16): emitted/removed counts, restart mid-fill bitwise at 1-3 ranks, the
+# collective step files with gaps in the ids, the outflow splash with and without removal.
+sph_script_test(cli.water_jet cli/water_jet.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.water_jet PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 600
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 
 # Output at several ranks equals the one-rank output (collective parallel-HDF5 writes).
