@@ -538,15 +538,34 @@ SceneConfig loadScene(const std::string& path, const std::vector<std::string>& o
   return parseScene(text, path, overrides);
 }
 
+namespace {
+
+// The keys added after checkpoint format 4 that the restart hash leaves out while they hold
+// their defaults (config.h). gauge.method is not among them: its default changed the gauges'
+// reading, and a restart must not switch a probes.csv from one method to the other.
+bool addedKeyAtDefault(const Key& k, const SceneConfig& s, std::size_t i) {
+  static const SceneConfig d;
+  const std::string p = k.path();
+  if (p == "domain.outflow") return s.outflow == d.outflow;
+  if (p == "sph.density") return s.density == d.density;
+  if (p == "sph.density_diffusion") return s.density_diffusion == d.density_diffusion;
+  if (p == "sph.density_diffusion_coefficient")
+    return s.density_diffusion_coefficient == d.density_diffusion_coefficient;
+  if (p == "render.compositing") return s.render_compositing == d.render_compositing;
+  if (p == "probe.diameter") return s.probes.at(i).diameter == PointProbe{}.diameter;
+  return false;
+}
+
+}  // namespace
+
 std::string resolvedSceneToml(const SceneConfig& scene, bool legacy_hash) {
-  const SceneConfig defaults;
   std::string out =
       "# Resolved sph scene: every key with defaults filled in.\n"
       "# Comments give each key's type, unit, description and range.\n";
   auto emitTable = [&](const Section& s, std::size_t index, bool array) {
     out += array ? fmt::format("\n[[{}]]\n", s.name) : fmt::format("\n[{}]\n", s.name);
     for (const Key* k : schema::keysOf(s.name)) {
-      if (legacy_hash && k->path() == "domain.outflow" && scene.outflow == defaults.outflow) continue;
+      if (legacy_hash && addedKeyAtDefault(*k, scene, index)) continue;
       const std::string range = schema::rangeText(*k);
       const bool listed = k->type == Type::Enum || k->type == Type::StringList;
       out += fmt::format("# {}: {}; {}{}\n", k->name, schema::typeDescription(*k), k->description,

@@ -204,6 +204,19 @@ TEST(DomainExit, NamesParticleFaceAndWhatToChange) {
   EXPECT_NE(m.find("domain.outflow = \"stop\""), std::string::npos) << m;
 }
 
+// Checkpoints of older builds restart: the keys added since (config.h: legacy_hash) are left
+// out of the restart hash while they hold their defaults. f050b69bcaf0e83d is the scene hash a
+// build of 8e53b7f (checkpoint format 4) wrote into the checkpoints of configs/dam_break.toml;
+// a change of any key's name, description or range in the scene's sections changes it too, and
+// then old checkpoints are refused (run_control.cpp).
+TEST(RestartHash, OlderCheckpointsOfTheSameSceneStillMatch) {
+  EXPECT_EQ(app::restartSceneHash(loadScene(kDamBreak)), "f050b69bcaf0e83d");
+  // The added keys count as soon as a scene sets them.
+  for (const char* set : {"sph.density=\"continuity\"", "domain.outflow=\"remove\"",
+                          "sph.density_diffusion_coefficient=0.2"})
+    EXPECT_NE(app::restartSceneHash(loadScene(kDamBreak, {set})), "f050b69bcaf0e83d") << set;
+}
+
 // The hint after a stop must be a command that works: OUT/scene.toml holds the --set
 // overrides, so its scene hash is the checkpoint's.
 TEST(RestartHint, TheResolvedSceneMatchesTheCheckpointHash) {
