@@ -531,7 +531,7 @@ std::string OutputWriter::writeStepCollective(MPI_Comm comm, long long step, dou
     std::vector<int> counts(size), displs(size + 1, 0);
     MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
     for (int r = 0; r < size; ++r) displs[r + 1] = displs[r] + counts[r];
-    std::vector<uint32_t> all(std::size_t(displs[size]));
+    std::vector<uint32_t> all(static_cast<std::size_t>(displs[size]));
     MPI_Allgatherv(mine.data(), n, MPI_UINT32_T, all.data(), counts.data(), displs.data(),
                    MPI_UINT32_T, comm);
     std::sort(all.begin(), all.end());
