@@ -181,6 +181,27 @@ __global__ void gatherPiecesKernel(const uint32_t* __restrict__ order, uint32_t 
   out_block[k] = piece_block[p];
 }
 
+__global__ void mergeOrderKernel(const uint32_t* __restrict__ own_keys,
+                                 const uint32_t* __restrict__ own_ids, uint32_t n_own,
+                                 const uint32_t* __restrict__ ghost_keys,
+                                 const uint32_t* __restrict__ ghost_perm,
+                                 const uint32_t* __restrict__ ghost_ids, uint32_t n_ghost,
+                                 uint32_t* __restrict__ perm, uint32_t* __restrict__ keys) {
+  const uint32_t t = blockIdx.x * blockDim.x + threadIdx.x;
+  if (t < n_own) {
+    const uint32_t k = own_keys[t];
+    const uint32_t d =
+        t + countBelow(ghost_keys, ghost_ids, ghost_perm, n_ghost, sortKeyHD(k, own_ids[t]));
+    perm[d] = t;
+    keys[d] = k;
+  } else if (t < n_own + n_ghost) {
+    const uint32_t j = t - n_own, g = ghost_perm[j], k = ghost_keys[j];
+    const uint32_t d = j + countBelow(own_keys, own_ids, nullptr, n_own, sortKeyHD(k, ghost_ids[g]));
+    perm[d] = n_own + g;
+    keys[d] = k;
+  }
+}
+
 __global__ void invertFlagsKernel(uint8_t* __restrict__ flag, uint32_t n) {
   const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
   if (k < n) flag[k] = !flag[k];
@@ -338,6 +359,17 @@ void launchGatherPieces(const uint32_t* order, uint32_t m, const uint32_t* piece
 void launchInvertFlags(uint8_t* flag, uint32_t n, cudaStream_t stream) {
   if (n == 0) return;
   invertFlagsKernel<<<gridFor(n), kThreads, 0, stream>>>(flag, n);
+  CUDA_CHECK_LAUNCH();
+}
+
+void launchMergeOrder(const uint32_t* own_keys, const uint32_t* own_ids, uint32_t n_own,
+                      const uint32_t* ghost_keys, const uint32_t* ghost_perm,
+                      const uint32_t* ghost_ids, uint32_t n_ghost, uint32_t* perm, uint32_t* keys,
+                      cudaStream_t stream) {
+  const uint32_t n = n_own + n_ghost;
+  if (n == 0) return;
+  mergeOrderKernel<<<gridFor(n), kThreads, 0, stream>>>(own_keys, own_ids, n_own, ghost_keys,
+                                                        ghost_perm, ghost_ids, n_ghost, perm, keys);
   CUDA_CHECK_LAUNCH();
 }
 

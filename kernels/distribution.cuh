@@ -72,6 +72,17 @@ void launchRemap(uint32_t* idx, uint32_t n, const uint32_t* inv, cudaStream_t st
 void launchRemapRange(uint32_t base, uint32_t n, const uint32_t* inv, uint32_t* out,
                       cudaStream_t stream);
 
+// The owned particles sorted while the ghost records were in flight (CudaBackend::sortOwned), then
+// the ghosts sorted on their own, merged (countBelow of halo_select.cuh): owned particle t
+// (sorted, keys own_keys, ids own_ids) and ghost ghost_perm[j] (the j-th in (key, id) order;
+// ghost_keys sorted, ids ghost_ids[ghost_perm[j]]) get their places in the order of both;
+// perm[d] = the index of the particle at place d, owned first (n_own + g for ghost g), and
+// keys[d] its key.
+void launchMergeOrder(const uint32_t* own_keys, const uint32_t* own_ids, uint32_t n_own,
+                      const uint32_t* ghost_keys, const uint32_t* ghost_perm,
+                      const uint32_t* ghost_ids, uint32_t n_ghost, uint32_t* perm, uint32_t* keys,
+                      cudaStream_t stream);
+
 // Refresh words: out[k * w + c] = base[idx[k] * w + c] (gather) / base[idx[k] * w + c] =
 // in[k * w + c] (scatter), c < w.
 void launchGatherWords(const uint32_t* base, int w, const uint32_t* idx, uint32_t n,

@@ -14,6 +14,22 @@ SPH_HD uint64_t sortKeyHD(uint32_t key, uint32_t id) {
   return ((uint64_t)key << 32) | (uint64_t)id;
 }
 
+// The merge of two runs sorted by (key, id), written as a rank computation so that every element
+// finds its place on its own (one thread each, no merge path): the element j of one run lands at
+// j + (the number of elements of the other run below it). Sort keys are distinct (ids are
+// unique), so no two elements compare equal and the result is the order a sort of both runs
+// together gives. Element j of a run is sortKeyHD(keys[j], ids[perm ? perm[j] : j]).
+SPH_HD uint32_t countBelow(const uint32_t* keys, const uint32_t* ids, const uint32_t* perm,
+                           uint32_t n, uint64_t k) {
+  uint32_t lo = 0, hi = n;  // first element >= k
+  while (lo < hi) {
+    const uint32_t mid = (lo + hi) >> 1;
+    if (sortKeyHD(keys[mid], ids[perm ? perm[mid] : mid]) < k) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
 // Last rank whose range begins at or before k (empty ranges repeat a splitter; the last of them
 // owns it): upper_bound over split[1 .. P-1].
 SPH_HD int ownerOfSortKey(const uint64_t* split, int num_ranks, uint64_t k) {

@@ -143,6 +143,11 @@ class Backend {
   virtual std::pair<std::size_t, std::size_t> selectExports(const std::vector<uint32_t>& peer_blocks) = 0;
   // 7. Records of every export: the fluid list, then the wall list. Valid until the next stage.
   virtual const ParticleRecord* packExports() = 0;
+  // 7a. Optional, after packExports: the owned particles are sorted now, while the ghost records
+  //     are exchanged (CUDA: queued on the stream, the host goes on to MPI); sortParticles then
+  //     sorts the ghosts alone and merges them in, in the same (key, id) order as sorting both.
+  //     Without it (or on a backend that does nothing here) sortParticles sorts everything.
+  virtual void sortOwned() {}
   // 8. Appends the ghosts received: n_fluid fluid records, then n_wall wall records.
   virtual void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) = 0;
   //    Host buffers for n received records / `words` refresh words that appendOwned,

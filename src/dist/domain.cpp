@@ -172,6 +172,9 @@ void Domain::buildHalo(Backend& b) {
   m_fluid_plan.buildFromCounts(m_comm, fluid, &m_comm_stats);
   m_wall_plan.buildFromCounts(m_comm, wall, &m_comm_stats);
   const ParticleRecord* out = b.packExports();
+  // With overlap the owned particles are sorted while the records are in flight (CUDA: queued
+  // on the device before the host enters MPI); the sort after appendGhosts merges the ghosts in.
+  if (m_overlap) b.sortOwned();
   const std::size_t nf = m_fluid_plan.numImport(), nw = m_wall_plan.numImport();
   ParticleRecord* in = inbox(b, nf + nw);
   before = m_comm_stats.bytes_sent;

@@ -22,11 +22,14 @@
 //   4 ghosts     packed, exchanged, appended with kGhostFlag (packExports, appendGhosts)
 //   5 sort       owned + ghosts by (key, id) and the block list: every rank holds its particles
 //                plus ghosts in the global order restricted to them, so the sums run over the
-//                same neighbours in the same order as on one rank   (sortParticles)
+//                same neighbours in the same order as on one rank   (sortParticles). With
+//                overlap the owned half is sorted while the ghost records of step 4 are in
+//                flight (sortOwned), and sortParticles sorts the ghosts and merges them in.
 //   then, from the solver: density passes with refresh(kFluidRhoP) after the fluid density and
 //   refresh(kWallRhoP) after the wall pressure; PCISPH also refresh(kFluidPredicted) after each
 //   predict; dt and the guards are global decisions (maxAll, firstFlagged).
-// Overlap (distribution.overlap, default on): a pass whose values the peers wait for runs over
+// Overlap (distribution.overlap, default on): the owned sort runs during the ghost exchange
+// (step 5), and a pass whose values the peers wait for runs over
 // the pieces holding exports first (Pieces::kExporting); their refresh words are packed and
 // sent, and the rest of the pass (Pieces::kRest) runs while the messages are in flight
 // (refresh(b, f, rest)). On CUDA the words leave on a second stream while the rest's kernels run;

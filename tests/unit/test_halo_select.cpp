@@ -1,6 +1,7 @@
 // The per-particle decisions of the distributed step (kernels/halo_select.cuh) against
 // brute-force definitions: the owner of a sort key, the ranks a block's neighbourhood meets, and
-// whether a block touches a list of blocks. Both backends' stages are built on these.
+// whether a block touches a list of blocks, and the merge of sorted owned particles with sorted
+// ghosts. Both backends' stages are built on these.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -119,6 +120,61 @@ TEST(HaloSelect, BlockTouchesAnyOfASortedList) {
             << x << " " << y << " " << z;
       }
   EXPECT_FALSE(blockTouchesAny(list.data(), 0, list[0], shift));
+}
+
+// The CUDA backend sorts the owned particles while the ghost records are in flight and merges
+// the sorted ghosts in afterwards (launchMergeOrder): every element's place is its index plus
+// countBelow over the other run. The places must be a permutation giving exactly the order of
+// one sort of both runs, also where keys repeat (one grid cell) and ids decide.
+TEST(HaloSelect, MergeOfTwoSortedRunsIsTheSortOfBoth) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 40; ++trial) {
+    const uint32_t n_own = trial == 0 ? 0 : uint32_t(rng() % 300);
+    const uint32_t n_ghost = trial == 1 ? 0 : uint32_t(rng() % 120);
+    std::uniform_int_distribution<uint32_t> key(0, trial % 2 ? 8 : 100000);  // few keys: ties
+    std::vector<uint32_t> ids(n_own + n_ghost);
+    for (uint32_t i = 0; i < ids.size(); ++i) ids[i] = i * 7u + 3u;
+    std::shuffle(ids.begin(), ids.end(), rng);
+    std::vector<uint32_t> keys(ids.size());
+    for (auto& k : keys) k = key(rng);
+    auto less = [&](uint32_t a, uint32_t b) {
+      return sortKeyHD(keys[a], ids[a]) < sortKeyHD(keys[b], ids[b]);
+    };
+    // Owned run: indices 0..n_own-1 rearranged into sorted order (as sortOwned leaves them).
+    std::vector<uint32_t> own(n_own);
+    for (uint32_t i = 0; i < n_own; ++i) own[i] = i;
+    std::sort(own.begin(), own.end(), less);
+    std::vector<uint32_t> own_keys(n_own), own_ids(n_own);
+    for (uint32_t i = 0; i < n_own; ++i) own_keys[i] = keys[own[i]], own_ids[i] = ids[own[i]];
+    // Ghosts in arrival order (ids of ghost g at ghost_ids[g]); ghost_perm sorts them.
+    std::vector<uint32_t> ghost_ids(ids.begin() + n_own, ids.end());
+    std::vector<uint32_t> ghost_perm(n_ghost), ghost_keys(n_ghost);
+    for (uint32_t j = 0; j < n_ghost; ++j) ghost_perm[j] = j;
+    std::sort(ghost_perm.begin(), ghost_perm.end(),
+              [&](uint32_t a, uint32_t b) { return less(n_own + a, n_own + b); });
+    for (uint32_t j = 0; j < n_ghost; ++j) ghost_keys[j] = keys[n_own + ghost_perm[j]];
+
+    const uint32_t none = 0xFFFFFFFFu;
+    std::vector<uint32_t> merged(n_own + n_ghost, none);  // particle (original index) per place
+    for (uint32_t t = 0; t < n_own; ++t) {
+      const uint32_t d = t + countBelow(ghost_keys.data(), ghost_ids.data(), ghost_perm.data(),
+                                        n_ghost, sortKeyHD(own_keys[t], own_ids[t]));
+      ASSERT_EQ(merged.at(d), none);
+      merged[d] = own[t];
+    }
+    for (uint32_t j = 0; j < n_ghost; ++j) {
+      const uint32_t g = ghost_perm[j];
+      const uint32_t d = j + countBelow(own_keys.data(), own_ids.data(), nullptr, n_own,
+                                        sortKeyHD(ghost_keys[j], ghost_ids[g]));
+      ASSERT_EQ(merged.at(d), none);
+      merged[d] = n_own + g;
+    }
+    std::vector<uint32_t> want(ids.size());
+    for (uint32_t i = 0; i < want.size(); ++i) want[i] = i;
+    std::sort(want.begin(), want.end(), less);
+    ASSERT_EQ(merged, want) << "trial " << trial << ": " << n_own << " owned, " << n_ghost
+                            << " ghosts";
+  }
 }
 
 }  // namespace

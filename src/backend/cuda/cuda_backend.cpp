@@ -21,6 +21,7 @@ void CudaBackend::upload(const ParticleStore& s) {
   m_dist.n_mig = m_dist.n_cand = m_dist.n_removed = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
   m_dist.pieces_split = false;
+  m_dist.owned_sorted = false;
   m_dist.n_exp_pieces = 0;
   if (n == 0) return;
   float4* pos = staging<float4>(0, n);
@@ -81,28 +82,34 @@ void CudaBackend::sortAndBlocks(bool compact) {
   uint32_t n = uint32_t(m_n);
   const uint32_t n_all = n;
   beginStage("keys+sort");
-  if (compact && n_all > 0) {
-    n = uint32_t(selectCount(nullptr, m_dist.live, n_all, m_vals[m_val_sel]));
-    launchGatherKeys(m_dist.keys, m_vals[m_val_sel], n, m_keys[m_key_sel], m_stream);
-    debugSync();
-  } else if (n > 0) {
-    launchComputeKeys(m_pos[m_cur], m_keys[m_key_sel], m_vals[m_val_sel], n, m_phys.grid,
-                      m_stream);
-    debugSync();
+  if (compact && m_dist.owned_sorted) {
+    mergeGhosts();
+    n = uint32_t(m_n);
+  } else {
+    if (compact && n_all > 0) {
+      n = uint32_t(selectCount(nullptr, m_dist.live, n_all, m_vals[m_val_sel]));
+      launchGatherKeys(m_dist.keys, m_vals[m_val_sel], n, m_keys[m_key_sel], m_stream);
+      debugSync();
+    } else if (n > 0) {
+      launchComputeKeys(m_pos[m_cur], m_keys[m_key_sel], m_vals[m_val_sel], n, m_phys.grid,
+                        m_stream);
+      debugSync();
+    }
+    if (n > 0) {
+      ensureTemp(sortTempBytes(n, m_end_bit));
+      launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n,
+                      m_end_bit, m_stream);
+      debugSync();
+      // Equal keys (one grid cell) in id order: the order depends on (key, id) only.
+      launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], n, m_stream);
+      debugSync();
+      launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
+      debugSync();
+      m_cur = 1 - m_cur;
+    }
+    m_n = n;
   }
-  if (n > 0) {
-    ensureTemp(sortTempBytes(n, m_end_bit));
-    launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n, m_end_bit,
-                    m_stream);
-    debugSync();
-    // Equal keys (one grid cell) in id order: the order depends on (key, id) only.
-    launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], n, m_stream);
-    debugSync();
-    launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
-    debugSync();
-    m_cur = 1 - m_cur;
-  }
-  m_n = n;
+  m_dist.owned_sorted = false;
   if (compact && n > 0) {
     // Export and ghost lists to the sorted indices: inv[old index] = new index.
     launchInvert(m_vals[m_val_sel], n, m_dist.inv, m_stream);
@@ -139,6 +146,73 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_dist.pieces_split = false;
     m_dist.n_exp_pieces = 0;
   }
+}
+
+void CudaBackend::sortOwned() {
+  // The compacting sort's first half, queued while the host exchanges the ghost records: the
+  // owned particles (live; their count is known, so nothing is read back) are sorted and
+  // gathered, the export lists follow them, and their sorted keys are kept in m_dist.keys for
+  // the merge (mergeGhosts), which reallocation (reserveParticles) preserves.
+  if (m_dist.num_ranks <= 1 || m_dist.owned_sorted) return;
+  beginStage("keys+sort");
+  const uint32_t n_all = uint32_t(m_n), o = uint32_t(m_dist.n_owned);
+  if (n_all > 0) {
+    ensureTemp(selectTempBytes(n_all));
+    launchSelectFlagged(m_temp, m_temp_bytes, nullptr, m_dist.live, n_all, m_vals[m_val_sel],
+                        &m_scalars->num_selected, m_stream);
+    debugSync();
+    if (m_opt.gpu_debug && readScalar(&m_scalars->num_selected) != int(o))
+      throw std::logic_error("cuda backend: sortOwned found " +
+                             std::to_string(readScalar(&m_scalars->num_selected)) +
+                             " live particles, " + std::to_string(o) + " owned");
+  }
+  if (o > 0) {
+    launchGatherKeys(m_dist.keys, m_vals[m_val_sel], o, m_keys[m_key_sel], m_stream);
+    ensureTemp(sortTempBytes(o, m_end_bit));
+    launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, o, m_end_bit,
+                    m_stream);
+    launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], o, m_stream);
+    launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], o, m_stream);
+    m_cur = 1 - m_cur;
+    launchInvert(m_vals[m_val_sel], o, m_dist.inv, m_stream);
+    launchRemap(m_dist.exp_fluid, uint32_t(m_dist.n_exp_fluid), m_dist.inv, m_stream);
+    launchRemap(m_dist.exp_wall, uint32_t(m_dist.n_exp_wall), m_dist.inv, m_stream);
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.keys, m_keys[m_key_sel], std::size_t(o) * sizeof(uint32_t),
+                               cudaMemcpyDeviceToDevice, m_stream));
+    debugSync();
+  }
+  m_n = o;
+  m_dist.owned_sorted = true;
+  endStage();
+}
+
+void CudaBackend::mergeGhosts() {
+  // Owned [0, o) in (key, id) order (sortOwned), the ghosts [o, n) as received; both with their
+  // keys in m_dist.keys. The ghosts are sorted alone, then every particle's place in the order
+  // of both is computed (launchMergeOrder) and the arrays gathered once more: the same order,
+  // bit for bit, as one sort of everything.
+  const uint32_t o = uint32_t(m_dist.n_owned), n = uint32_t(m_n), g = n - o;
+  if (g > 0 && m_dist.ghost_base != o)
+    throw std::logic_error("cuda backend: ghosts appended at " + std::to_string(m_dist.ghost_base) +
+                           " after " + std::to_string(o) + " sorted owned particles");
+  if (g > 0) {
+    launchComputeKeys(m_pos[m_cur] + o, m_keys[m_key_sel], m_vals[m_val_sel], g, m_phys.grid,
+                      m_stream);
+    ensureTemp(sortTempBytes(g, m_end_bit));
+    launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, g, m_end_bit,
+                    m_stream);
+    launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur] + o, g, m_stream);
+    debugSync();
+  }
+  uint32_t* perm = m_vals[1 - m_val_sel];
+  uint32_t* keys = m_keys[1 - m_key_sel];
+  launchMergeOrder(m_dist.keys, m_id[m_cur], o, m_keys[m_key_sel], m_vals[m_val_sel],
+                   m_id[m_cur] + o, g, perm, keys, m_stream);
+  m_key_sel = 1 - m_key_sel;
+  m_val_sel = 1 - m_val_sel;
+  launchGather(particles(m_cur), particles(1 - m_cur), perm, n, m_stream);
+  debugSync();
+  if (n > 0) m_cur = 1 - m_cur;
 }
 
 StepStatus CudaBackend::computeForces() {

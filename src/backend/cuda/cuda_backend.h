@@ -121,8 +121,10 @@ class CudaBackend final : public Backend {
 
   // Keys, the (key, id) sort and the gather, then the block list. With compact, only the live
   // particles (distribution stages: owned + received, keys already in m_dist.keys) are sorted,
-  // and the export and ghost lists are moved to the sorted indices.
+  // and the export and ghost lists are moved to the sorted indices; after sortOwned only the
+  // ghosts are sorted and merged in (mergeGhosts).
   void sortAndBlocks(bool compact);
+  void mergeGhosts();
 
   void computeFluidDensity(Pieces part) override {
     beginStage("density");
@@ -250,6 +252,7 @@ class CudaBackend final : public Backend {
   const ParticleRecord* packExports() override;
   void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) override;
   void sortParticles() override { sortAndBlocks(true); }
+  void sortOwned() override;
 
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override;
   void refreshPacked() override;
@@ -284,6 +287,9 @@ class CudaBackend final : public Backend {
     std::size_t exp_fluid_cap = 0, exp_wall_cap = 0, imp_cap = 0, blocks_cap = 0;
     std::size_t n_exp_fluid = 0, n_exp_wall = 0;
     std::size_t ghost_base = 0, n_imp_fluid = 0, n_imp_wall = 0;
+    // sortOwned ran: particles [0, n_owned) are in (key, id) order with their keys in keys[],
+    // the export lists already at those indices; sortAndBlocks merges the ghosts in.
+    bool owned_sorted = false;
     ParticleRecord* rec = nullptr;
     std::size_t rec_cap = 0;
     uint32_t* words = nullptr;     // refresh words packed (sent)

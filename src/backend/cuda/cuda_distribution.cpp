@@ -34,6 +34,7 @@ std::size_t CudaBackend::assignOwners(const std::vector<uint64_t>& split, int me
   m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = 0;
   m_dist.n_cand = 0;
+  m_dist.owned_sorted = false;
   endStage();
   return m_dist.n_mig;
 }
