@@ -87,6 +87,7 @@ class CudaBackend final : public Backend {
     if (m_dist.packed) cudaEventDestroy(m_dist.packed);
     if (m_dist.unpacked) cudaEventDestroy(m_dist.unpacked);
     if (m_dist.copy) cudaStreamDestroy(m_dist.copy);
+    if (m_dist.h_ints) cudaFreeHost(m_dist.h_ints);
     if (m_stream) cudaStreamDestroy(m_stream);
   }
 
@@ -277,7 +278,10 @@ class CudaBackend final : public Backend {
     uint32_t* sel = nullptr;         // scratch list
     uint32_t* scratch = nullptr;     // scratch list
     uint32_t* inv = nullptr;         // inverse sort permutation
-    int* ints = nullptr;             // 4 device ints (rank span)
+    // Device ints read back together (readInts): 0-1 the halo's rank span, 2 the removed count,
+    // 3 the migrant / candidate count, 4-5 the fluid / wall exports to a peer.
+    int* ints = nullptr;
+    int* h_ints = nullptr;           // their pinned host copy
     uint64_t* split = nullptr;
     std::size_t split_cap = 0;
     int num_ranks = 1, me = 0;
@@ -358,6 +362,21 @@ class CudaBackend final : public Backend {
   int pairThreads() const { return m_opt.max_block_particles * tpp(); }
 
   // ---- host <-> device scalars --------------------------------------------------------------
+  // m_dist.ints[first .. first + count) after the work queued so far, in one synchronisation.
+  const int* readInts(int first, int count) {
+    CUDA_CHECK(cudaMemcpyAsync(m_dist.h_ints + first, m_dist.ints + first,
+                               std::size_t(count) * sizeof(int), cudaMemcpyDeviceToHost,
+                               m_stream));
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    return m_dist.h_ints + first;
+  }
+  // CUB select of flagged entries with the count left on the device (*d_num).
+  void selectInto(const uint32_t* in, const uint8_t* flags, uint32_t n, uint32_t* out,
+                  int* d_num) {
+    ensureTemp(selectTempBytes(n));
+    launchSelectFlagged(m_temp, m_temp_bytes, in, flags, n, out, d_num, m_stream);
+    debugSync();
+  }
   int readScalar(const int* d) {
     int v = 0;
     CUDA_CHECK(cudaMemcpyAsync(&v, d, sizeof v, cudaMemcpyDeviceToHost, m_stream));

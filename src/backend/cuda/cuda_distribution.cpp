@@ -27,9 +27,14 @@ std::size_t CudaBackend::assignOwners(const std::vector<uint64_t>& split, int me
   launchAssignOwners(m_pos[m_cur], m_vel[m_cur], m_id[m_cur], m_dist.keys, n, m_dist.split, P, me,
                      m_phys, m_dist.live, m_dist.flag, m_dist.ints + 2, m_stream);
   debugSync();
-  m_dist.n_mig = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.idx) : 0;
-  m_dist.n_removed = m_phys.outflow_remove && n > 0 ? std::size_t(readScalar(m_dist.ints + 2)) : 0;
-  if (m_phys.outflow_remove) m_xfer["control"] += sizeof(int);
+  m_dist.n_mig = m_dist.n_removed = 0;
+  if (n > 0) {  // the migrant and removed counts in one read
+    selectInto(nullptr, m_dist.flag, n, m_dist.idx, m_dist.ints + 3);
+    const int* c = readInts(2, 2);
+    m_dist.n_mig = std::size_t(c[1]);
+    m_dist.n_removed = m_phys.outflow_remove ? std::size_t(c[0]) : 0;
+    m_xfer["control"] += 2 * sizeof(int);
+  }
   m_dist.n_owned = m_n - ghosts - m_dist.n_mig - m_dist.n_removed;
   m_dist.n_imp_fluid = m_dist.n_imp_wall = 0;
   m_dist.n_exp_fluid = m_dist.n_exp_wall = 0;
@@ -82,11 +87,12 @@ std::size_t CudaBackend::haloCandidates(int* lo, int* hi) {
   launchHaloCandidates(m_dist.keys, m_dist.live, n, m_phys.grid.block_shift, m_dist.split,
                        m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.ints, m_stream);
   debugSync();
-  m_dist.n_cand = n > 0 ? selectCount(nullptr, m_dist.flag, n, m_dist.cand) : 0;
-  int span[2];
-  CUDA_CHECK(cudaMemcpyAsync(span, m_dist.ints, sizeof span, cudaMemcpyDeviceToHost, m_stream));
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
-  m_xfer["control"] += 2 * sizeof span;
+  // The candidate count (ints[3]) and the rank span (ints[0..1]) in one read.
+  if (n > 0) selectInto(nullptr, m_dist.flag, n, m_dist.cand, m_dist.ints + 3);
+  else CUDA_CHECK(cudaMemsetAsync(m_dist.ints + 3, 0, sizeof(int), m_stream));
+  const int* span = readInts(0, 4);
+  m_xfer["control"] += 4 * sizeof(int);
+  m_dist.n_cand = std::size_t(span[3]);
   *lo = m_dist.n_cand > 0 ? span[0] : -1;
   *hi = m_dist.n_cand > 0 ? span[1] : -1;
   endStage();
@@ -137,10 +143,12 @@ std::pair<std::size_t, std::size_t> CudaBackend::selectExports(
              m_dist.n_exp_fluid);
   growDevice(m_dist.exp_wall, m_dist.exp_wall_cap, m_dist.n_exp_wall + nc, true,
              m_dist.n_exp_wall);
-  const std::size_t f =
-      selectCount(m_dist.cand, m_dist.flag, nc, m_dist.exp_fluid + m_dist.n_exp_fluid);
-  const std::size_t w =
-      selectCount(m_dist.cand, m_dist.flag2, nc, m_dist.exp_wall + m_dist.n_exp_wall);
+  // Both lists' counts (ints[4..5]) in one read.
+  selectInto(m_dist.cand, m_dist.flag, nc, m_dist.exp_fluid + m_dist.n_exp_fluid, m_dist.ints + 4);
+  selectInto(m_dist.cand, m_dist.flag2, nc, m_dist.exp_wall + m_dist.n_exp_wall, m_dist.ints + 5);
+  const int* c = readInts(4, 2);
+  m_xfer["control"] += 2 * sizeof(int);
+  const std::size_t f = std::size_t(c[0]), w = std::size_t(c[1]);
   m_dist.n_exp_fluid += f;
   m_dist.n_exp_wall += w;
   endStage();
@@ -270,7 +278,7 @@ void CudaBackend::partitionPieces() {
   debugSync();
   const std::size_t ne = selectCount(nullptr, m_dist.flag, np, m_dist.sel);
   launchInvertFlags(m_dist.flag, np, m_stream);
-  selectCount(nullptr, m_dist.flag, np, m_dist.sel + ne);
+  selectInto(nullptr, m_dist.flag, np, m_dist.sel + ne, m_dist.ints + 3);  // np - ne: not read
   launchGatherPieces(m_dist.sel, np, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
                      m_dist.pc_count, m_dist.pc_block, m_stream);
   debugSync();
@@ -295,7 +303,10 @@ void CudaBackend::ensureDist() {
     growDevice(*l, c, m_cap, false, 0);
   }
   m_dist.cap = c;
-  if (!m_dist.ints) m_dist.ints = alloc<int>(4);
+  if (!m_dist.ints) {
+    m_dist.ints = alloc<int>(8);
+    CUDA_CHECK(cudaMallocHost(&m_dist.h_ints, 8 * sizeof(int)));
+  }
   if (!m_dist.copy) {
     CUDA_CHECK(cudaStreamCreateWithFlags(&m_dist.copy, cudaStreamNonBlocking));
     CUDA_CHECK(cudaEventCreateWithFlags(&m_dist.packed, cudaEventDisableTiming));
