@@ -5,7 +5,10 @@
 #   bash jobs/scaling.sh [build-dir] [baseline-build-dir]
 # Environment: RANKS (default "1 2"), SIZES (total fluid particles, default "1000000 4000000"),
 # STEPS (default 50), BACKEND (auto|cuda|cpu), SOLVER (wcsph|pcisph), SETS (extra key=value
-# settings, e.g. "distribution.overlap=false").
+# settings, e.g. "distribution.overlap=false"), SORT_MS (the device time of the owned particles'
+# sort at the largest size per rank, e.g. `sph bench`'s keys+sort at that count: the model then
+# hides that much of the ghost records' exchange, which runs beside that sort), REPORT_ONLY=1
+# (no runs: scaling.md again from the logs in $OUT).
 # Each size runs at every rank count with the spacing that gives that many fluid particles
 # (the column is 0.4 x 0.6 x 0.8 m: n = 0.192 m^3 / dx^3), no output. With a baseline build
 # (e.g. an older commit) its one-rank run is timed in the same call beside this build's.
@@ -42,13 +45,15 @@ run() {
 }
 
 for n in $SIZES; do
+  [ "${REPORT_ONLY:-0}" = 1 ] && break
   [ -n "$base" ] && run "n${n}_base_np1" 1 "$n" "$base/sph"
   for np in $RANKS; do run "n${n}_np${np}" "$np" "$n" "$b/sph"; done
 done
 
-python3 - "$out" "$SIZES" "$RANKS" <<'PY'
+python3 - "$out" "$SIZES" "$RANKS" "${SORT_MS:-0}" <<'PY'
 import glob, os, re, sys
 out, sizes, ranks = sys.argv[1], sys.argv[2].split(), sys.argv[3].split()
+sort_ms = float(sys.argv[4])
 def parse(name):
     p = os.path.join(out, name + ".log")
     if not os.path.exists(p): return None
@@ -121,8 +126,10 @@ if r1 and r2 and r2.get("ghosts"):
           "MPI payload of the records (48 B per ghost) through host memory at 10 GB/s in a node (Open MPI not CUDA-aware), at 150 GB/s",
           f"with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs} synchronisations and {msgs} messages per",
           f"step at {lat * 1e6:.0f} us each. Received records land in pinned buffers (no staging copy). The refreshes (8 B per ghost each way,",
-          "twice per step) overlap the rest of their pass (distribution.overlap) and are not counted; the ghost records are not overlapped",
-          "(the ghosts enter the step's one sort). Last column: balanced, and the records hidden too.", "",
+          "twice per step) overlap the rest of their pass (distribution.overlap) and are not counted; the ghost records' PCIe and MPI time",
+          f"runs beside the owned particles' sort (distribution.overlap), which hides {sort_ms:.2f} ms of it (SORT_MS"
+          + (", not given: nothing hidden" if sort_ms <= 0 else "") + ").",
+          "Last column: balanced, and the records hidden entirely.", "",
           "| configuration | ghosts per rank | device ms | PCIe ms | MPI ms | latency ms | step ms | efficiency | balanced, records hidden |",
           "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for label, p, link in [("2 GPUs, one node", 2, 10e9), ("4 GPUs, one node", 4, 10e9),
@@ -133,7 +140,7 @@ if r1 and r2 and r2.get("ghosts"):
         pcie = g * 96 / 25e9 * 1e3
         mpi = g * 48 / link * 1e3
         latency = (syncs + msgs) * lat * 1e3
-        step = dev + pcie + mpi + latency
+        step = dev + max(0.0, pcie + mpi - sort_ms) + latency
         ideal = T1 * (1 + g / n) + latency  # balanced, the records' exchange hidden as well
         L.append(f"| {label} | {g:,.0f} | {dev:.2f} | {pcie:.2f} | {mpi:.2f} | {latency:.2f} | "
                  f"{step:.2f} | {T1 / step:.1%} | {T1 / ideal:.1%} |")

@@ -464,6 +464,28 @@ class CpuBackend final : public Backend {
     return part == Pieces::kAll || exporting == (part == Pieces::kExporting);
   }
 
+  // The loop of the density-type passes: every particle of exactly `kind` in the pieces of
+  // `part`, with its piece's 27 neighbour ranges, on OpenMP threads (dynamic: pieces differ in
+  // work): body(i, rb, re). A piece without such a particle skips the ranges.
+  template <class Body>
+  void forParticlesOfKind(Pieces part, uint32_t kind, const Body& body) {
+    const auto& B = m_blocks;
+    const int np = int(B.piece_start.size());
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int pc = 0; pc < np; ++pc) {
+      progress(pc);
+      if (!covers(part, pc)) continue;
+      const uint32_t end = B.piece_start[pc] + B.piece_count[pc];
+      uint32_t i = B.piece_start[pc];
+      while (i < end && m_s.kind[i] != kind) ++i;
+      if (i == end) continue;
+      uint32_t rb[27], re[27];
+      ranges(pc, rb, re);
+      for (; i < end; ++i)
+        if (m_s.kind[i] == kind) body(i, rb, re);
+    }
+  }
+
   // The fluid density pass: summation, or the continuity equation with the density rate (and
   // diffusion) of kernels/density_rate.cuh as a template parameter, so that a scene without a
   // term does not compute it.
@@ -486,93 +508,60 @@ class CpuBackend final : public Backend {
     else if (m_rho_prev.size() != m_s.size())
       throw std::logic_error("cpu backend: the rest of a split density pass before its first part");
     const float dt = densityStep();
-    const auto& B = m_blocks;
-    const int np = int(B.piece_start.size());
-#pragma omp parallel for schedule(dynamic, 16)
-    for (int pc = 0; pc < np; ++pc) {
-      progress(pc);
-      if (!covers(part, pc)) continue;
-      uint32_t rb[27], re[27];
-      ranges(pc, rb, re);
-      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
-        if (m_s.kind[i] != kFluid) continue;
-        const Vec3 xi{m_s.x[i], m_s.y[i], m_s.z[i]}, vi{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
-        const float rho_i = m_rho_prev[i];
-        float d = 0.0f;
-        for (int t = 0; t < 27; ++t)
-          for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            const Vec3 r = xi - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
-            const float r2 = norm2(r);
-            if (r2 >= m_phys.support2) continue;
-            const bool fluid_j = baseKind(m_s.kind[j]) == kFluid;
-            const Vec3 vj = fluid_j ? Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]} : Vec3{0, 0, 0};
-            d += pairDensityRate<kRate>(m_phys, vi, rho_i, r, k.gradFactor(r2), vj, m_s.mass[j],
-                                        m_rho_prev[j], fluid_j);
-          }
-        const float rho = integrateDensity(rho_i, d, dt);
-        m_s.rho[i] = rho;
-        m_s.p[i] = m_phys.eos.pressure(rho);
-      }
-    }
+    forParticlesOfKind(part, kFluid, [&](uint32_t i, const uint32_t* rb, const uint32_t* re) {
+      const Vec3 xi{m_s.x[i], m_s.y[i], m_s.z[i]}, vi{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
+      const float rho_i = m_rho_prev[i];
+      float d = 0.0f;
+      for (int t = 0; t < 27; ++t)
+        for (uint32_t j = rb[t]; j < re[t]; ++j) {
+          const Vec3 r = xi - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
+          const float r2 = norm2(r);
+          if (r2 >= m_phys.support2) continue;
+          const bool fluid_j = baseKind(m_s.kind[j]) == kFluid;
+          const Vec3 vj = fluid_j ? Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]} : Vec3{0, 0, 0};
+          d += pairDensityRate<kRate>(m_phys, vi, rho_i, r, k.gradFactor(r2), vj, m_s.mass[j],
+                                      m_rho_prev[j], fluid_j);
+        }
+      const float rho = integrateDensity(rho_i, d, dt);
+      m_s.rho[i] = rho;
+      m_s.p[i] = m_phys.eos.pressure(rho);
+    });
   }
 
   template <class K>
   void densityImpl(const K& k, Pieces part) {
-    const auto& B = m_blocks;
-    const int np = int(B.piece_start.size());
-#pragma omp parallel for schedule(dynamic, 16)
-    for (int pc = 0; pc < np; ++pc) {
-      progress(pc);
-      if (!covers(part, pc)) continue;
-      uint32_t rb[27], re[27];
-      ranges(pc, rb, re);
-      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
-        if (m_s.kind[i] != kFluid) continue;
-        const float xi = m_s.x[i], yi = m_s.y[i], zi = m_s.z[i];
-        float rho = 0.0f;
-        for (int t = 0; t < 27; ++t)
-          for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            const float dx = xi - m_s.x[j], dy = yi - m_s.y[j], dz = zi - m_s.z[j];
-            const float r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 < m_phys.support2) rho += densityTerm(k, m_s.mass[j], r2);
-          }
-        m_s.rho[i] = rho;
-        m_s.p[i] = m_phys.eos.pressure(rho);
-      }
-    }
+    forParticlesOfKind(part, kFluid, [&](uint32_t i, const uint32_t* rb, const uint32_t* re) {
+      const float xi = m_s.x[i], yi = m_s.y[i], zi = m_s.z[i];
+      float rho = 0.0f;
+      for (int t = 0; t < 27; ++t)
+        for (uint32_t j = rb[t]; j < re[t]; ++j) {
+          const float dx = xi - m_s.x[j], dy = yi - m_s.y[j], dz = zi - m_s.z[j];
+          const float r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 < m_phys.support2) rho += densityTerm(k, m_s.mass[j], r2);
+        }
+      m_s.rho[i] = rho;
+      m_s.p[i] = m_phys.eos.pressure(rho);
+    });
   }
 
   // Second pass, owned boundary particles only: wall pressure from the fluid just computed.
   template <class K>
   void wallPressureImpl(const K& k, Pieces part) {
-    const auto& B = m_blocks;
-    const int np = int(B.piece_start.size());
-#pragma omp parallel for schedule(dynamic, 16)
-    for (int pc = 0; pc < np; ++pc) {
-      progress(pc);
-      if (!covers(part, pc)) continue;
-      uint32_t rb[27], re[27];
-      bool have = false;
-      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i)
-        have |= m_s.kind[i] == kBoundary;
-      if (!have) continue;
-      ranges(pc, rb, re);
-      for (uint32_t i = B.piece_start[pc]; i < B.piece_start[pc] + B.piece_count[pc]; ++i) {
-        if (m_s.kind[i] != kBoundary) continue;  // fluid, or a ghost
-        const Vec3 xb{m_s.x[i], m_s.y[i], m_s.z[i]};
-        WallSums acc;
-        for (int t = 0; t < 27; ++t)
-          for (uint32_t j = rb[t]; j < re[t]; ++j) {
-            if (baseKind(m_s.kind[j]) != kFluid) continue;
-            const Vec3 r = xb - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
-            const float r2 = norm2(r);
-            if (r2 < m_phys.support2) wallPressureTerm(k, m_phys, acc, r, r2, m_s.p[j], m_s.rho[j]);
-          }
-        const float p = wallPressure(m_phys, acc);
-        m_s.p[i] = p;
-        m_s.rho[i] = m_phys.eos.density(p);
-      }
-    }
+    // kBoundary exactly: fluid and ghosts (kGhostFlag) are not computed here.
+    forParticlesOfKind(part, kBoundary, [&](uint32_t i, const uint32_t* rb, const uint32_t* re) {
+      const Vec3 xb{m_s.x[i], m_s.y[i], m_s.z[i]};
+      WallSums acc;
+      for (int t = 0; t < 27; ++t)
+        for (uint32_t j = rb[t]; j < re[t]; ++j) {
+          if (baseKind(m_s.kind[j]) != kFluid) continue;
+          const Vec3 r = xb - Vec3{m_s.x[j], m_s.y[j], m_s.z[j]};
+          const float r2 = norm2(r);
+          if (r2 < m_phys.support2) wallPressureTerm(k, m_phys, acc, r, r2, m_s.p[j], m_s.rho[j]);
+        }
+      const float p = wallPressure(m_phys, acc);
+      m_s.p[i] = p;
+      m_s.rho[i] = m_phys.eos.density(p);
+    });
   }
 
   // The three force passes: WCSPH (pressure + viscosity + gravity), the PCISPH non-pressure
