@@ -2,6 +2,7 @@
 # as shared/COMPONENTS.md describes. Source it, then:
 #   slurm_start DIR   config, state, spool and logs under DIR; exports SLURM_CONF; waits for idle
 #   slurm_stop        scontrol shutdown, waits for both daemons, stops munged if we started it
+#   slurm_job_log ID  what slurmctld and slurmd logged about job ID (for failure messages)
 # The node has two fake GPUs (gres gpu:2 on /dev/null and /dev/zero: Slurm drops file-less GPUs) so that the job scripts'
 # --gpus-per-task=1 is scheduled as on a GPU cluster; the runs use the CPU backend.
 
@@ -86,8 +87,23 @@ slurm_stop() {
     for i in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.2; done
     kill -0 "$p" 2>/dev/null && kill -KILL "$p"
   done
+  # Wait until munged has gone: a slurm_start right after (the next run) would otherwise find the
+  # dying munged, reuse it, and lose its socket seconds later (every munge call then fails).
   if [ -n "${SLURM_STARTED_MUNGE:-}" ]; then
     kill "$SLURM_STARTED_MUNGE" 2>/dev/null
+    for i in $(seq 1 50); do kill -0 "$SLURM_STARTED_MUNGE" 2>/dev/null || break; sleep 0.2; done
+    kill -0 "$SLURM_STARTED_MUNGE" 2>/dev/null && kill -KILL "$SLURM_STARTED_MUNGE"
   fi
+  for p in $pids $SLURM_STARTED_MUNGE; do
+    for i in $(seq 1 25); do kill -0 "$p" 2>/dev/null || break; sleep 0.2; done
+  done
   SLURM_DIR=""
+}
+
+slurm_job_log() {
+  [ -n "${SLURM_DIR:-}" ] || return 0
+  local id=$1
+  grep -hE "JobId=$id([^0-9]|\$)|[Jj]ob $id([^0-9]|\$)|\[$id\.[a-z0-9]+\]" \
+    "$SLURM_DIR/log/slurmctld.log" "$SLURM_DIR/log/slurmd.log" 2>/dev/null | sort | tail -n 40 |
+    sed 's/^/     slurm: /'
 }

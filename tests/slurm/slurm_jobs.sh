@@ -10,15 +10,17 @@
 #      and reaches the uninterrupted run's state bitwise;
 #  (4) validate_submit.sh: the suite as a job array + the --reanalyse report job gives the same
 #      report (metrics.csv, the summary without times, the met/missed lines) as `sph validate`.
-# Slurm holds a requeued job back (Reason=BeginTime, ~2 minutes); the test releases it at once
-# with `scontrol update StartTime=now` so that it stays short.
+# Slurm holds a requeued job back (Reason=BeginTime, ~2 minutes: AuthInfo's cred_expire); the test
+# releases it early with `scontrol update StartTime=now` so that it stays short, but only once the
+# clock has left the second of the requeue: see release_requeued below.
 set -u
 exe=${SPH_EXE:?}; src=${SPH_SOURCE_DIR:?}; mpiexec=${MPIEXEC:-mpirun}
 here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=local_slurm.sh
 source "$here/local_slurm.sh"
 tmp=$(mktemp -d)
-cleanup() { slurm_stop; rm -rf "$tmp"; }
+# SLURM_TEST_KEEP=1 keeps the folder (job logs, slurmctld/slurmd logs under slurm/log) and prints it.
+cleanup() { slurm_stop; if [ -n "${SLURM_TEST_KEEP:-}" ]; then echo "kept $tmp"; else rm -rf "$tmp"; fi; }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 fail=0
@@ -83,7 +85,8 @@ submit_wait() {  # what, sbatch arguments...: the job must end COMPLETED (exit 0
   local what=$1 id s; shift
   id=$(sbatch --parsable "$@") || { bad "$what: sbatch failed"; return 1; }
   s=$(wait_job "$id" 300)
-  [ "$s" = COMPLETED ] || { bad "$what: job $id ended $s: $(cat "sph-$id.log")"; return 1; }
+  [ "$s" = COMPLETED ] || { bad "$what: job $id ended $s: $(cat "sph-$id.log")
+$(slurm_job_log "$id")"; return 1; }
 }
 submit_wait run_1node.sbatch "${sb[@]}" --time=10 \
   --export=ALL,SCENE="$scene",OUT="$tmp/job1",SETS="$base time.end=0.06" "$slurmdir/run_1node.sbatch"
@@ -101,17 +104,32 @@ ref_last=$(ls "$tmp"/ref_rq/step_*.h5 | tail -n 1)
 id=$(sbatch --parsable "${sb[@]}" --time=1 --signal=USR1@55 --output="$tmp/requeue.log" \
   --export=ALL,SCENE="$scene",OUT="$tmp/rq",SETS="$rq_sets",CKPT_STEPS=50,SPH_ARGS="-q --max-steps $rq_steps" \
   "$slurmdir/run_requeue.sbatch")
-for i in $(seq 1 400); do
+# The requeue's kill makes slurmd revoke the job's credentials as of that second (time_t), and it
+# refuses a launch whose credential is not newer ("Job N already killed, do not launch batch job";
+# slurmctld: "Killing non-startable batch JobId=N: Job credential revoked", the job ends FAILED
+# without running the script). Slurm's own hold avoids that; a release within the second of the
+# requeue let the scheduler relaunch in that same second, now and then. So: release only once the
+# clock has passed the second in which the job was first seen held (the kill came before that).
+held_at=""
+release_requeued() {
+  if [ -z "$held_at" ]; then held_at=$(date +%s); fi
+  [ "$(date +%s)" -gt "$held_at" ] || return 0
+  scontrol update JobId="$id" StartTime=now && echo "     requeued job $id released (was held for BeginTime)"
+  held_at=""
+}
+for i in $(seq 1 800); do
   s=$(job_state "$id")
   if [ "$s" = PENDING ] && scontrol show job "$id" | grep -q 'Reason=BeginTime'; then
-    scontrol update JobId="$id" StartTime=now && echo "     requeued job $id released (was held for BeginTime)"
+    release_requeued
   fi
   case "$s" in COMPLETED|FAILED|CANCELLED|TIMEOUT|"") break;; esac
   late && { bad "requeue: past the test's deadline ($deadline s), job $id $s"; break; }
-  sleep 1
+  sleep 0.5
 done
 restarts=$(scontrol show job "$id" | grep -o 'Restarts=[0-9]*' | cut -d= -f2)
-[ "$s" = COMPLETED ] || bad "run_requeue.sbatch: job ended $s: $(cat "$tmp/requeue.log")"
+[ "$s" = COMPLETED ] ||
+  bad "run_requeue.sbatch: job ended $s: $(cat "$tmp/requeue.log")
+$(slurm_job_log "$id")"
 [ "${restarts:-0}" -ge 1 ] || bad "run_requeue.sbatch: the job was never requeued (Restarts=$restarts); the run ended before the signal"
 grep -q "requeueing job $id" "$tmp/requeue.log" || bad "requeue: the log does not show the requeue"
 grep -q "received SIGUSR1" "$tmp/rq/diagnostics.json" && bad "requeue: the last segment did not complete"
