@@ -72,15 +72,7 @@ if(NOT SPH_ENABLE_EGL STREQUAL "OFF")
 endif()
 
 # ---- optional: ParaView Catalyst -------------------------------------------------------------
-set(SPH_HAVE_CATALYST OFF)
-if(NOT SPH_ENABLE_CATALYST STREQUAL "OFF")
-  find_package(ParaView QUIET COMPONENTS Catalyst PythonCatalyst)
-  if(ParaView_FOUND)
-    set(SPH_HAVE_CATALYST ON)
-  elseif(SPH_ENABLE_CATALYST STREQUAL "ON")
-    message(FATAL_ERROR "SPH_ENABLE_CATALYST=ON but ParaView Catalyst was not found")
-  endif()
-endif()
+include(${CMAKE_SOURCE_DIR}/cmake/catalyst.cmake)
 
 # ---- warnings ----------------------------------------------------------------------------------
 add_library(sph_warnings INTERFACE)
@@ -132,6 +124,20 @@ target_link_libraries(sph_io PRIVATE ${HDF5_C_LIBRARIES})
 target_compile_definitions(sph_io PRIVATE ${HDF5_DEFINITIONS})
 if(HDF5_IS_PARALLEL)
   target_compile_definitions(sph_io PRIVATE SPH_HDF5_PARALLEL=1)
+endif()
+
+# io, optional: the ParaView Catalyst adaptor (the only target that sees VTK/ParaView headers;
+# imported targets' include folders are SYSTEM, so -Werror does not apply to them)
+if(SPH_HAVE_CATALYST)
+  add_library(sph_catalyst STATIC src/io/catalyst_adaptor.cpp)
+  target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE ParaView::Catalyst
+    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI sph_warnings)
+  vtk_module_autoinit(TARGETS sph_catalyst MODULES ParaView::Catalyst ParaView::PythonCatalyst
+    VTK::CommonDataModel VTK::ParallelMPI)
+  target_compile_definitions(sph_catalyst PUBLIC SPH_HAVE_CATALYST=1)
+else()
+  add_library(sph_catalyst STATIC src/io/no_catalyst.cpp)
+  target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE sph_warnings)
 endif()
 
 # backends: the CPU reference (OpenMP) and the CUDA backend
@@ -205,7 +211,7 @@ add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src
   src/app/run_setup.cpp src/app/run_loop.cpp src/app/run_control.cpp src/app/cmd_render.cpp
   src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp
   src/app/run_messages.cpp src/app/cmd_estimate.cpp src/app/estimate.cpp)
-target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
+target_link_libraries(sph PRIVATE sph_solver sph_catalyst CLI11::CLI11 sph_warnings)
 add_dependencies(sph sph_build_info)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files
 if(SPH_HAVE_EGL)
@@ -232,6 +238,6 @@ message(STATUS "  HDF5              : ${HDF5_VERSION} (parallel: ${HDF5_IS_PARAL
 message(STATUS "  OpenMP            : ${OpenMP_CXX_VERSION}")
 message(STATUS "  CUDA backend      : ${SPH_HAVE_CUDA} (SPH_ENABLE_CUDA=${SPH_ENABLE_CUDA}, arch ${CMAKE_CUDA_ARCHITECTURES})")
 message(STATUS "  EGL renderer      : ${SPH_HAVE_EGL} (SPH_ENABLE_EGL=${SPH_ENABLE_EGL})")
-message(STATUS "  Catalyst          : ${SPH_HAVE_CATALYST} (SPH_ENABLE_CATALYST=${SPH_ENABLE_CATALYST})")
+message(STATUS "  Catalyst          : ${SPH_HAVE_CATALYST} (SPH_ENABLE_CATALYST=${SPH_ENABLE_CATALYST}${SPH_CATALYST_NOTE})")
 message(STATUS "  tests             : ${SPH_BUILD_TESTS}")
 message(STATUS "")

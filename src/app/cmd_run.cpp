@@ -23,6 +23,8 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
+#include "core/schema.h"
+#include "io/catalyst_adaptor.h"
 #include "io/checkpoint.h"
 #include "io/hdf5_writer.h"
 #include "io/output_files.h"
@@ -172,6 +174,13 @@ int doRun(const RunArgs& a) {
     logError(fmt::format("{}: render.interval = {} asks for frames, but {}; set render.interval "
                          "= 0 or rebuild with SPH_ENABLE_EGL=ON",
                          a.scene, cfg.render_interval, renderUnavailableReason()));
+    return 2;
+  }
+  if (cfg.has_catalyst && !CatalystAdaptor::available()) {
+    logError(fmt::format("{}: [catalyst] asks for ParaView Catalyst pipelines ({}), but {}; "
+                         "remove the [catalyst] section",
+                         a.scene, schema::join(cfg.catalyst_scripts, ", "),
+                         CatalystAdaptor::unavailableReason()));
     return 2;
   }
   return runScene(cfg, RunOptions{a.scene, out, a.backend, a.overwrite, a.gpu_debug, a.quiet,

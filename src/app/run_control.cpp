@@ -59,6 +59,10 @@ std::string restartSceneHash(SceneConfig cfg) {
   cfg.checkpoint_interval_steps = defaults.checkpoint_interval_steps;
   cfg.checkpoint_keep = defaults.checkpoint_keep;
   cfg.checkpoint_wall_limit = defaults.checkpoint_wall_limit;
+  // Catalyst pipelines only look at the state: a restart may add, change or drop them.
+  cfg.has_catalyst = defaults.has_catalyst;
+  cfg.catalyst_scripts = defaults.catalyst_scripts;
+  cfg.catalyst_interval = defaults.catalyst_interval;
   // Keys newer than checkpoint format 4 count only where a scene uses them: a format-4
   // checkpoint of the same scene still restarts.
   return hashText(resolvedSceneToml(cfg, true));

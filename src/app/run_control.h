@@ -18,8 +18,8 @@ void installStopHandlers();
 int stopSignal();
 
 // The hash a checkpoint is matched against: the resolved scene without the keys that only say
-// how long to run and how to checkpoint (time.end, time.max_steps, checkpoint.*), which a restart
-// may change.
+// how long to run and how to checkpoint (time.end, time.max_steps, checkpoint.*) and of the
+// Catalyst pipelines ([catalyst]), which a restart may change.
 std::string restartSceneHash(SceneConfig cfg);
 
 // "--restart latest|FILE" for the output folder `out`: finds the checkpoint, reads and verifies

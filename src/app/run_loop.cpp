@@ -18,6 +18,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 
 #include "app/run_control.h"
 #include "app/run_setup.h"
@@ -25,6 +26,7 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/mpi_check.h"
+#include "io/catalyst_adaptor.h"
 #include "io/hdf5_writer.h"
 #include "solver/diagnostics.h"
 #include "app/frames.h"
@@ -304,6 +306,41 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     }
   }
 
+  // Catalyst (catalyst.interval): every rank hands its owned particles, with their surface
+  // flags, to the scene's pipelines: the initial state and every k-th step (io/catalyst_adaptor.h;
+  // collective). A pipeline that fails ends the run with exit 1 on every rank.
+  std::unique_ptr<CatalystAdaptor> catalyst;
+  const long long catalyst_every = cfg.has_catalyst ? cfg.catalyst_interval : 0;
+  // This rank's seconds: the snapshot (ghost positions, download, surface flags) of the calls
+  // after the first, and the whole of the calls made inside the step loop.
+  double catalyst_snapshot_s = 0, catalyst_in_loop_s = 0;
+  bool in_loop = false;
+  auto runCatalyst = [&] {
+    using Clock = std::chrono::steady_clock;
+    const auto c0 = Clock::now();
+    sim.refreshGhostPositions();
+    std::vector<std::uint8_t> surface;
+    const ParticleStore mine = sim.snapshotWithSurface(surface);
+    if (catalyst->totals().calls > 0)
+      catalyst_snapshot_s += std::chrono::duration<double>(Clock::now() - c0).count();
+    catalyst->coprocess(sim.stepCount(), sim.time(), mine, surface);
+    if (in_loop) catalyst_in_loop_s += std::chrono::duration<double>(Clock::now() - c0).count();
+  };
+  if (catalyst_every > 0) {
+    try {
+      // Absolute paths: what ParaView's Python does with the working folder is its own.
+      std::vector<std::string> scripts;
+      for (const auto& f : cfg.catalyst_scripts)
+        scripts.push_back(std::filesystem::absolute(f).lexically_normal().string());
+      catalyst = std::make_unique<CatalystAdaptor>(
+          scripts, comm, std::filesystem::absolute(o.out + "/catalyst").lexically_normal().string());
+      if (sim.stepCount() % catalyst_every == 0) runCatalyst();
+    } catch (const CatalystError& e) {  // every rank throws it
+      logError(e.what());
+      return 1;
+    }
+  }
+
   // Diagnostics (rank 0, from the gathered particles) of the start and end states.
   Diagnostics diag0;
   {
@@ -364,6 +401,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const Domain::Stats dist0 = sim.domain().stats();
   const auto xfer0 = sim.backend().transferBytes();
+  in_loop = true;
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
       sim.step();
@@ -375,6 +413,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
         while (next_out <= sim.time() + 1e-12) next_out += interval;
       }
       if (frames && sim.stepCount() % frame_every == 0) writeFrame();
+      if (catalyst && sim.stepCount() % catalyst_every == 0) runCatalyst();
       if (ckpt_every > 0 && sim.stepCount() % ckpt_every == 0) checkpoint();
       progress.update(sim.stepCount(), sim.time(), sim.lastDt(), sim.particleCount(), false,
                       removedNow());
@@ -414,6 +453,10 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     if (rank == 0) logError(fmt::format("{}\n  the state at that step was written to {}", e.what(), f));
     diagnose("numerical_error", e.what());
     return 3;
+  } catch (const CatalystError& e) {  // every rank throws it (the outcome is all-reduced)
+    logError(fmt::format("{}; the run stopped at step {} (t = {:.6g} s)", e.what(),
+                         sim.stepCount(), sim.time()));
+    return 1;
   }
   sampleProbes(true);
   if (interval > 0 && next_out - interval < sim.time() - 1e-12 && last_out_step != sim.stepCount())
@@ -433,6 +476,24 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
                         ft.frames, size > 1 ? fmt::format(", composited over {} ranks", size) : "",
                         ft.extract_ms / k, ft.field_ms / k, ft.composite_ms / k,
                         ft.raycast_ms / k, ft.write_ms / k));
+  }
+  if (catalyst && catalyst->totals().calls > 0) {
+    // Per call, the slowest rank's seconds by part (the first call apart: it builds the
+    // pipelines), against rank 0's mean step without the Catalyst calls.
+    const CatalystTotals& ct = catalyst->totals();
+    double mine[4] = {ct.first_s, catalyst_snapshot_s, ct.convert_s, ct.coprocess_s};
+    double slowest[4] = {0, 0, 0, 0};
+    MPI_CHECK(MPI_Allreduce(mine, slowest, 4, MPI_DOUBLE, MPI_MAX, comm));
+    const double later = double(std::max<long long>(ct.calls - 1, 1));
+    const long long steps = sim.stepCount() - first_step;
+    logInfo(fmt::format(
+        "catalyst ms per call (slowest rank{}): first call {:.1f} (pipeline set-up); the {} "
+        "later: snapshot + surface {:.2f}, to vtkPolyData {:.2f}, pipelines {:.2f}, total {:.2f}; "
+        "step without Catalyst {:.2f} ms (mean of {} steps)",
+        size > 1 ? fmt::format(", {} ranks", size) : "", 1e3 * slowest[0], ct.calls - 1,
+        1e3 * slowest[1] / later, 1e3 * slowest[2] / later, 1e3 * slowest[3] / later,
+        1e3 * (slowest[1] + slowest[2] + slowest[3]) / later,
+        steps > 0 ? 1e3 * std::max(wall - catalyst_in_loop_s, 0.0) / double(steps) : 0.0, steps));
   }
   logInfo(runDoneMessage(RunTotals{first_step, sim.stepCount(), sim.time(), wall,
                                    std::size_t(sim.particleCount()), outputs,

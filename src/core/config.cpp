@@ -366,7 +366,7 @@ Value convert(const Context& cx, const std::string& full, const Key& k, const to
       for (std::size_t i = 0; i < a->size(); ++i) {
         const auto s = a->get(i)->as_string();
         if (!s) typeError();
-        allowed(s->get(), "entry");
+        if (!k.allowed.empty()) allowed(s->get(), "entry");
         v.list.push_back(s->get());
       }
       break;
@@ -498,6 +498,7 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
     }
     if (!n && s.kind == SectionKind::OptionalTable) continue;
     if (std::string_view(s.name) == "container") cfg.has_container = true;
+    if (std::string_view(s.name) == "catalyst") cfg.has_catalyst = true;
     readTable(cx, cfg, n ? *n->as_table() : empty, s, s.name, 0);
   }
   for (const auto& s : schema::sections()) {
@@ -582,7 +583,8 @@ std::string resolvedSceneToml(const SceneConfig& scene, bool legacy_hash) {
                                 : name == "probe"    ? scene.probes.size()
                                                      : scene.gauges.size();
       for (std::size_t i = 0; i < count; ++i) emitTable(s, i, true);
-    } else if (s.kind == SectionKind::Table || (name == "container" && scene.has_container)) {
+    } else if (s.kind == SectionKind::Table || (name == "container" && scene.has_container) ||
+               (name == "catalyst" && scene.has_catalyst)) {
       emitTable(s, 0, false);
     }
   }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -32,6 +33,27 @@ void checkBox(const Context& cx, const std::string& prefix, const BoxRegion& b) 
           fmt::format("{}.min must be less than {}.max on every axis, but on axis {} "
                       "min = {} m >= max = {} m (min {}, max {})",
                       prefix, prefix, axes[a], b.min[a], b.max[a], vecText(b.min), vecText(b.max)));
+  }
+}
+
+// [catalyst]: at least one script, each a file that can be read (a missing script would
+// otherwise be found by ParaView only after the run has started, on every rank).
+void checkCatalyst(const Context& cx, const SceneConfig& c) {
+  if (c.catalyst_scripts.empty())
+    cx.fail("catalyst.scripts", "the list is empty: name at least one Catalyst Python script "
+                                "(e.g. configs/catalyst/pressure_png.py), or remove [catalyst]");
+  for (std::size_t i = 0; i < c.catalyst_scripts.size(); ++i) {
+    const std::string& f = c.catalyst_scripts[i];
+    const std::string key = fmt::format("catalyst.scripts[{}]", i);
+    std::error_code ec;
+    if (std::filesystem::is_directory(f, ec))
+      cx.fail(key, fmt::format("'{}' is a folder, not a Catalyst Python script", f));
+    std::FILE* fp = std::fopen(f.c_str(), "rb");
+    if (!fp)
+      cx.fail(key, fmt::format("cannot open Catalyst script '{}': {} (relative paths are taken "
+                               "from the working folder)",
+                               f, std::strerror(errno)));
+    std::fclose(fp);
   }
 }
 
@@ -316,6 +338,7 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
     cx.fail("render.compositing",
             "render.compositing = \"scalable\" (binary-swap depth compositing) is not built yet; "
             "use \"exact\" (the default: every rank's distance field is reduced onto rank 0)");
+  if (c.has_catalyst) checkCatalyst(cx, c);
   checkProbes(cx, c);
   for (std::size_t i = 0; i < c.obstacles.size(); ++i)
     checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);

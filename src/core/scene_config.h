@@ -145,6 +145,12 @@ struct SceneConfig {
   double ior = 1.33;                 // render.ior (1), [1, 3]
   std::string environment = "sky";   // render.environment: "sky" or an equirectangular PNG path
   std::string render_compositing = "exact";  // render.compositing: exact | scalable (not built)
+  // [catalyst] (src/io/catalyst_adaptor.h): ParaView Catalyst pipelines in situ; output only,
+  // so a restart may add, change or drop them (app/run_control.h: restartSceneHash).
+  bool has_catalyst = false;         // [catalyst] present
+  std::vector<std::string> catalyst_scripts;  // catalyst.scripts, required in [catalyst]: Python
+                                     // pipeline files (paths as given, from the working folder)
+  long long catalyst_interval = 1;   // catalyst.interval (1): every this many steps, [1, 1e9]
   // Probes (src/solver/probes.h): sampled into OUTDIR/probes.csv.
   std::vector<PointProbe> probes;    // [[probe]]
   std::vector<HeightGauge> gauges;   // [[gauge]]

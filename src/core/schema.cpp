@@ -172,6 +172,8 @@ const std::vector<Section>& sections() {
       {"distribution", SectionKind::Table, 0, "MPI domain decomposition"},
       {"checkpoint", SectionKind::Table, 0, "restart checkpoints (sph run --restart)"},
       {"render", SectionKind::Table, 0, "headless frames: surface, distance field, raycasting"},
+      {"catalyst", SectionKind::OptionalTable, 0,
+       "ParaView Catalyst pipelines in situ (builds with SPH_ENABLE_CATALYST)"},
       {"fluid", SectionKind::ArrayOfTables, 0,
        "boxes filled with fluid particles (one or more, unless an [[emitter]] brings the water)"},
       {"obstacle", SectionKind::ArrayOfTables, 0, "solid boxes of boundary particles"},
@@ -438,6 +440,20 @@ const std::vector<Key>& keys() {
        "which raycasts (the one-rank frame, bitwise); \"scalable\" (binary-swap depth "
        "compositing) is not built yet", setS<&C::render_compositing>,
        getS<&C::render_compositing>},
+      // [catalyst]
+      {"catalyst", "scripts", T::StringList, "", true, nullptr, none, kNone,
+       "ParaView Catalyst Python scripts (version 2: `# script-version: 2` as the first line, or "
+       "version-1 coprocessing scripts), run in situ on every rank with each rank's owned "
+       "particles; paths from the working folder; files they write go to <out>/catalyst",
+       [](C& c, std::size_t, const Value& v) { c.catalyst_scripts = v.list; },
+       [](const C& c, std::size_t) {
+         Value v;
+         v.list = c.catalyst_scripts;
+         return v;
+       }},
+      {"catalyst", "interval", T::Integer, "1", false, nullptr, closed(1, 1e9), kNone,
+       "hand the particles to the scripts every this many steps (and the initial state)",
+       setL<&C::catalyst_interval>, getL<&C::catalyst_interval>},
       // [[fluid]]
       {"fluid", "min", T::Vec3, "m", true, nullptr, none, kNone, "lower corner of the fluid box",
        [](C& c, std::size_t i, const Value& v) { c.fluids.at(i).box.min = v.vec; },
@@ -723,7 +739,8 @@ std::string join(const std::vector<std::string>& items, const std::string& sep) 
 
 std::string rangeText(const Key& k) {
   if (k.type == Type::Enum) return join(k.allowed, " | ");
-  if (k.type == Type::StringList) return "subset of {" + join(k.allowed, ", ") + "}";
+  if (k.type == Type::StringList)
+    return k.allowed.empty() ? "" : "subset of {" + join(k.allowed, ", ") + "}";
   return k.range.text();
 }
 

@@ -20,7 +20,7 @@ enum class Type {
   String,      // free text
   Enum,        // string from `allowed`
   Vec3,        // array of three numbers
-  StringList,  // array of strings, each from `allowed`
+  StringList,  // array of strings, each from `allowed` (any string when `allowed` is empty)
 };
 
 enum class SectionKind {

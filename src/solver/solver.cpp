@@ -423,6 +423,26 @@ ParticleStore Simulation::snapshot() {
   return m_domain->distributed() ? ofKind(std::move(s), false) : s;
 }
 
+ParticleStore Simulation::snapshotWithSurface(std::vector<std::uint8_t>& surface) {
+  if (!m_initialised) initialise();
+  ParticleStore s;
+  m_backend->download(s);
+  // Indices in the backend's sorted order, that of the download (owned and ghosts).
+  surface.assign(s.size(), 0);
+  for (const uint32_t i : m_backend->surfaceParticles()) surface[i] = 1;
+  if (!m_domain->distributed()) return s;
+  std::vector<uint32_t> keep;
+  keep.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (!isGhost(s.kind[i])) keep.push_back(uint32_t(i));
+  if (keep.size() == s.size()) return s;
+  std::vector<std::uint8_t> owned(keep.size());
+  for (std::size_t k = 0; k < keep.size(); ++k) owned[k] = surface[keep[k]];
+  surface.swap(owned);
+  s.permute(keep);
+  return s;
+}
+
 ParticleStore Simulation::ghosts() {
   ParticleStore s;
   m_backend->download(s);

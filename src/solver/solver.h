@@ -141,6 +141,10 @@ class Simulation {
 
   // This rank's owned particles (no ghosts) in sorted order, copied to the host.
   ParticleStore snapshot();
+  // The snapshot and one free-surface flag per particle of it (1 = fluid on the free surface,
+  // the renderer's extraction, Backend::surfaceParticles). Under MPI call
+  // refreshGhostPositions() first, so that the surface does not break at rank boundaries.
+  ParticleStore snapshotWithSurface(std::vector<std::uint8_t>& surface);
   // This rank's ghosts as last imported (kind with kGhostFlag), copied to the host. For tests.
   ParticleStore ghosts();
   // Collective: every rank's owned particles on `root` (concatenated by rank), empty elsewhere.
