@@ -134,7 +134,8 @@ if(SPH_HAVE_CATALYST)
     ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI sph_warnings)
   vtk_module_autoinit(TARGETS sph_catalyst MODULES ParaView::Catalyst ParaView::PythonCatalyst
     VTK::CommonDataModel VTK::ParallelMPI)
-  target_compile_definitions(sph_catalyst PUBLIC SPH_HAVE_CATALYST=1)
+  target_compile_definitions(sph_catalyst PUBLIC SPH_HAVE_CATALYST=1
+    PRIVATE SPH_PARAVIEW_VERSION="${ParaView_VERSION}")
 else()
   add_library(sph_catalyst STATIC src/io/no_catalyst.cpp)
   target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE sph_warnings)

@@ -1,10 +1,11 @@
 # script-version: 2
-# sph Catalyst pipeline: VTK extracts (.vtp) of the particles, every call the run makes
-# (catalyst.interval steps), into <out>/catalyst/:
-#   particles_NNNNNN.vtp  every particle (fluid and wall), with all point arrays
-#   surface_NNNNNN.vtp    the free-surface fluid particles only (point array surface = 1)
-# NNNNNN is the step. Each file holds every rank's particles (ParaView gathers the ranks'
-# pieces onto rank 0, which writes it). Open them in ParaView (XML PolyData reader).
+# sph Catalyst pipeline: VTK extracts of the particles, every call the run makes
+# (catalyst.interval steps), into <out>/catalyst/ (NNNNNN: the step):
+#   particles_NNNNNN.pvtp  every particle (fluid and wall), with all point arrays
+#   surface_NNNNNN.pvtp    the free-surface fluid particles only (point array surface = 1)
+# Parallel XML polydata, at any rank count: the .pvtp names one .vtp piece per MPI rank
+# (particles_NNNNNN/particles_NNNNNN_R.vtp, each rank writes its own). Open the .pvtp in
+# ParaView (or a piece .vtp alone).
 #
 #   [catalyst]
 #   scripts = ["configs/catalyst/particles_vtp.py"]
@@ -35,5 +36,5 @@ def _setup():
 def catalyst_execute(info):
     if _surface is None:
         _setup()
-    SaveData("particles_%06d.vtp" % info.timestep, proxy=particles)
-    SaveData("surface_%06d.vtp" % info.timestep, proxy=_surface)
+    SaveData("particles_%06d.pvtp" % info.timestep, proxy=particles)
+    SaveData("surface_%06d.pvtp" % info.timestep, proxy=_surface)

@@ -6,6 +6,7 @@
 #include "app/commands.h"
 #include "backend/backend.h"
 #include "core/build_info.h"
+#include "io/catalyst_adaptor.h"
 #include "io/hdf5_writer.h"
 
 namespace sph::app {
@@ -29,6 +30,7 @@ std::function<int()> addInfoCommand(CLI::App& app) {
       fmt::print("  GPUs          : none ({})\n", why);
     }
     fmt::print("  backends      : cpu{}\n", n > 0 ? ", cuda" : "");
+    fmt::print("  Catalyst      : {}\n", CatalystAdaptor::description());
     return 0;
   };
 }

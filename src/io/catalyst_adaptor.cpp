@@ -121,6 +121,9 @@ struct CatalystAdaptor::Impl {
 
 bool CatalystAdaptor::available() { return true; }
 std::string CatalystAdaptor::unavailableReason() { return ""; }
+std::string CatalystAdaptor::description() {
+  return fmt::format("ParaView {} (legacy Catalyst API, Python pipelines)", SPH_PARAVIEW_VERSION);
+}
 
 CatalystAdaptor::CatalystAdaptor(const std::vector<std::string>& scripts, MPI_Comm comm,
                                  const std::string& working_dir)

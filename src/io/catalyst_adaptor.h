@@ -44,6 +44,8 @@ class CatalystAdaptor {
   // True when this build has the adaptor; why not, for messages ("" when it has).
   static bool available();
   static std::string unavailableReason();
+  // "ParaView 5.11.0 (legacy Catalyst API)", or "not built: <why>", for sph info.
+  static std::string description();
 
   // Collective over comm. Loads every script (version-2 scripts, `# script-version: 2` as
   // their first line, or version-1 coprocessing scripts); files the scripts write go

@@ -14,6 +14,8 @@ std::string CatalystAdaptor::unavailableReason() {
          "reconfigure with -DSPH_ENABLE_CATALYST=ON)";
 }
 
+std::string CatalystAdaptor::description() { return "not built"; }
+
 CatalystAdaptor::CatalystAdaptor(const std::vector<std::string>&, MPI_Comm, const std::string&) {
   throw CatalystError(unavailableReason());
 }

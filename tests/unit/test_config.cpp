@@ -89,6 +89,9 @@ void expectSameConfig(const SceneConfig& a, const SceneConfig& b) {
   EXPECT_EQ(a.checkpoint_interval_steps, b.checkpoint_interval_steps);
   EXPECT_EQ(a.checkpoint_keep, b.checkpoint_keep);
   EXPECT_EQ(a.checkpoint_wall_limit, b.checkpoint_wall_limit);
+  EXPECT_EQ(a.has_catalyst, b.has_catalyst);
+  EXPECT_EQ(a.catalyst_scripts, b.catalyst_scripts);
+  EXPECT_EQ(a.catalyst_interval, b.catalyst_interval);
 }
 
 TEST(Config, MinimalSceneHasDocumentedDefaults) {
@@ -253,6 +256,53 @@ TEST(Config, RenderCompositing) {
   EXPECT_CONTAINS(m, "render.compositing");
   EXPECT_CONTAINS(m, "not built");
   EXPECT_CONTAINS(errorOf(kMinimal + "[render]\ncompositing = \"fast\"\n"), "exact, scalable");
+}
+
+// [catalyst] (issue 14): scripts that exist, an interval >= 1; absent means no Catalyst, and
+// the resolved scene then has no [catalyst] table.
+TEST(Config, CatalystKeys) {
+  const std::string script = std::string(SPH_SOURCE_DIR) + "/configs/catalyst/pressure_png.py";
+  const SceneConfig none = parseScene(kMinimal, "x.toml");
+  EXPECT_FALSE(none.has_catalyst);
+  EXPECT_EQ(sph::resolvedSceneToml(none).find("[catalyst]"), std::string::npos);
+  const std::string with = kMinimal + "[catalyst]\nscripts = [\"" + script + "\"]\ninterval = 5\n";
+  const SceneConfig c = parseScene(with, "x.toml");
+  EXPECT_TRUE(c.has_catalyst);
+  EXPECT_EQ(c.catalyst_scripts, std::vector<std::string>{script});
+  EXPECT_EQ(c.catalyst_interval, 5);
+  EXPECT_EQ(parseScene(kMinimal + "[catalyst]\nscripts = [\"" + script + "\"]\n", "x.toml")
+                .catalyst_interval,
+            1);
+  expectSameConfig(c, parseScene(sph::resolvedSceneToml(c), "x.toml"));
+  // Through --set, the way the tests pass it.
+  const SceneConfig o = parseScene(kMinimal, "x.toml", {"catalyst.scripts=[\"" + script + "\"]"});
+  EXPECT_TRUE(o.has_catalyst);
+  EXPECT_EQ(o.catalyst_scripts, std::vector<std::string>{script});
+}
+
+TEST(Config, CatalystErrorsNameTheKeyAndValue) {
+  const std::string script = std::string(SPH_SOURCE_DIR) + "/configs/catalyst/pressure_png.py";
+  std::string m = errorOf(kMinimal + "[catalyst]\nscripts = [\"" + script +
+                          "\", \"no/such_pipeline.py\"]\n");
+  EXPECT_CONTAINS(m, "configs/x.toml: catalyst.scripts[1]");
+  EXPECT_CONTAINS(m, "cannot open Catalyst script 'no/such_pipeline.py'");
+  EXPECT_CONTAINS(m, "No such file");
+  m = errorOf(kMinimal + "[catalyst]\nscripts = [\"" + script + "\"]\ninterval = 0\n");
+  EXPECT_CONTAINS(m, "catalyst.interval");
+  EXPECT_CONTAINS(m, "value 0 is out of range [1, 1000000000]");
+  m = errorOf(kMinimal, {"catalyst.scripts=[\"" + script + "\"]", "catalyst.interval=-3"});
+  EXPECT_CONTAINS(m, "catalyst.interval");
+  EXPECT_CONTAINS(m, "--set catalyst.interval=-3");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[catalyst]\ninterval = 2\n"),
+                  "catalyst.scripts: missing required key");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[catalyst]\nscripts = []\n"),
+                  "catalyst.scripts: the list is empty");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[catalyst]\nscripts = \"" + script + "\"\n"),
+                  "expected list of strings");
+  m = errorOf(kMinimal + "[catalyst]\nscripts = [\"" + std::string(SPH_SOURCE_DIR) + "\"]\n");
+  EXPECT_CONTAINS(m, "catalyst.scripts[0]");
+  EXPECT_CONTAINS(m, "is a folder");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[catalyst]\nscript = []\n"), "did you mean 'catalyst.scripts'");
 }
 
 TEST(Config, MissingRequiredKey) {

@@ -215,6 +215,11 @@ TEST(RestartHash, OlderCheckpointsOfTheSameSceneStillMatch) {
   for (const char* set : {"sph.density=\"continuity\"", "domain.outflow=\"remove\"",
                           "sph.density_diffusion_coefficient=0.2"})
     EXPECT_NE(app::restartSceneHash(loadScene(kDamBreak, {set})), "f050b69bcaf0e83d") << set;
+  // Catalyst pipelines only look at the state: a restart may add, change or drop them.
+  const std::string script = std::string(SPH_SOURCE_DIR) + "/configs/catalyst/particles_vtp.py";
+  EXPECT_EQ(app::restartSceneHash(loadScene(
+                kDamBreak, {"catalyst.scripts=[\"" + script + "\"]", "catalyst.interval=7"})),
+            "f050b69bcaf0e83d");
 }
 
 // The hint after a stop must be a command that works: OUT/scene.toml holds the --set
