@@ -131,7 +131,8 @@ endif()
 if(SPH_HAVE_CATALYST)
   add_library(sph_catalyst STATIC src/io/catalyst_adaptor.cpp)
   target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE ParaView::Catalyst
-    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI sph_warnings)
+    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI VTK::PythonInterpreter
+    sph_warnings)
   vtk_module_autoinit(TARGETS sph_catalyst MODULES ParaView::Catalyst ParaView::PythonCatalyst
     VTK::CommonDataModel VTK::ParallelMPI)
   target_compile_definitions(sph_catalyst PUBLIC SPH_HAVE_CATALYST=1

@@ -103,6 +103,20 @@ add_test(NAME mpi.failing_rank_aborts
 set_tests_properties(mpi.failing_rank_aborts PROPERTIES PROCESSORS 2 LABELS mpi TIMEOUT 90
   ENVIRONMENT "${SPH_MPI_TEST_ENV}")
 
+# [catalyst] on bad input in every build (missing script, interval <= 0, no Catalyst built in),
+# and with Catalyst a script that does not load or raises, at 1 and 2 ranks.
+sph_script_test(cli.catalyst_errors cli/catalyst_errors.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
+set_tests_properties(cli.catalyst_errors PROPERTIES LABELS "cli;mpi;catalyst" PROCESSORS 2
+  TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+# ParaView Catalyst in situ at 1 and 2 ranks under xvfb-run: the shipped pipelines' PNGs and
+# extracts (paraview/catalyst.sh); skipped in builds without Catalyst or without pvpython.
+foreach(np 1 2)
+  sph_script_test(paraview.catalyst_np${np} paraview/catalyst.sh NP=${np}
+    MPIEXEC=${MPIEXEC_EXECUTABLE})
+  set_tests_properties(paraview.catalyst_np${np} PROPERTIES LABELS "cli;paraview;mpi;catalyst"
+    PROCESSORS ${np} SKIP_RETURN_CODE 77 TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+endforeach()
+
 # probes.csv of sph run: header and rows, restart continuation, 2 and 3 ranks equal to one.
 sph_script_test(cli.probes cli/probes.sh MPIEXEC=${MPIEXEC_EXECUTABLE})
 set_tests_properties(cli.probes PROPERTIES PROCESSORS 2 LABELS "cli;mpi" TIMEOUT 300

@@ -50,9 +50,10 @@ void checkCatalyst(const Context& cx, const SceneConfig& c) {
       cx.fail(key, fmt::format("'{}' is a folder, not a Catalyst Python script", f));
     std::FILE* fp = std::fopen(f.c_str(), "rb");
     if (!fp)
-      cx.fail(key, fmt::format("cannot open Catalyst script '{}': {} (relative paths are taken "
-                               "from the working folder)",
-                               f, std::strerror(errno)));
+      cx.fail(key, fmt::format("cannot open Catalyst script '{}': {}{}", f, std::strerror(errno),
+                               std::filesystem::path(f).is_relative()
+                                   ? " (a relative path is taken from the working folder)"
+                                   : ""));
     std::fclose(fp);
   }
 }

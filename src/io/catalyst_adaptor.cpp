@@ -16,6 +16,7 @@
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
+#include <vtkPythonInterpreter.h>
 #include <vtkSmartPointer.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkUnsignedIntArray.h>
@@ -50,6 +51,21 @@ void shareOutcome(MPI_Comm comm, bool ok, const std::string& msg) {
   if (rank == first) std::snprintf(text, sizeof text, "%s", msg.c_str());
   MPI_CHECK(MPI_Bcast(text, sizeof text, MPI_CHAR, first, comm));
   throw CatalystError(size > 1 ? fmt::format("{} (rank {} of {})", text, first, size) : text);
+}
+
+// A syntax error in a script, found before ParaView loads it: ParaView reports a version-2
+// script's errors only at its first execution, and a version-1 script that fails to import
+// only on the console. The path reaches Python as hex, so that no quoting can break it.
+bool compiles(const std::string& path) {
+  std::string hex;
+  for (unsigned char ch : path) hex += fmt::format("{:02x}", ch);
+  const std::string code = fmt::format(
+      "_sph_path = bytes.fromhex('{}').decode('utf-8', 'surrogateescape')\n"
+      "with open(_sph_path, 'rb') as _sph_f:\n"
+      "    compile(_sph_f.read(), _sph_path, 'exec')\n"
+      "del _sph_path, _sph_f\n",
+      hex);
+  return vtkPythonInterpreter::RunSimpleString(code.c_str()) == 0;
 }
 
 template <class Array>
@@ -117,6 +133,7 @@ vtkSmartPointer<vtkPolyData> toPolyData(const ParticleStore& s,
 struct CatalystAdaptor::Impl {
   MPI_Comm comm = MPI_COMM_NULL;
   vtkSmartPointer<vtkCPProcessor> processor;
+  std::string scripts;  // for messages
 };
 
 bool CatalystAdaptor::available() { return true; }
@@ -144,14 +161,16 @@ CatalystAdaptor::CatalystAdaptor(const std::vector<std::string>& scripts, MPI_Co
   shareOutcome(comm, ok, "vtkCPProcessor::Initialize failed");
   for (std::size_t i = 0; i < scripts.size(); ++i) {
     // Version 2 when the script says so in its first line, else a version-1 coprocessing script.
-    vtkSmartPointer<vtkCPPythonPipeline> pipeline =
-        vtkCPPythonPipeline::CreateAndInitializePipeline(scripts[i].c_str(), 1);
-    ok = pipeline != nullptr;
+    ok = compiles(scripts[i]);
+    vtkSmartPointer<vtkCPPythonPipeline> pipeline;
+    if (ok) pipeline = vtkCPPythonPipeline::CreateAndInitializePipeline(scripts[i].c_str(), 1);
+    ok = ok && pipeline != nullptr;
     if (ok) m->processor->AddPipeline(pipeline);
     shareOutcome(comm, ok,
                  fmt::format("catalyst.scripts[{}]: the Catalyst script '{}' did not load (its "
                              "Python error is printed above)",
                              i, scripts[i]));
+    m->scripts += (i ? ", " : "") + scripts[i];
   }
 }
 
@@ -186,8 +205,9 @@ void CatalystAdaptor::coprocess(long long step, double time, const ParticleStore
     m_totals.coprocess_s += total - convert;
   }
   shareOutcome(m->comm, ok,
-               fmt::format("Catalyst: a pipeline failed at step {} (its error is printed above)",
-                           step));
+               fmt::format("Catalyst: a pipeline of {} failed at step {} (its Python error is "
+                           "printed above)",
+                           m->scripts, step));
 }
 
 }  // namespace sph
