@@ -3,7 +3,20 @@
 # are already installed are left alone, and the script says what it installs.
 # The CUDA toolkit is not a Debian package here: when nvcc is on the PATH or in /usr/local/cuda,
 # the CUDA backend is built too (SPH_ENABLE_CUDA=AUTO).
+#
+#   bash jobs/setup.sh              what the default build and CI need (no ParaView)
+#   bash jobs/setup.sh --catalyst   also ParaView 5.11 with its development files, for the
+#                                   Catalyst adaptor (SPH_ENABLE_CATALYST=AUTO then builds it;
+#                                   ~270 MB of archives, 1.3 GB on disk) and the paraview tests
 set -euo pipefail
+
+catalyst=0
+for arg in "$@"; do
+  case "$arg" in
+    --catalyst) catalyst=1 ;;
+    *) echo "setup: unknown argument '$arg' (use --catalyst or nothing)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   build-essential cmake pkg-config git      # toolchain
@@ -20,6 +33,14 @@ packages=(
   clang libclang-rt-dev libomp-dev          # fuzzing (jobs/fuzz.sh): libFuzzer + ASan, OpenMP for clang
   slurmctld slurmd slurm-client munge       # the Slurm job scripts' test (tests/slurm/): a one-node Slurm
 )
+
+# Optional: ParaView Catalyst (src/io/catalyst_adaptor.h). paraview-dev must come without its
+# recommends (they pull in systemd, udev, modemmanager); ParaView's exported VTK targets need
+# GLEW's and NetCDF's development files as well (cmake/catalyst.cmake). xvfb + xauth: this
+# ParaView renders only through X, the tests run under xvfb-run.
+if [ "$catalyst" = 1 ]; then
+  packages+=(paraview python3-paraview paraview-dev libglew-dev libnetcdf-dev xvfb xauth)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

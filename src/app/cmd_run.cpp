@@ -87,6 +87,9 @@ void prepareOutputDir(const std::string& dir, bool overwrite) {
         for (const auto& e : fs::directory_iterator(fs::path(dir) / "frames"))
           if (e.path().filename().string().rfind("frame_", 0) == 0 && e.path().extension() == ".png")
             fs::remove(e.path(), ec);
+      // Catalyst: <out>/catalyst holds what the scene's pipelines wrote (names of their own).
+      if (marker && fs::is_directory(fs::path(dir) / "catalyst", ec))
+        fs::remove_all(fs::path(dir) / "catalyst", ec);
     }
   } else {
     fs::create_directories(dir, ec);
