@@ -126,20 +126,32 @@ if(HDF5_IS_PARALLEL)
   target_compile_definitions(sph_io PRIVATE SPH_HDF5_PARALLEL=1)
 endif()
 
-# io, optional: the ParaView Catalyst adaptor (the only target that sees VTK/ParaView headers;
-# imported targets' include folders are SYSTEM, so -Werror does not apply to them)
+# io: the ParaView Catalyst adaptor (src/io/catalyst_adaptor.h), in every build; with Catalyst
+# also its plugin libsph_catalyst.so beside sph, the only target that sees VTK/ParaView headers
+# (imported targets' include folders are SYSTEM, so -Werror does not apply to them). sph loads
+# the plugin with dlopen only for scenes with [catalyst] (catalyst_plugin.h says why).
+add_library(sph_catalyst STATIC src/io/catalyst_adaptor.cpp)
+target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE ${CMAKE_DL_LIBS} sph_warnings)
 if(SPH_HAVE_CATALYST)
-  add_library(sph_catalyst STATIC src/io/catalyst_adaptor.cpp)
-  target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE ParaView::Catalyst
-    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI VTK::PythonInterpreter
+  add_library(sph_catalyst_plugin MODULE src/io/catalyst_vtk.cpp)
+  set_target_properties(sph_catalyst_plugin PROPERTIES OUTPUT_NAME sph_catalyst PREFIX lib
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(sph_catalyst_plugin PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  # libpython itself: ParaView's Python libraries leave it to the executable (pvpython links
+  # it), and sph does not.
+  if(NOT TARGET Python3::Python)
+    find_package(Python3 REQUIRED COMPONENTS Development.Embed)
+  endif()
+  target_link_libraries(sph_catalyst_plugin PRIVATE ParaView::Catalyst ParaView::PythonCatalyst
+    VTK::CommonDataModel VTK::ParallelMPI VTK::PythonInterpreter Python3::Python MPI::MPI_CXX
     sph_warnings)
-  vtk_module_autoinit(TARGETS sph_catalyst MODULES ParaView::Catalyst ParaView::PythonCatalyst
-    VTK::CommonDataModel VTK::ParallelMPI)
-  target_compile_definitions(sph_catalyst PUBLIC SPH_HAVE_CATALYST=1
-    PRIVATE SPH_PARAVIEW_VERSION="${ParaView_VERSION}")
-else()
-  add_library(sph_catalyst STATIC src/io/no_catalyst.cpp)
-  target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE sph_warnings)
+  vtk_module_autoinit(TARGETS sph_catalyst_plugin MODULES ParaView::Catalyst
+    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI)
+  target_compile_definitions(sph_catalyst_plugin PRIVATE SPH_PARAVIEW_VERSION="${ParaView_VERSION}")
+  target_compile_definitions(sph_catalyst PRIVATE SPH_HAVE_CATALYST=1
+    SPH_CATALYST_PLUGIN_PATH="$<TARGET_FILE:sph_catalyst_plugin>")
+  add_dependencies(sph_catalyst sph_catalyst_plugin)
 endif()
 
 # backends: the CPU reference (OpenMP) and the CUDA backend

@@ -36,7 +36,8 @@ for dx in $SPACINGS; do
         both) scripts="[\"$png\", \"$vtp\"]" ;;
       esac
       launch=(); [ "$np" -gt 1 ] && launch=(mpirun -np "$np")
-      OMP_NUM_THREADS=$threads xvfb-run -a "${launch[@]}" "$exe" run configs/dam_break.toml \
+      # -noreset: several X clients (ranks) under Xvfb's default reset fail now and then.
+      OMP_NUM_THREADS=$threads xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" "${launch[@]}" "$exe" run configs/dam_break.toml \
         --out "$tmp/run" --overwrite --backend cpu --set particles.spacing="$dx" \
         --max-steps "$STEPS" --set output.interval=0 --set "catalyst.scripts=$scripts" \
         --set catalyst.interval="$INTERVAL" >"$tmp/log" 2>&1 ||

@@ -5,16 +5,15 @@
 // surface) on the channel "input", with the simulation time and step. The scripts run on every
 // rank together (ParaView's own MPI parallelism), so every call is collective.
 //
-// Only this class's .cpp sees VTK: builds without Catalyst (SPH_ENABLE_CATALYST=OFF, or AUTO
-// without paraview-dev) get no_catalyst.cpp, where available() is false and the constructor
-// throws. The processor is finalised in the destructor, which must run before MPI_Finalize
-// (ParaView's controller ends its MPI use there; after MPI_Finalize the program exits 1).
+// VTK and ParaView live in a plugin, libsph_catalyst.so (catalyst_plugin.h says why), loaded at
+// the first use; builds without Catalyst (SPH_ENABLE_CATALYST=OFF, or AUTO without paraview-dev)
+// have none, and available() says so. The processor is finalised in the destructor, which must
+// run before MPI_Finalize (after MPI_Finalize the program exits 1).
 #pragma once
 
 #include <mpi.h>
 
 #include <cstdint>
-#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -41,10 +40,11 @@ struct CatalystTotals {
 
 class CatalystAdaptor {
  public:
-  // True when this build has the adaptor; why not, for messages ("" when it has).
+  // True when this build has the adaptor and its plugin loads (loading it takes ParaView's
+  // libraries in: call only for scenes that use Catalyst); why not, for messages.
   static bool available();
   static std::string unavailableReason();
-  // "ParaView 5.11.0 (legacy Catalyst API)", or "not built: <why>", for sph info.
+  // "ParaView 5.11.0 (legacy Catalyst API, ...)", or "not available: <why>", for sph info.
   static std::string description();
 
   // Collective over comm. Loads every script (version-2 scripts, `# script-version: 2` as
@@ -66,8 +66,9 @@ class CatalystAdaptor {
   const CatalystTotals& totals() const { return m_totals; }
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> m;
+  MPI_Comm m_comm;
+  void* m_handle = nullptr;  // the plugin's processor
+  std::string m_scripts;     // for messages
   CatalystTotals m_totals;
 };
 

@@ -17,6 +17,10 @@ if ! command -v xvfb-run >/dev/null || ! command -v pvpython >/dev/null; then
   echo "SKIP: xvfb-run or pvpython not installed"
   exit 77
 fi
+# -noreset: with several ranks (several X clients) Xvfb's reset when one client disconnects made
+# another's connection fail now and then ("bad X server connection"); a random first display
+# number keeps concurrent xvfb-runs (-a picks the first free one) from racing for the same one.
+xvfb() { xvfb-run -n $((100 + RANDOM % 5000)) -a -s "-screen 0 1280x1024x24 -noreset" "$@"; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail=0
@@ -25,10 +29,10 @@ scripts="[\"$src/configs/catalyst/pressure_png.py\", \"$src/configs/catalyst/par
 run() {
   local launch=()
   [ "$2" -gt 1 ] && launch=("$mpiexec" -np "$2")
-  if ! xvfb-run -a "${launch[@]}" "$exe" run "$src/configs/dam_break.toml" --out "$tmp/$1" \
+  if ! xvfb "${launch[@]}" "$exe" run "$src/configs/dam_break.toml" --out "$tmp/$1" \
       --backend cpu --set particles.spacing=0.04 --max-steps 20 --set output.interval=0 \
       --set "catalyst.scripts=$scripts" --set catalyst.interval=10 >"$tmp/$1.log" 2>&1; then
-    echo "FAIL: the $2-rank run exited non-zero"; tail -20 "$tmp/$1.log"; return 1
+    echo "FAIL: the $2-rank run exited non-zero"; grep -v '^ *[0-9]* *0x' "$tmp/$1.log" | tail -20; return 1
   fi
 }
 run np$np "$np" || exit 1
@@ -40,7 +44,7 @@ echo "run: $np rank(s), $n_all particles ($n_fluid fluid)"
 grep -E '^catalyst ms per call' "$tmp/np$np.log" ||
   { echo "FAIL: the run did not log its Catalyst cost"; fail=1; }
 check() {
-  xvfb-run -a pvpython "$src/tests/paraview/check_catalyst.py" "$tmp/$1/catalyst" "$2" "$n_all" \
+  xvfb pvpython "$src/tests/paraview/check_catalyst.py" "$tmp/$1/catalyst" "$2" "$n_all" \
     "$n_fluid" 0,10,20 >"$tmp/$1.check" 2>&1
   local rc=$?
   grep -v '^surface ' "$tmp/$1.check"
