@@ -72,15 +72,7 @@ if(NOT SPH_ENABLE_EGL STREQUAL "OFF")
 endif()
 
 # ---- optional: ParaView Catalyst -------------------------------------------------------------
-set(SPH_HAVE_CATALYST OFF)
-if(NOT SPH_ENABLE_CATALYST STREQUAL "OFF")
-  find_package(ParaView QUIET COMPONENTS Catalyst PythonCatalyst)
-  if(ParaView_FOUND)
-    set(SPH_HAVE_CATALYST ON)
-  elseif(SPH_ENABLE_CATALYST STREQUAL "ON")
-    message(FATAL_ERROR "SPH_ENABLE_CATALYST=ON but ParaView Catalyst was not found")
-  endif()
-endif()
+include(${CMAKE_SOURCE_DIR}/cmake/catalyst.cmake)
 
 # ---- warnings ----------------------------------------------------------------------------------
 add_library(sph_warnings INTERFACE)
@@ -132,6 +124,34 @@ target_link_libraries(sph_io PRIVATE ${HDF5_C_LIBRARIES})
 target_compile_definitions(sph_io PRIVATE ${HDF5_DEFINITIONS})
 if(HDF5_IS_PARALLEL)
   target_compile_definitions(sph_io PRIVATE SPH_HDF5_PARALLEL=1)
+endif()
+
+# io: the ParaView Catalyst adaptor (src/io/catalyst_adaptor.h), in every build; with Catalyst
+# also its plugin libsph_catalyst.so beside sph, the only target that sees VTK/ParaView headers
+# (imported targets' include folders are SYSTEM, so -Werror does not apply to them). sph loads
+# the plugin with dlopen only for scenes with [catalyst] (catalyst_plugin.h says why).
+add_library(sph_catalyst STATIC src/io/catalyst_adaptor.cpp)
+target_link_libraries(sph_catalyst PUBLIC sph_core PRIVATE ${CMAKE_DL_LIBS} sph_warnings)
+if(SPH_HAVE_CATALYST)
+  add_library(sph_catalyst_plugin MODULE src/io/catalyst_vtk.cpp)
+  set_target_properties(sph_catalyst_plugin PROPERTIES OUTPUT_NAME sph_catalyst PREFIX lib
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR} CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(sph_catalyst_plugin PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  # libpython itself: ParaView's Python libraries leave it to the executable (pvpython links
+  # it), and sph does not.
+  if(NOT TARGET Python3::Python)
+    find_package(Python3 REQUIRED COMPONENTS Development.Embed)
+  endif()
+  target_link_libraries(sph_catalyst_plugin PRIVATE ParaView::Catalyst ParaView::PythonCatalyst
+    VTK::CommonDataModel VTK::ParallelMPI VTK::PythonInterpreter Python3::Python MPI::MPI_CXX
+    sph_warnings)
+  vtk_module_autoinit(TARGETS sph_catalyst_plugin MODULES ParaView::Catalyst
+    ParaView::PythonCatalyst VTK::CommonDataModel VTK::ParallelMPI)
+  target_compile_definitions(sph_catalyst_plugin PRIVATE SPH_PARAVIEW_VERSION="${ParaView_VERSION}")
+  target_compile_definitions(sph_catalyst PRIVATE SPH_HAVE_CATALYST=1
+    SPH_CATALYST_PLUGIN_PATH="$<TARGET_FILE:sph_catalyst_plugin>")
+  add_dependencies(sph_catalyst sph_catalyst_plugin)
 endif()
 
 # backends: the CPU reference (OpenMP) and the CUDA backend
@@ -205,7 +225,7 @@ add_executable(sph src/app/main.cpp src/app/cmd_run.cpp src/app/cmd_info.cpp src
   src/app/run_setup.cpp src/app/run_loop.cpp src/app/run_control.cpp src/app/cmd_render.cpp
   src/app/frames.cpp src/app/cmd_validate.cpp src/app/validate_checks.cpp src/app/validate_plots.cpp
   src/app/run_messages.cpp src/app/cmd_estimate.cpp src/app/estimate.cpp)
-target_link_libraries(sph PRIVATE sph_solver CLI11::CLI11 sph_warnings)
+target_link_libraries(sph PRIVATE sph_solver sph_catalyst CLI11::CLI11 sph_warnings)
 add_dependencies(sph sph_build_info)
 target_include_directories(sph PRIVATE ${TOMLPP_INCLUDE_DIR})  # sph validate reads suite files
 if(SPH_HAVE_EGL)
@@ -232,6 +252,6 @@ message(STATUS "  HDF5              : ${HDF5_VERSION} (parallel: ${HDF5_IS_PARAL
 message(STATUS "  OpenMP            : ${OpenMP_CXX_VERSION}")
 message(STATUS "  CUDA backend      : ${SPH_HAVE_CUDA} (SPH_ENABLE_CUDA=${SPH_ENABLE_CUDA}, arch ${CMAKE_CUDA_ARCHITECTURES})")
 message(STATUS "  EGL renderer      : ${SPH_HAVE_EGL} (SPH_ENABLE_EGL=${SPH_ENABLE_EGL})")
-message(STATUS "  Catalyst          : ${SPH_HAVE_CATALYST} (SPH_ENABLE_CATALYST=${SPH_ENABLE_CATALYST})")
+message(STATUS "  Catalyst          : ${SPH_HAVE_CATALYST} (SPH_ENABLE_CATALYST=${SPH_ENABLE_CATALYST}${SPH_CATALYST_NOTE})")
 message(STATUS "  tests             : ${SPH_BUILD_TESTS}")
 message(STATUS "")
