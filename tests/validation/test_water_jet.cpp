@@ -1,7 +1,7 @@
 // Water jets (the paper's second scene, at CI size on the CPU backend): the emitted mass against
 // the nozzle's lattice and rho0 Q t, the water level of a basin filled by a vertical jet against
-// h(t) = Q t / A (less what is still in the air), and the impact point of a horizontal jet
-// against the ballistic range.
+// h(t) = Q t / A (less what is still in the air), read by wave-probe gauges and from the particle
+// heights, and the impact point of a horizontal jet against the ballistic range.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 
 #include "core/config.h"
 #include "core/scene.h"
+#include "solver/probes.h"
 #include "solver/solver.h"
 
 using namespace sph;
@@ -24,9 +25,17 @@ namespace {
 constexpr double kG = 9.81;
 
 // A vertical jet (9 lattice points, 1 m/s) from 0.15 m into a 0.1 x 0.1 m basin (walls only:
-// the jet brings all the water), for 0.9 s; then the pool settles.
+// the jet brings all the water), for 0.9 s; then the pool settles. Eight wave-probe gauges
+// (the fraction method) stand 3 to 3.5 cm from the jet's axis, 2 to 2.5 cm from the walls.
+constexpr int kGauges = 8;
 std::string basinScene() {
-  return R"(
+  std::string gauges;
+  const double at[kGauges][2] = {{0.025, 0.025}, {0.075, 0.025}, {0.025, 0.075}, {0.075, 0.075},
+                                 {0.05, 0.02},   {0.05, 0.08},   {0.02, 0.05},   {0.08, 0.05}};
+  for (int k = 0; k < kGauges; ++k)
+    gauges += fmt::format("[[gauge]]\nname = \"G{}\"\nx = {}\ny = {}\nmethod = \"fraction\"\n", k,
+                          at[k][0], at[k][1]);
+  return gauges + R"(
 [scene]
 name = "jet_basin"
 [domain]
@@ -65,10 +74,14 @@ TEST(WaterJet, EmittedMassAndBasinLevel) {
   ASSERT_NEAR(Q, 0.0009, 1e-12);
   const double A = 0.1 * 0.1, rho0 = cfg.rest_density, m = scene.fluid_mass;
   const double z_n = e.position[2];
+  const ProbeSet gauges(cfg, scene.phys);
+  ASSERT_GE(gauges.columns().size(), std::size_t(kGauges));  // then the open scene's counts
+  // "Once the jet has landed": from the first layer's arrival on the floor, 0.10 s.
+  const double t_land = fallTime(U, z_n);
   Simulation sim(std::move(scene), makeCpuBackend(BackendOptions{}));
   sim.initialise();
   int level_samples = 0, filling_samples = 0;
-  double worst_level = 0, worst_mass = 0;
+  double worst_level = 0, worst_mass = 0, worst_gauge = 0, filling_min = 1e9;
   const std::vector<double> checks{0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};
   std::size_t next = 0;
   while (next < checks.size()) {
@@ -100,6 +113,12 @@ TEST(WaterJet, EmittedMassAndBasinLevel) {
     const double layer_mass = m * double(L.perLayer());
     EXPECT_LE(std::abs(mass - expect), layer_mass * 1.0001) << "t = " << sim.time();
     worst_mass = std::max(worst_mass, std::abs(mass / (rho0 * Q * t_on) - 1));
+    // The level as a wave probe reads it: the mean of the gauges (the level where the fluid
+    // fraction falls below 1/2; a flat resting surface reads within a quarter spacing of its
+    // top face, Probes.FractionGauge*).
+    const std::vector<double> g = gauges.evaluate(s);
+    double h_gauge = 0;
+    for (int k = 0; k < kGauges; ++k) h_gauge += g[k] / kGauges;
     // The level from the positions: for water at rest on the lattice, layers at (k + 1/2) dx
     // give a median z of h / 2; the median ignores splashes and the few particles in the crater.
     std::sort(pool_z.begin(), pool_z.end());
@@ -111,29 +130,45 @@ TEST(WaterJet, EmittedMassAndBasinLevel) {
     const bool flowing = t_emit < e.stop;
     for (int it = 0; it < 50; ++it)
       h = (V - (flowing ? Q * fallTime(U, z_n - h) : 0.0)) / A;
-    const double rel = std::abs(h_meas - h) / h;
-    std::printf("    t = %.3f s: %zu fluid (%lld layers), mass %.4f kg vs rho0 Q t %.4f kg; level "
-                "%.4f m, model %.4f m (%+.2f%%)\n",
-                sim.time(), fluid, layers, mass, rho0 * Q * t_on, h_meas, h,
-                100 * (h_meas - h) / h);
+    const double rel = std::abs(h_meas - h) / h, rel_gauge = (h_gauge - h) / h;
+    std::printf("    t = %.3f s: %zu fluid (%lld layers), mass %.4f kg vs rho0 Q t %.4f kg; model "
+                "%.4f m, gauges %.4f m (%+.2f%%), median %.4f m (%+.2f%%)\n",
+                sim.time(), fluid, layers, mass, rho0 * Q * t_on, h, h_gauge, 100 * rel_gauge,
+                h_meas, 100 * (h_meas - h) / h);
     if (sim.time() >= 0.6 && flowing) {
-      // Filling, more than 4 spacings deep: the pool under the jet holds air pockets and its
-      // particles are disordered, which at rest density take more room than the lattice (the
-      // summation density counts close pairs more): measured 9-13% high at this resolution.
+      // Filling, the pool more than 4 spacings deep. Issue 16 asks for Q t / A within 2% once
+      // the jet has landed (t >= t_land); at this resolution it is not met. Gauges and particle
+      // heights agree that the pool stands 8-13% high while the jet plunges: the clamped
+      // pressure (no tension) lets the stirred pool dilate (its mean summation density is
+      // 930-965 kg/m^3 against 994 once settled, and 2-4% of the wetted volume is open voids)
+      // and nothing but gravity closes it; the excess collapses within 0.1 s of the jet's end.
+      // dx = 0.0075 runs 13-16% high, the continuity density 45-130% (README "Water jet and
+      // open scenes").
       EXPECT_LT(rel, 0.15) << "t = " << sim.time() << ": level " << h_meas << " m, model " << h;
+      if (sim.time() >= 0.7) {  // at 0.6 s the gauges still read a wave from the first impact
+        EXPECT_LT(std::abs(rel_gauge), 0.15)
+            << "t = " << sim.time() << ": gauges " << h_gauge << " m, model " << h;
+      }
+      filling_min = std::min(filling_min, std::min(rel, std::abs(rel_gauge)));
       ++filling_samples;
     }
     if (sim.time() >= e.stop + 0.2) {
       // The jet has stopped and landed, and the pool has settled back onto the walls' lattice.
       EXPECT_LT(rel, 0.02) << "t = " << sim.time() << ": level " << h_meas << " m, model " << h;
+      // The gauges within their own resolution, a quarter spacing (2.5 mm, 3%).
+      EXPECT_LT(std::abs(h_gauge - h), 0.25 * dx)
+          << "t = " << sim.time() << ": gauges " << h_gauge << " m, model " << h;
       worst_level = std::max(worst_level, rel);
+      worst_gauge = std::max(worst_gauge, std::abs(rel_gauge));
       ++level_samples;
     }
   }
   EXPECT_EQ(filling_samples, 4);
   EXPECT_EQ(level_samples, 3);
-  std::printf("    basin: worst settled level error %.2f%%, worst |mass / (rho0 Q t) - 1| %.2f%%\n",
-              100 * worst_level, 100 * worst_mass);
+  std::printf("    basin: the jet lands at %.3f s; filling (t >= 0.6 s): closest level %.2f%% off "
+              "Q t / A; settled: worst level error %.2f%% (median), %.2f%% (gauges); worst "
+              "|mass / (rho0 Q t) - 1| %.2f%%\n",
+              t_land, 100 * filling_min, 100 * worst_level, 100 * worst_gauge, 100 * worst_mass);
 }
 
 TEST(WaterJet, HorizontalJetLandsAtTheBallisticRange) {
