@@ -142,8 +142,8 @@ TEST(WaterJet, EmittedMassAndBasinLevel) {
       // pressure (no tension) lets the stirred pool dilate (its mean summation density is
       // 930-965 kg/m^3 against 994 once settled, and 2-4% of the wetted volume is open voids)
       // and nothing but gravity closes it; the excess collapses within 0.1 s of the jet's end.
-      // dx = 0.0075 runs 13-16% high, the continuity density 45-130% (README "Water jet and
-      // open scenes").
+      // dx = 0.005 runs 5-11% high; the continuity density, with or without diffusion, 60-115%
+      // by the particle heights (README "Water jet and open scenes").
       EXPECT_LT(rel, 0.15) << "t = " << sim.time() << ": level " << h_meas << " m, model " << h;
       if (sim.time() >= 0.7) {  // at 0.6 s the gauges still read a wave from the first impact
         EXPECT_LT(std::abs(rel_gauge), 0.15)
