@@ -74,10 +74,11 @@ t0=$(date +%s.%N)
 "$mpiexec" -np 2 "$exe" run "$scene" "${sets[@]}" --backend cpu --out "$tmp/ref" -q || bad "reference mpirun run"
 t1=$(date +%s.%N)
 ref_steps=$(sed -n 's/.*"step": \([0-9]*\).*/\1/p' "$tmp/ref/diagnostics.json" | tail -n 1)
-# The limit's signal comes 5-35 s into each 1-minute segment (slurmctld checks limits every 30 s):
-# a run of ~45 s at this machine's speed (plus startup) is signalled at least once, and needs
-# few segments (each one costs a requeue hold and a restart).
-rq_steps=$(awk -v n="${ref_steps:-100}" -v a="$t0" -v b="$t1" 'BEGIN { m = int(45 * n / (b - a)); print (m < 300 ? 300 : m) }')
+# The first segment is signalled by the test after its first checkpoint (below); a run of ~15 s at
+# this machine's speed leaves it most of the work, and needs few segments (each one costs a
+# requeue hold and a restart; the speed during the job may differ from the reference's by 3x
+# when other tests run beside it).
+rq_steps=$(awk -v n="${ref_steps:-100}" -v a="$t0" -v b="$t1" 'BEGIN { m = int(15 * n / (b - a)); print (m < 300 ? 300 : m) }')
 echo "ok   reference: mpirun -np 2, $ref_steps steps in $(awk -v a="$t0" -v b="$t1" 'BEGIN { printf "%.1f", b - a }') s; requeue run: $rq_steps steps ($(elapsed))"
 
 # (sbatch --wait polls at growing intervals: a job state poll every second is faster.)
@@ -96,7 +97,12 @@ submit_wait run_nodes.sbatch "${sb[@]}" --nodes=1 --time=10 \
 same_steps "$tmp/jobn" "$tmp/ref" 2 "run_nodes.sbatch (--nodes=1, 2 ranks) == mpirun -np 2"
 
 # (2) time limit mid-run: signalled 5-35 s into each 1-minute segment, requeued, continued with
-# --restart latest, until --max-steps (time.end is out of reach).
+# --restart latest, until --max-steps (time.end is out of reach). The first segment is sent the
+# same signal by the test as soon as it has written its first checkpoint (scancel --signal=USR1,
+# to the job's steps, as the time limit's warning is sent): the run is sized from the reference's
+# speed, and when the machine is loaded while the reference runs but not during the job (ctest
+# runs tests beside each other), the job could finish before Slurm's signal came, and never
+# requeue. Later segments get Slurm's own signal.
 rq_sets="$base time.end=100"
 "$mpiexec" -np 2 "$exe" run "$scene" $(printf -- '--set %s ' $rq_sets) --backend cpu --max-steps "$rq_steps" \
   --out "$tmp/ref_rq" -q || bad "requeue reference mpirun run"
@@ -111,6 +117,13 @@ id=$(sbatch --parsable "${sb[@]}" --time=1 --signal=USR1@55 --output="$tmp/reque
 # requeue let the scheduler relaunch in that same second, now and then. So: release only once the
 # clock has passed the second in which the job was first seen held (the kill came before that).
 held_at=""
+signalled=""
+signal_first_segment() {
+  [ -z "$signalled" ] && ls "$tmp"/rq/checkpoint_*.h5 >/dev/null 2>&1 || return 0
+  [ "$(scontrol show job "$id" | grep -o 'Restarts=[0-9]*' | cut -d= -f2)" = 0 ] || { signalled=1; return 0; }
+  scancel --signal=USR1 "$id" && echo "     job $id sent SIGUSR1 after its first checkpoint ($(elapsed))"
+  signalled=1
+}
 release_requeued() {
   if [ -z "$held_at" ]; then held_at=$(date +%s); fi
   [ "$(date +%s)" -gt "$held_at" ] || return 0
@@ -119,6 +132,7 @@ release_requeued() {
 }
 for i in $(seq 1 800); do
   s=$(job_state "$id")
+  [ "$s" = RUNNING ] && signal_first_segment
   if [ "$s" = PENDING ] && scontrol show job "$id" | grep -q 'Reason=BeginTime'; then
     release_requeued
   fi
