@@ -186,6 +186,7 @@ if(SPH_HAVE_EGL)
   add_library(sph_render STATIC src/render/egl_context.cpp src/render/gl_util.cpp
     src/render/png_io.cpp src/render/distance_field.cpp src/render/raycaster.cpp
     src/render/frame_renderer.cpp src/render/render_settings.cpp src/render/compositor.cpp
+    src/render/depth_composite.cpp src/render/scalable_compositor.cpp
     ${SPH_SHADER_HEADER})
   target_link_libraries(sph_render PUBLIC sph_backend OpenGL::OpenGL OpenGL::EGL PNG::PNG
     MPI::MPI_CXX PRIVATE sph_warnings)

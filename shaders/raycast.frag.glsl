@@ -9,8 +9,17 @@
 // partial field is empty (far) deep inside the water, so a coarse occupancy grid of all fluid
 // particles tells whether a ray leaving the surface shell goes into air or into the water's
 // interior (only the former is an interface).
+// Scalable compositing (render.compositing = "scalable", src/render/scalable_compositor.h):
+// the field texture is one rank's sub-box of the global grid (field_min, field_size; outside it
+// the clamped edge voxels are far), the occupancy is every rank's, a ray inside the water runs on
+// past this rank's particle boxes to the volume's exit (bounds_exit false: the water behind this
+// rank's surfaces may belong to another rank), one in air ends where those boxes end, and
+// hit_depth gives the depth compositing its key: the camera distance of the first surface
+// crossing, kTintOnly where the ray only took colour from a surface's soft edge, kNoHit where
+// it saw nothing but the background.
 in vec2 uv;
 layout(location = 0) out vec4 frag;
+layout(location = 1) out float hit_depth;
 
 uniform sampler3D field;      // distance to the nearest surface particle (m), far outside the band
 uniform sampler3D occupancy;  // 1 where a fluid particle lies in the coarse cell
@@ -18,12 +27,14 @@ uniform sampler2D ray_enter;  // distance along the ray to the nearest particle 
 uniform sampler2D ray_exit;
 uniform sampler2D env_map;    // equirectangular environment image (env_mode 1)
 uniform bool use_bounds;
+uniform bool bounds_exit;     // end rays at the farthest particle box (else at the volume's exit)
 uniform int env_mode;         // 0 procedural sky, 1 image
 
 uniform vec3 cam_pos, cam_forward, cam_right, cam_up;
 uniform float tan_half_fov, aspect;
-uniform vec3 vol_min, vol_size;   // field box (m)
-uniform vec3 texel;               // one voxel in texture coordinates
+uniform vec3 vol_min, vol_size;   // ray and occupancy box (m): the global field grid's
+uniform vec3 field_min, field_size;  // the field texture's box (m): vol_min, vol_size or a sub-box
+uniform vec3 texel;               // one voxel in field texture coordinates
 uniform float step_len;           // m
 uniform int max_steps;
 uniform float iso, tf_edge;       // m
@@ -36,18 +47,19 @@ uniform float floor_z;            // a checkered floor plane under the scene
 uniform vec2 floor_min, floor_max;
 
 const float kFresnel0 = 0.02;     // ((ior - 1) / (ior + 1))^2 for water
+const float kTintOnly = 1.0e20, kNoHit = 3.0e38;
 
-float dist(vec3 p) { return texture(field, (p - vol_min) / vol_size).r; }
+float dist(vec3 p) { return texture(field, (p - field_min) / field_size).r; }
 bool occupied(vec3 p) { return texture(occupancy, (p - vol_min) / vol_size).r > 0.5; }
 
 vec3 gradientAt(vec3 p) {
   // Central differences 1.5 voxels each side: smooths the particle-scale bumps of the surface.
-  const vec3 tc = (p - vol_min) / vol_size;
+  const vec3 tc = (p - field_min) / field_size;
   const vec3 e = 1.5 * texel;
   const vec3 g = vec3(texture(field, tc + vec3(e.x, 0, 0)).r - texture(field, tc - vec3(e.x, 0, 0)).r,
                       texture(field, tc + vec3(0, e.y, 0)).r - texture(field, tc - vec3(0, e.y, 0)).r,
                       texture(field, tc + vec3(0, 0, e.z)).r - texture(field, tc - vec3(0, 0, e.z)).r);
-  return g / (2.0 * e * vol_size);
+  return g / (2.0 * e * field_size);
 }
 
 vec3 sky(vec3 d) {
@@ -99,11 +111,14 @@ void main() {
                       ndc.y * tan_half_fov * cam_up);
   vec3 ro = cam_pos;
   vec2 seg = boxHit(ro, rd, vol_min, vol_min + vol_size);
+  float own_exit = kNoHit;  // !bounds_exit: where the particle boxes end on the camera ray
   if (use_bounds) {
     const float te = texture(ray_enter, uv).r, tx = texture(ray_exit, uv).r;
     if (te >= tx) seg = vec2(1.0, 0.0);  // no particle box on this pixel
-    else seg = vec2(max(seg.x, te - step_len), min(seg.y, tx + step_len));
+    else seg = vec2(max(seg.x, te - step_len), bounds_exit ? min(seg.y, tx + step_len) : seg.y);
+    own_exit = tx + step_len;
   }
+  float depth = kNoHit;
   vec3 acc = vec3(0.0);
   float T = 1.0;  // transmittance left for what lies behind
   bool inside = false;
@@ -111,6 +126,7 @@ void main() {
   float t = seg.x;
   float t_end = seg.y;
   for (int s = 0; s < max_steps && t <= t_end; ++s) {
+    if (!bounds_exit && !inside && t > own_exit) break;  // in air past this rank's boxes
     const vec3 p = ro + t * rd;
     const float d = dist(p);
     const bool in_shell = d < iso;
@@ -126,6 +142,7 @@ void main() {
         if ((dist(ro + m * rd) < iso) == in_shell) b = m; else a = m;
       }
       const vec3 hit = ro + b * rd;
+      if (in_shell && depth >= kTintOnly) depth = b;  // the first crossing is on the camera ray
       vec3 n = gradientAt(hit);
       n = length(n) > 1e-6 ? normalize(n) : -rd;  // points out of the water
       const vec3 nf = in_shell ? n : -n;           // faces the incoming ray
@@ -150,6 +167,7 @@ void main() {
         t = 0.0;
         seg.x = 0.0;
         t_end = boxHit(ro, rd, vol_min, vol_min + vol_size).y;
+        own_exit = kNoHit;  // a bent ray: the camera ray's boxes say nothing
         ++bends;
       }
     }
@@ -157,6 +175,7 @@ void main() {
     // absorption anywhere inside the water).
     const float w = inside ? 1.0 : 1.0 - smoothstep(iso - tf_edge, iso + tf_edge, d);
     if (w > 0.0) {
+      if (depth == kNoHit) depth = kTintOnly;
       const float alpha = 1.0 - exp(-absorption * w * step_len);
       acc += T * alpha * water_color;
       T *= 1.0 - alpha;
@@ -166,4 +185,5 @@ void main() {
   }
   if (T > 0.0) acc += T * background(ro + max(t, 0.0) * rd, rd);
   frag = vec4(pow(clamp(acc, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);
+  hit_depth = depth;
 }

@@ -128,6 +128,9 @@ if(SPH_HAVE_EGL)
   target_link_libraries(sph_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
   target_compile_definitions(sph_render_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(sph_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
+  # How far two frames differ (mean / max RGB, where): tests/mpi/render_scalable.sh.
+  add_executable(sph_image_diff render/image_diff.cpp)
+  target_link_libraries(sph_image_diff PRIVATE sph_render sph_warnings)
   if(SPH_HAVE_CUDA)
     add_executable(sph_gpu_render_tests gpu/test_gpu_render.cpp)
     target_link_libraries(sph_gpu_render_tests PRIVATE sph_render sph_solver GTest::gtest_main sph_warnings)
@@ -146,6 +149,27 @@ if(SPH_HAVE_EGL)
     TIMEOUT 300 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
   set_tests_properties(gpu.render_composite PROPERTIES PROCESSORS 2 LABELS "gpu;render;mpi"
     TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  # Scalable compositing: frames at 2-4 ranks within 1/255 (mean |RGB diff|) of the one-rank
+  # exact frame with refraction off, binary swap = direct send, bad combinations exit 2.
+  set(SPH_IMAGE_DIFF SPH_IMAGE_DIFF=$<TARGET_FILE:sph_image_diff>)
+  sph_script_test(mpi.render_scalable mpi/render_scalable.sh MPIEXEC=${MPIEXEC_EXECUTABLE}
+    ${SPH_IMAGE_DIFF})
+  sph_script_test(gpu.render_scalable mpi/render_scalable.sh MPIEXEC=${MPIEXEC_EXECUTABLE}
+    ${SPH_IMAGE_DIFF} BACKEND=cuda)
+  set_tests_properties(mpi.render_scalable PROPERTIES PROCESSORS 2 LABELS "mpi;render"
+    TIMEOUT 600 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  set_tests_properties(gpu.render_scalable PROPERTIES PROCESSORS 2 LABELS "gpu;render;mpi"
+    TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  # The depth compositing algorithms against a serial reference at 1-4 ranks.
+  add_executable(sph_mpi_composite_tests mpi/mpi_main.cpp mpi/test_depth_composite.cpp)
+  target_link_libraries(sph_mpi_composite_tests PRIVATE sph_render GTest::gtest sph_warnings)
+  foreach(np 1 2 3 4)
+    add_test(NAME mpi.depth_composite_np${np}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${MPIEXEC_PREFLAGS}
+              $<TARGET_FILE:sph_mpi_composite_tests> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(mpi.depth_composite_np${np} PROPERTIES PROCESSORS ${np}
+      LABELS "mpi;render" TIMEOUT 120 ENVIRONMENT "${SPH_MPI_TEST_ENV}")
+  endforeach()
 endif()
 
 # Checkpoint/restart under MPI: bitwise continuation at 1 and 2 ranks and across rank counts,

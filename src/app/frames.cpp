@@ -22,7 +22,7 @@ std::string renderUnavailableReason() { return ""; }
 struct FrameWriter::Impl {
   std::string dir;
   std::unique_ptr<FrameRenderer> r;     // one rank
-  std::unique_ptr<ExactCompositor> c;   // several ranks
+  std::unique_ptr<Compositor> c;        // several ranks (render.compositing)
   bool root = true;
   FrameTotals totals;
 };
@@ -59,7 +59,8 @@ FrameWriter::FrameWriter(const SceneConfig& cfg, const std::string& dir, Backend
     }
     MPI_CHECK(MPI_Bcast(msg, sizeof msg, MPI_CHAR, 0, comm));
     if (msg[0]) throw ConfigError(msg);
-    m->c = std::make_unique<ExactCompositor>(renderSettings(cfg), comm, device);
+    m->c = makeCompositor(cfg.render_compositing, cfg.render_depth_compositing,
+                          renderSettings(cfg), comm, device);
     logInfo(fmt::format("frames: {}x{} every {} steps into {} ({}; {} path; composited over {} "
                         "ranks, render.compositing = \"{}\")",
                         cfg.render_width, cfg.render_height, cfg.render_interval, dir,

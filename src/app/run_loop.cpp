@@ -118,6 +118,15 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     if (rank == 0) logError(e.what());
     return 2;
   }
+  // Binary swap pairs ranks over log2 P rounds: it needs a power-of-two rank count.
+  if (cfg.render_interval > 0 && size > 1 && cfg.render_compositing == "scalable" &&
+      cfg.render_depth_compositing == "binary_swap" && (size & (size - 1)) != 0) {
+    if (rank == 0)
+      logError(fmt::format("render.depth_compositing = \"binary_swap\" needs a power-of-two "
+                           "number of MPI ranks, not {}; use \"direct_send\" or \"auto\"",
+                           size));
+    return 2;
+  }
   const std::string resolved = resolvedSceneToml(cfg);
   const std::string ckpt_hash = restartSceneHash(cfg);
   const bool restart = !o.restart.empty();

@@ -552,6 +552,8 @@ bool addedKeyAtDefault(const Key& k, const SceneConfig& s, std::size_t i) {
   if (p == "sph.density_diffusion_coefficient")
     return s.density_diffusion_coefficient == d.density_diffusion_coefficient;
   if (p == "render.compositing") return s.render_compositing == d.render_compositing;
+  if (p == "render.depth_compositing")
+    return s.render_depth_compositing == d.render_depth_compositing;
   if (p == "probe.diameter") return s.probes.at(i).diameter == PointProbe{}.diameter;
   return false;
 }

@@ -312,10 +312,12 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
                           "procedural sky)", c.environment, std::strerror(errno)));
     std::fclose(f);
   }
-  if (c.render_compositing == "scalable")
-    cx.fail("render.compositing",
-            "render.compositing = \"scalable\" (binary-swap depth compositing) is not built yet; "
-            "use \"exact\" (the default: every rank's distance field is reduced onto rank 0)");
+  if (c.render_depth_compositing != "auto" && c.render_compositing != "scalable")
+    cx.fail("render.depth_compositing",
+            fmt::format("render.depth_compositing = \"{}\" applies only to render.compositing = "
+                        "\"scalable\" (it is \"{}\"); leave it at \"auto\" or set "
+                        "render.compositing = \"scalable\"",
+                        c.render_depth_compositing, c.render_compositing));
   checkProbes(cx, c);
   for (std::size_t i = 0; i < c.obstacles.size(); ++i)
     checkBox(cx, fmt::format("obstacle[{}]", i), c.obstacles[i].box);

@@ -144,7 +144,9 @@ struct SceneConfig {
   int refractions = 2;               // render.refractions (1), [0, 8]
   double ior = 1.33;                 // render.ior (1), [1, 3]
   std::string environment = "sky";   // render.environment: "sky" or an equirectangular PNG path
-  std::string render_compositing = "exact";  // render.compositing: exact | scalable (not built)
+  std::string render_compositing = "exact";  // render.compositing: exact | scalable
+  // render.depth_compositing: auto | binary_swap | direct_send (scalable compositing's images)
+  std::string render_depth_compositing = "auto";
   // Probes (src/solver/probes.h): sampled into OUTDIR/probes.csv.
   std::vector<PointProbe> probes;    // [[probe]]
   std::vector<HeightGauge> gauges;   // [[gauge]]

@@ -435,9 +435,17 @@ const std::vector<Key>& keys() {
        setS<&C::environment>, getS<&C::environment>},
       {"render", "compositing", T::Enum, "", false, nullptr, none, {"exact", "scalable"},
        "several MPI ranks: \"exact\" reduces every rank's whole distance field onto rank 0, "
-       "which raycasts (the one-rank frame, bitwise); \"scalable\" (binary-swap depth "
-       "compositing) is not built yet", setS<&C::render_compositing>,
+       "which raycasts (the one-rank frame, bitwise); \"scalable\": every rank raycasts its own "
+       "surface to colour and first-hit depth, the images are depth-composited onto rank 0 "
+       "(surfaces behind another rank's first hit and refraction across ranks are lost; one "
+       "rank: the one-rank frame)", setS<&C::render_compositing>,
        getS<&C::render_compositing>},
+      {"render", "depth_compositing", T::Enum, "", false, nullptr, none,
+       {"auto", "binary_swap", "direct_send"},
+       "render.compositing = \"scalable\": how the ranks' images are combined; \"auto\" takes "
+       "binary swap for a power-of-two rank count, else direct send (the same frame either "
+       "way); binary_swap needs a power-of-two rank count",
+       setS<&C::render_depth_compositing>, getS<&C::render_depth_compositing>},
       // [[fluid]]
       {"fluid", "min", T::Vec3, "m", true, nullptr, none, kNone, "lower corner of the fluid box",
        [](C& c, std::size_t i, const Value& v) { c.fluids.at(i).box.min = v.vec; },

@@ -11,6 +11,7 @@
 #include "core/mpi_check.h"
 #include "render/distance_field.h"
 #include "render/gpu_field.h"
+#include "render/scalable_compositor.h"
 
 namespace sph {
 
@@ -21,8 +22,6 @@ double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-// A failure on any rank becomes an exception on every rank, with the message of the lowest
-// failing rank, so that no rank goes on to the first frame's collectives alone.
 void agree(MPI_Comm comm, int rank, int size, const std::string& error) {
   int mine = error.empty() ? size : rank, first = size;
   MPI_CHECK(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm));
@@ -34,6 +33,26 @@ void agree(MPI_Comm comm, int rank, int size, const std::string& error) {
 }
 
 }  // namespace
+
+void agreeOnError(MPI_Comm comm, const std::string& error) {
+  agree(comm, mpiRank(comm), mpiSize(comm), error);
+}
+
+std::unique_ptr<Compositor> makeCompositor(const std::string& mode, const std::string& depth,
+                                           const RenderSettings& s, MPI_Comm comm,
+                                           int cuda_device) {
+  if (mode == "scalable") {
+    DepthCompositing a = DepthCompositing::Automatic;
+    if (depth == "binary_swap") a = DepthCompositing::BinarySwap;
+    else if (depth == "direct_send") a = DepthCompositing::DirectSend;
+    else if (depth != "auto")
+      throw std::invalid_argument("render.depth_compositing: unknown value '" + depth + "'");
+    return std::make_unique<ScalableCompositor>(s, comm, cuda_device, a);
+  }
+  if (mode != "exact")
+    throw std::invalid_argument("render.compositing: unknown mode '" + mode + "'");
+  return std::make_unique<ExactCompositor>(s, comm, cuda_device);
+}
 
 ExactCompositor::ExactCompositor(const RenderSettings& s, MPI_Comm comm, int cuda_device)
     : m_s(s) {

@@ -1,5 +1,6 @@
-// Sort-last compositing of one frame over the MPI ranks of a run, exact mode
-// (render.compositing = "exact"). The frame is bitwise the one-rank frame:
+// Sort-last compositing of one frame over the MPI ranks of a run (render.compositing): the
+// interface both modes share, and the exact mode (the scalable one: scalable_compositor.h).
+// Exact mode (render.compositing = "exact"): the frame is bitwise the one-rank frame:
 //   1 extract   every rank takes the surface particles among its owned fluid particles; their
 //               flag depends on the neighbours, which the ghosts supply (at the positions of
 //               the step's end: Simulation::refreshGhostPositions), summed in the one-rank order
@@ -14,8 +15,7 @@
 //               rank order (the ranks own consecutive (key, id) ranges, so this is the one-rank
 //               order)
 //   5 raycast   rank 0 uploads them and raycasts with every effect (FrameRenderer::raycastHost)
-// Cost: each rank sends the whole field (dims^3 floats) and occupancy to rank 0 per frame;
-// the scalable (binary-swap, depth) mode is not built.
+// Cost: each rank sends the whole field (dims^3 floats) and occupancy to rank 0 per frame.
 #pragma once
 
 #include <mpi.h>
@@ -32,7 +32,31 @@ namespace sph {
 
 class GpuField;
 
-class ExactCompositor {
+class Compositor {
+ public:
+  virtual ~Compositor() = default;
+  // Collective: the frame of the backends' current state on rank 0, an empty image elsewhere.
+  // The ghosts must hold their owners' positions (Simulation::refreshGhostPositions).
+  virtual Image render(Backend& b) = 0;
+  // This rank's times of the last frame (composite_ms: see each mode).
+  virtual const FrameTimes& times() const = 0;
+  virtual const std::string& description() const = 0;  // rank 0's renderer, the mode's details
+  virtual bool gpuPath() const = 0;                      // fields filled by CUDA
+};
+
+// mode: "exact" or "scalable" (render.compositing); depth: "auto", "binary_swap" or
+// "direct_send" (render.depth_compositing, scalable mode only). Collective; throws on every
+// rank when one cannot set up (see the constructors).
+std::unique_ptr<Compositor> makeCompositor(const std::string& mode, const std::string& depth,
+                                           const RenderSettings& s, MPI_Comm comm,
+                                           int cuda_device);
+
+// A failure on any rank (a non-empty error) becomes a std::runtime_error on every rank, with
+// the message of the lowest failing rank, so that no rank goes on to the frame's collectives
+// alone. Collective.
+void agreeOnError(MPI_Comm comm, const std::string& error);
+
+class ExactCompositor : public Compositor {
  public:
   // Collective over comm. cuda_device >= 0 (a CUDA backend on every rank): rank 0 tries an EGL
   // context on that device, as one rank does; when it gets one every rank fills its field on its
@@ -40,19 +64,19 @@ class ExactCompositor {
   // std::runtime_error on every rank when rank 0 cannot make a context (its message) or a rank
   // cannot set up its field.
   ExactCompositor(const RenderSettings& s, MPI_Comm comm, int cuda_device);
-  ~ExactCompositor();
+  ~ExactCompositor() override;
   ExactCompositor(const ExactCompositor&) = delete;
   ExactCompositor& operator=(const ExactCompositor&) = delete;
 
   // Collective: the frame of the backends' current state on rank 0, an empty image elsewhere.
   // The ghosts must hold their owners' positions (Simulation::refreshGhostPositions).
-  Image render(Backend& b);
+  Image render(Backend& b) override;
 
   // This rank's times of the last frame; raycast_ms only on rank 0. composite_ms: the
   // reductions and the gather (on rank 0 this includes waiting for the slowest rank's field).
-  const FrameTimes& times() const { return m_t; }
-  const std::string& description() const { return m_desc; }  // rank 0's renderer
-  bool gpuPath() const { return m_gpu_path; }
+  const FrameTimes& times() const override { return m_t; }
+  const std::string& description() const override { return m_desc; }  // rank 0's renderer
+  bool gpuPath() const override { return m_gpu_path; }
 
  private:
   RenderSettings m_s;

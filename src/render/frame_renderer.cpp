@@ -30,12 +30,13 @@ GpuField::~GpuField() = default;
 
 std::string frameName(long long step) { return fmt::format("frame_{:06d}.png", step); }
 
-FrameRenderer::FrameRenderer(const RenderSettings& s, int cuda_device) : m_s(s) {
+FrameRenderer::FrameRenderer(const RenderSettings& s, int cuda_device, bool depth_output)
+    : m_s(s) {
 #ifndef SPH_RENDER_CUDA
   cuda_device = -1;
 #endif
   m_ctx = std::make_unique<EglContext>(cuda_device);
-  m_rc = std::make_unique<Raycaster>(m_s);
+  m_rc = std::make_unique<Raycaster>(m_s, depth_output);
 #ifdef SPH_RENDER_CUDA
   if (cuda_device >= 0) m_gpu = std::make_unique<GpuField>(cuda_device);
 #endif
@@ -184,6 +185,23 @@ Image FrameRenderer::raycastHost(const FieldGrid& g, const int occ_dims[3], cons
   m_t.field_ms = msSince(t0);
   t0 = Clock::now();
   Image img = m_rc->render();
+  m_t.raycast_ms = msSince(t0);
+  return img;
+}
+
+Image FrameRenderer::raycastDepth(const FieldGrid& g, const FieldGrid& field_box,
+                                  const int occ_dims[3], const float* field, const uint8_t* occ,
+                                  const float* points, std::size_t n_points,
+                                  std::vector<float>& depth) {
+  auto t0 = Clock::now();
+  m_rc->setVolume(g, field_box, occ_dims);
+  m_rc->uploadField(field);
+  m_rc->uploadOccupancy(occ);
+  m_rc->uploadPoints(points, n_points);
+  std::copy(field_box.dims, field_box.dims + 3, m_t.field_dims);
+  m_t.field_ms = msSince(t0);
+  t0 = Clock::now();
+  Image img = m_rc->render(&depth);
   m_t.raycast_ms = msSince(t0);
   return img;
 }

@@ -23,7 +23,7 @@ class GpuField;
 
 struct FrameTimes {
   double extract_ms = 0, field_ms = 0, raycast_ms = 0;  // wall clock, each stage waited for
-  double composite_ms = 0;  // several ranks: the reductions onto rank 0 (compositor.h)
+  double composite_ms = 0;  // several ranks: the reductions / the image compositing (compositor.h)
   std::size_t surface_particles = 0;
   int field_dims[3] = {0, 0, 0};
 };
@@ -44,7 +44,8 @@ std::vector<float> surfacePoints(const ParticleStore& s, const std::vector<uint3
 class FrameRenderer {
  public:
   // cuda_device >= 0 asks for the GPU path (the EGL context then must be on that device).
-  FrameRenderer(const RenderSettings& s, int cuda_device = -1);
+  // depth_output: the raycaster also gives the hit depth (raycastDepth(), scalable compositing).
+  FrameRenderer(const RenderSettings& s, int cuda_device = -1, bool depth_output = false);
   ~FrameRenderer();
 
   // The backend's current state (after buildNeighbours): GPU path when it is a CUDA backend and
@@ -56,6 +57,13 @@ class FrameRenderer {
   // the host; the last stage of renderHost() and of the compositor's rank 0.
   Image raycastHost(const FieldGrid& g, const int occ_dims[3], const float* field,
                     const uint8_t* occ, const float* points, std::size_t n_points);
+  // Scalable compositing (scalable_compositor.h): one rank's field over field_box (a box of
+  // whole voxels of the global grid g) with the global occupancy, its colour and, in depth, the
+  // camera distance of each pixel's first surface crossing (raycast.frag.glsl's hit_depth).
+  // Needs depth_output.
+  Image raycastDepth(const FieldGrid& g, const FieldGrid& field_box, const int occ_dims[3],
+                     const float* field, const uint8_t* occ, const float* points,
+                     std::size_t n_points, std::vector<float>& depth);
 
   const FrameTimes& times() const { return m_t; }
   const std::string& description() const;

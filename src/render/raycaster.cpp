@@ -47,7 +47,8 @@ GLuint makeTexture3D(GLenum internal, const int d[3], GLenum filter) {
 
 }  // namespace
 
-Raycaster::Raycaster(const RenderSettings& s) : m_s(s) {
+Raycaster::Raycaster(const RenderSettings& s, bool depth_output)
+    : m_s(s), m_depth_output(depth_output) {
   m_bounds_prog = gl::buildProgram({{GL_VERTEX_SHADER, "bounds.vert.glsl", shaders::k_bounds_vert_glsl},
                                     {GL_GEOMETRY_SHADER, "bounds.geom.glsl", shaders::k_bounds_geom_glsl},
                                     {GL_FRAGMENT_SHADER, "bounds.frag.glsl", shaders::k_bounds_frag_glsl}});
@@ -71,6 +72,14 @@ Raycaster::Raycaster(const RenderSettings& s) : m_s(s) {
   m_fbo_enter = fbo(m_enter_tex, true);
   m_fbo_exit = fbo(m_exit_tex, true);
   m_fbo_color = fbo(m_color_tex, false);
+  if (m_depth_output) {
+    m_hit_tex = makeTexture2D(GL_R32F, w, h, GL_NEAREST);
+    glNamedFramebufferTexture(m_fbo_color, GL_COLOR_ATTACHMENT1, m_hit_tex, 0);
+    const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glNamedFramebufferDrawBuffers(m_fbo_color, 2, bufs);
+    if (glCheckNamedFramebufferStatus(m_fbo_color, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw std::runtime_error("OpenGL: offscreen framebuffer with hit depth incomplete");
+  }
   glCreateVertexArrays(1, &m_vao_points);
   glCreateVertexArrays(1, &m_vao_empty);
   if (s.environment != "sky") {
@@ -88,6 +97,7 @@ Raycaster::Raycaster(const RenderSettings& s) : m_s(s) {
 Raycaster::~Raycaster() {
   GLuint tex[] = {m_field_tex, m_occ_tex, m_env_tex, m_enter_tex, m_exit_tex, m_color_tex};
   glDeleteTextures(6, tex);
+  if (m_hit_tex) glDeleteTextures(1, &m_hit_tex);
   glDeleteRenderbuffers(1, &m_depth_rb);
   GLuint fbos[] = {m_fbo_enter, m_fbo_exit, m_fbo_color};
   glDeleteFramebuffers(3, fbos);
@@ -98,13 +108,15 @@ Raycaster::~Raycaster() {
   glDeleteProgram(m_ray_prog);
 }
 
-bool Raycaster::setVolume(const FieldGrid& g, const int occ_dims[3]) {
+bool Raycaster::setVolume(const FieldGrid& g, const FieldGrid& field_box, const int occ_dims[3]) {
   m_grid = g;
+  m_field_box = field_box;
+  const int* fd = field_box.dims;
   bool changed = false;
-  if (!m_field_tex || !std::equal(g.dims, g.dims + 3, m_field_dims)) {
+  if (!m_field_tex || !std::equal(fd, fd + 3, m_field_dims)) {
     if (m_field_tex) glDeleteTextures(1, &m_field_tex);
-    m_field_tex = makeTexture3D(GL_R32F, g.dims, GL_LINEAR);
-    std::copy(g.dims, g.dims + 3, m_field_dims);
+    m_field_tex = makeTexture3D(GL_R32F, fd, GL_LINEAR);
+    std::copy(fd, fd + 3, m_field_dims);
     changed = true;
   }
   if (!m_occ_tex || !std::equal(occ_dims, occ_dims + 3, m_occ_dims)) {
@@ -152,7 +164,7 @@ void Raycaster::uploadPoints(const float* xyz, std::size_t n) {
   m_points = n;
 }
 
-Image Raycaster::render() {
+Image Raycaster::render(std::vector<float>* depth) {
   const int w = m_s.width, h = m_s.height;
   // Camera basis and the view-projection matrix (column-major) for the bounds pass.
   const V3 f = normalise(sub(m_s.cam_target, m_s.cam_pos));
@@ -219,6 +231,7 @@ Image Raycaster::render() {
   glUniform1i(gl::uniform(P, "ray_exit"), 3);
   glUniform1i(gl::uniform(P, "env_map"), 4);
   glUniform1i(gl::uniform(P, "use_bounds"), bounds ? 1 : 0);
+  glUniform1i(gl::uniform(P, "bounds_exit"), m_depth_output ? 0 : 1);
   glUniform1i(gl::uniform(P, "env_mode"), m_s.environment == "sky" ? 0 : 1);
   glUniform3f(gl::uniform(P, "cam_pos"), e.x, e.y, e.z);
   glUniform3f(gl::uniform(P, "cam_forward"), f.x, f.y, f.z);
@@ -226,15 +239,19 @@ Image Raycaster::render() {
   glUniform3f(gl::uniform(P, "cam_up"), u.x, u.y, u.z);
   glUniform1f(gl::uniform(P, "tan_half_fov"), tan_half);
   glUniform1f(gl::uniform(P, "aspect"), aspect);
-  float size[3], longest = 0;
+  float size[3], fsize[3], longest = 0;
+  const FieldGrid& fb = m_field_box;
   for (int a = 0; a < 3; ++a) {
     size[a] = m_grid.voxel[a] * float(m_grid.dims[a]);
+    fsize[a] = fb.voxel[a] * float(fb.dims[a]);
     longest = std::max(longest, size[a]);
   }
   glUniform3f(gl::uniform(P, "vol_min"), m_grid.origin[0], m_grid.origin[1], m_grid.origin[2]);
   glUniform3f(gl::uniform(P, "vol_size"), size[0], size[1], size[2]);
-  glUniform3f(gl::uniform(P, "texel"), 1.0f / float(m_grid.dims[0]), 1.0f / float(m_grid.dims[1]),
-              1.0f / float(m_grid.dims[2]));
+  glUniform3f(gl::uniform(P, "field_min"), fb.origin[0], fb.origin[1], fb.origin[2]);
+  glUniform3f(gl::uniform(P, "field_size"), fsize[0], fsize[1], fsize[2]);
+  glUniform3f(gl::uniform(P, "texel"), 1.0f / float(fb.dims[0]), 1.0f / float(fb.dims[1]),
+              1.0f / float(fb.dims[2]));
   const float step = longest / m_s.samples_per_unit;
   glUniform1f(gl::uniform(P, "step_len"), step);
   // Enough steps to cross the box diagonal twice (refracted rays turn back).
@@ -265,6 +282,17 @@ Image Raycaster::render() {
   for (int y = 0; y < h; ++y)
     std::copy_n(rows.data() + std::size_t(h - 1 - y) * stride, stride,
                 img.rgba.data() + std::size_t(y) * stride);
+  if (depth && m_depth_output) {
+    std::vector<float> d(std::size_t(w) * std::size_t(h));
+    glNamedFramebufferReadBuffer(m_fbo_color, GL_COLOR_ATTACHMENT1);
+    glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, d.data());
+    glNamedFramebufferReadBuffer(m_fbo_color, GL_COLOR_ATTACHMENT0);
+    gl::check("Raycaster::render (hit depth)");
+    depth->resize(d.size());
+    for (int y = 0; y < h; ++y)
+      std::copy_n(d.data() + std::size_t(h - 1 - y) * std::size_t(w), std::size_t(w),
+                  depth->data() + std::size_t(y) * std::size_t(w));
+  }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   return img;
 }

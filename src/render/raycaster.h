@@ -2,10 +2,14 @@
 // particles' point buffer, the tight-bounds pass (geometry-shader boxes into entry/exit
 // textures), the raycasting pass into an offscreen FBO, and the read-back into an Image.
 // Needs a current OpenGL 4.5 core context (EglContext).
+// With depth output (scalable compositing, scalable_compositor.h) the FBO has a second colour
+// attachment, R32F, with the shader's hit_depth (the first surface crossing's camera distance),
+// the field texture may cover a sub-box of the global grid, and rays end at the volume's exit.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "render/gl_util.h"
 #include "render/png_io.h"
@@ -15,14 +19,17 @@ namespace sph {
 
 class Raycaster {
  public:
-  explicit Raycaster(const RenderSettings& s);
+  explicit Raycaster(const RenderSettings& s, bool depth_output = false);
   ~Raycaster();
   Raycaster(const Raycaster&) = delete;
   Raycaster& operator=(const Raycaster&) = delete;
 
   // (Re)creates the field texture (R32F, field dims) and the occupancy texture (R8) when their
   // sizes change; returns true when a texture was recreated (interop must register again).
-  bool setVolume(const FieldGrid& g, const int occ_dims[3]);
+  bool setVolume(const FieldGrid& g, const int occ_dims[3]) { return setVolume(g, g, occ_dims); }
+  // The same with the field texture over field_box, a box of whole voxels of g (its dims, its
+  // origin); rays and the occupancy stay on g.
+  bool setVolume(const FieldGrid& g, const FieldGrid& field_box, const int occ_dims[3]);
   void uploadField(const float* values);        // host copy, x fastest
   void uploadOccupancy(const uint8_t* values);  // host copy
   // The point buffer holds at least n points (3 floats each); returns true when reallocated.
@@ -34,16 +41,18 @@ class Raycaster {
   GLuint occupancyTexture() const { return m_occ_tex; }
   GLuint pointBuffer() const { return m_vbo; }
 
-  // Draws the frame and reads it back (row 0 = top). Waits for the GPU.
-  Image render();
+  // Draws the frame and reads it back (row 0 = top). Waits for the GPU. With depth output and a
+  // non-null depth, also the hit depth per pixel (the same row order).
+  Image render(std::vector<float>* depth = nullptr);
 
  private:
   RenderSettings m_s;
-  FieldGrid m_grid{};
+  bool m_depth_output = false;
+  FieldGrid m_grid{}, m_field_box{};
   int m_field_dims[3] = {0, 0, 0}, m_occ_dims[3] = {0, 0, 0};
   GLuint m_bounds_prog = 0, m_ray_prog = 0;
   GLuint m_field_tex = 0, m_occ_tex = 0, m_env_tex = 0;
-  GLuint m_enter_tex = 0, m_exit_tex = 0, m_color_tex = 0, m_depth_rb = 0;
+  GLuint m_enter_tex = 0, m_exit_tex = 0, m_color_tex = 0, m_hit_tex = 0, m_depth_rb = 0;
   GLuint m_fbo_enter = 0, m_fbo_exit = 0, m_fbo_color = 0;
   GLuint m_vao_points = 0, m_vao_empty = 0, m_vbo = 0;
   std::size_t m_vbo_capacity = 0, m_points = 0;

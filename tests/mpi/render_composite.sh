@@ -3,8 +3,8 @@
 # the frames of the one-rank run: the dam break after it has started moving, on RANKS (default
 # "2 3") ranks, every frame compared byte for byte; also with the field over the domain and the
 # rays over the volume box. The frames change over the run (they are not empty), the run logs the
-# compositing time per frame, and render.compositing = "scalable" (not built) or an unknown
-# value exits 2 naming the key without creating the output folder.
+# compositing time per frame, and an unknown render.compositing exits 2 naming the key without
+# creating the output folder (the scalable mode: tests/mpi/render_scalable.sh).
 # BACKEND=cuda: the same on the CUDA backend (the one-rank frame through CUDA-OpenGL interop,
 # the ranks' fields on their devices); skips (exit 77) without a GPU, fails instead when
 # SPH_REQUIRE_GPU=1, which also requires the CUDA field path in both runs.
@@ -85,6 +85,5 @@ expect_exit2() {  # name fragment set
     echo "ok   $1 (exit 2): $(grep -m1 -F -- "$2" <<<"$out")"
   fi
 }
-expect_exit2 scalable 'render.compositing = "scalable"' 'render.compositing="scalable"'
 expect_exit2 unknown_mode 'render.compositing' 'render.compositing="fast"'
 exit $fail

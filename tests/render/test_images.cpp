@@ -12,11 +12,14 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <string>
 
 #include "backend/backend.h"
 #include "core/config.h"
 #include "core/scene.h"
+#include "render/distance_field.h"
 #include "render/frame_renderer.h"
+#include "render/scalable_compositor.h"
 
 using namespace sph;
 
@@ -156,4 +159,81 @@ TEST(RenderImages, BubbleAndDropletShow) {
               100 * no_drop.frac_large, 100 * no_bubble.frac_large);
   EXPECT_GT(no_drop.frac_large, 0.005);
   EXPECT_GT(no_bubble.frac_large, 0.005);
+}
+
+// Scalable compositing's raycast (scalable_compositor.h) of one rank holding every surface
+// particle: the field's sub-box, rays that go on to the volume's exit while inside the water,
+// the depth attachment. Its colour is the exact frame's byte for byte, with refraction too;
+// the hit depth is a camera distance where water is hit and "no hit" on the open sky.
+TEST(RenderImages, ScalableRaycastOfTheWholeSurfaceIsTheExactFrame) {
+  for (const char* refr : {"render.refractions=2", "render.refractions=0"}) {
+    const SceneConfig cfg = parseScene(kScene, "image_test.toml", {refr});
+    const Scene scene = buildScene(cfg);
+    ParticleStore s = pool(scene, {});
+    auto b = makeCpuBackend(BackendOptions{});
+    b->setParams(scene.phys, scene.surf);
+    b->upload(s);
+    b->buildNeighbours();
+    const std::vector<uint32_t> surface = b->surfaceParticles();
+    ParticleStore host;
+    b->download(host);
+    const RenderSettings rs = renderSettings(cfg);
+    FrameRenderer exact(rs);
+    const Image want = exact.renderHost(host, surface);
+
+    float lo[3], hi[3], cell[3];
+    int od[3], begin[3];
+    surfaceBounds(host.x.data(), host.y.data(), host.z.data(), surface.data(), surface.size(),
+                  rs.field.r, lo, hi);
+    const FieldGrid g = frameGrid(rs, lo, hi);
+    const std::vector<float> field = computeDistanceField(g, host.x.data(), host.y.data(),
+                                                          host.z.data(), surface.data(),
+                                                          surface.size());
+    occupancyGrid(rs, g, cell, od);
+    const std::vector<uint8_t> occ = hostOccupancy(host, g, cell, od);
+    const std::vector<float> pts = surfacePoints(host, surface);
+    const FieldGrid sub = fieldSubBox(g, field, begin);
+    // Everything outside the sub-box is "no surface".
+    for (int k = 0; k < g.dims[2]; ++k)
+      for (int j = 0; j < g.dims[1]; ++j)
+        for (int i = 0; i < g.dims[0]; ++i) {
+          const bool in = i >= begin[0] && i < begin[0] + sub.dims[0] && j >= begin[1] &&
+                          j < begin[1] + sub.dims[1] && k >= begin[2] && k < begin[2] + sub.dims[2];
+          if (!in) {
+            ASSERT_EQ(field[std::size_t(fieldIndex(g, i, j, k))], g.far_value);
+          }
+        }
+    EXPECT_LT(sub.dims[0] * sub.dims[1] * sub.dims[2], g.dims[0] * g.dims[1] * g.dims[2]);
+    const std::vector<float> sub_field = cropField(g, field, sub, begin);
+    FrameRenderer scalable(rs, -1, true);
+    std::vector<float> depth, whole_depth;
+    const Image whole = scalable.raycastDepth(g, g, od, field.data(), occ.data(), pts.data(),
+                                              surface.size(), whole_depth);
+    EXPECT_EQ(whole.rgba, want.rgba) << refr << ", the field over the whole grid";
+    const Image got = scalable.raycastDepth(g, sub, od, sub_field.data(), occ.data(), pts.data(),
+                                            surface.size(), depth);
+    // The sub-box's texture coordinates round differently in the last bits: straight rays
+    // still give the same bytes, refracted ones (which amplify a normal's last bits) nearly.
+    if (std::string(refr) == "render.refractions=0") {
+      EXPECT_EQ(got.rgba, want.rgba) << refr << ", the field's sub-box";
+    } else {
+      const Diff d = imageDifference(got, want);
+      std::printf("    sub-box with refraction: mean |diff| %.4f, %.3f%% pixels off by > 40\n",
+                  d.mean_abs, 100.0 * d.frac_large);
+      EXPECT_LT(d.mean_abs, 0.1);
+    }
+    ASSERT_EQ(depth.size(), std::size_t(got.width) * std::size_t(got.height));
+    std::size_t hits = 0, none = 0;
+    for (float d : depth) {
+      if (d < 1e19f) {
+        ++hits;
+        EXPECT_GT(d, 0.3f);  // the camera stands about 0.7 m from the pool
+        EXPECT_LT(d, 2.0f);
+      }
+      if (d > 1e38f) ++none;
+    }
+    EXPECT_GT(hits, depth.size() / 10) << refr;
+    EXPECT_GT(none, depth.size() / 10) << refr;
+    EXPECT_EQ(depth[0], 3.0e38f) << "the top-left pixel sees the sky";
+  }
 }

@@ -249,10 +249,21 @@ TEST(Config, RenderCompositing) {
   EXPECT_EQ(parseScene(kMinimal + "[render]\ncompositing = \"exact\"\n", "x.toml", {})
                 .render_compositing,
             "exact");
-  const std::string m = errorOf(kMinimal + "[render]\ncompositing = \"scalable\"\n");
-  EXPECT_CONTAINS(m, "render.compositing");
-  EXPECT_CONTAINS(m, "not built");
+  const SceneConfig sc = parseScene(kMinimal + "[render]\ncompositing = \"scalable\"\n", "x.toml", {});
+  EXPECT_EQ(sc.render_compositing, "scalable");
+  EXPECT_EQ(sc.render_depth_compositing, "auto");
+  EXPECT_EQ(parseScene(kMinimal + "[render]\ncompositing = \"scalable\"\n"
+                       "depth_compositing = \"direct_send\"\n", "x.toml", {})
+                .render_depth_compositing,
+            "direct_send");
   EXPECT_CONTAINS(errorOf(kMinimal + "[render]\ncompositing = \"fast\"\n"), "exact, scalable");
+  // The image algorithm belongs to the scalable mode; unknown algorithms name the choices.
+  const std::string m = errorOf(kMinimal + "[render]\ndepth_compositing = \"binary_swap\"\n");
+  EXPECT_CONTAINS(m, "render.depth_compositing");
+  EXPECT_CONTAINS(m, "applies only to render.compositing = \"scalable\"");
+  EXPECT_CONTAINS(errorOf(kMinimal + "[render]\ncompositing = \"scalable\"\n"
+                                     "depth_compositing = \"tree\"\n"),
+                  "auto, binary_swap, direct_send");
 }
 
 TEST(Config, MissingRequiredKey) {
