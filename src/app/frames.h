@@ -1,7 +1,8 @@
 // The frame hook of `sph run` (render.interval) and the renderer set-up shared with
 // `sph render` and `sph bench --render`. Builds without EGL report a clear error instead.
 // On several MPI ranks the frame is composited (render/compositor.h, render.compositing =
-// "exact"): every rank takes part in write(), rank 0 raycasts and writes the PNG.
+// "exact": rank 0 raycasts; "scalable": every rank raycasts its own surface, the images are
+// depth-composited): every rank takes part in write(), rank 0 writes the PNG.
 #pragma once
 
 #include <mpi.h>

@@ -288,7 +288,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     if (rank == 0) logInfo("ranks:\n" + map.substr(0, map.size() - 1));
   }
   // Frames (render.interval): the state after every k-th step, and the initial state. On
-  // several ranks every rank takes part (render/compositor.h: exact compositing onto rank 0);
+  // several ranks every rank takes part (render/compositor.h: exact or scalable compositing);
   // the fluid ghosts first take their owners' positions at the step's end.
   std::unique_ptr<FrameWriter> frames;
   const long long frame_every = cfg.render_interval;
