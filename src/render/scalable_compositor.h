@@ -58,7 +58,7 @@ class ScalableCompositor : public Compositor {
 
   Image render(Backend& b) override;
   // This rank's times; field_ms includes the sub-box's upload, raycast_ms is this rank's own
-  // raycast. composite_ms: the box and occupancy all-reduces and the image compositing with the
+  // raycast, field_dims its sub-box's voxels. composite_ms: the box and occupancy all-reduces and the image compositing with the
   // gather, each timed after a barrier (so without the waits for the slowest rank's extraction,
   // field or raycast).
   const FrameTimes& times() const override { return m_t; }
