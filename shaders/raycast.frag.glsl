@@ -50,7 +50,8 @@ const float kFresnel0 = 0.02;     // ((ior - 1) / (ior + 1))^2 for water
 const float kTintOnly = 1.0e20, kNoHit = 3.0e38;
 
 float dist(vec3 p) { return texture(field, (p - field_min) / field_size).r; }
-bool occupied(vec3 p) { return texture(occupancy, (p - vol_min) / vol_size).r > 0.5; }
+// The grid holds 0 or 1 in an R8 (normalised) texture, nearest filtered: occupied reads 1/255.
+bool occupied(vec3 p) { return texture(occupancy, (p - vol_min) / vol_size).r > 0.0; }
 
 vec3 gradientAt(vec3 p) {
   // Central differences 1.5 voxels each side: smooths the particle-scale bumps of the surface.
