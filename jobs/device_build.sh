@@ -5,7 +5,8 @@
 # The libraries are passed by their runtime names (the .so links in the -dev packages are
 # relative and would dangle in the prefix).
 # Usage: bash jobs/device_build.sh [build-dir]   (then run tests/bench from that dir); extra CMake
-# arguments in SPH_CMAKE_ARGS (e.g. -DSPH_BUILD_TESTS=OFF).
+# arguments in SPH_CMAKE_ARGS (e.g. -DSPH_BUILD_TESTS=OFF); SPH_TARGETS builds only those targets
+# (e.g. "sph sph_gpu_tests").
 set -euo pipefail
 build=${1:-build-gpu}
 prefix=${SPH_DEPS_PREFIX:-/tmp/sph-deps}
@@ -38,4 +39,4 @@ cmake -S . -B "$build" "${gen[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CUDA_ARCHI
   -DTOMLPP_INCLUDE_DIR="$prefix/usr/include" ${SPH_CMAKE_ARGS:-} >"${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log" 2>&1 ||
   { tail -50 "${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log"; exit 1; }
 grep -E "EGL renderer|CUDA backend" "${OUT:-/tmp}/configure${SPH_LOG_SUFFIX:-}.log" || true
-cmake --build "$build" -j "$(nproc)" 2>&1 | tail -40
+cmake --build "$build" -j "$(nproc)" ${SPH_TARGETS:+--target $SPH_TARGETS} 2>&1 | tail -40
