@@ -108,75 +108,88 @@ ExactCompositor::~ExactCompositor() {
   if (!finalized && m_comm != MPI_COMM_NULL) MPI_Comm_free(&m_comm);
 }
 
-Image ExactCompositor::render(Backend& b) {
-  m_t = FrameTimes{};
+RankField fillRankField(Backend& b, const RenderSettings& s, MPI_Comm comm, bool gpu_path,
+                        GpuField* gpu, ParticleStore& host, bool barrier, FrameTimes& t) {
+  RankField r;
   auto t0 = Clock::now();
-  // 1 extract: this rank's surface particles (owned fluid only; ghosts are never flagged).
+  // 1 extract.
   float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  std::size_t count = 0;
   std::vector<uint32_t> surface;
   Backend::DeviceSurface ds;
-  if (m_gpu_path) {
+  if (gpu_path) {
     if (!b.deviceSurface(ds))
       throw std::logic_error("compositing: the GPU field path needs a CUDA backend");
-    count = ds.count;
+    r.count = ds.count;
   } else {
     surface = b.surfaceParticles();
-    b.download(m_host);
-    count = surface.size();
+    b.download(host);
+    r.count = surface.size();
   }
-  m_t.extract_ms = msSince(t0);
-  m_t.surface_particles = count;
+  t.extract_ms = msSince(t0);
+  t.surface_particles = r.count;
 
-  // 2 box: lo by MIN, hi by MIN of -hi (negation is exact); a rank without surface adds +inf.
+  // 2 box: a rank without surface adds +inf.
   t0 = Clock::now();
-  if (!m_s.field.domain_bounds && count > 0) {
+  if (!s.field.domain_bounds && r.count > 0) {
 #ifdef SPH_RENDER_CUDA
-    if (m_gpu_path) m_gpu->surfaceBounds(ds.pos, ds.indices, ds.count, m_s.field.r, lo, hi);
+    if (gpu_path) gpu->surfaceBounds(ds.pos, ds.indices, ds.count, s.field.r, lo, hi);
 #endif
-    if (!m_gpu_path)
-      surfaceBounds(m_host.x.data(), m_host.y.data(), m_host.z.data(), surface.data(), count,
-                    m_s.field.r, lo, hi);
+    if (!gpu_path)
+      surfaceBounds(host.x.data(), host.y.data(), host.z.data(), surface.data(), r.count,
+                    s.field.r, lo, hi);
   }
   float box[6];
   for (int a = 0; a < 3; ++a) {
-    box[a] = count > 0 ? lo[a] : INFINITY;
-    box[3 + a] = count > 0 ? -hi[a] : INFINITY;
+    box[a] = r.count > 0 ? lo[a] : INFINITY;
+    box[3 + a] = r.count > 0 ? -hi[a] : INFINITY;
   }
-  unsigned long long n_local = count, n_total = 0;
+  unsigned long long n_local = r.count;
+  if (barrier) MPI_CHECK(MPI_Barrier(comm));
   const auto tc0 = Clock::now();
-  MPI_CHECK(MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_FLOAT, MPI_MIN, m_comm));
-  MPI_CHECK(MPI_Allreduce(&n_local, &n_total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, m_comm));
-  double composite = msSince(tc0);
+  MPI_CHECK(MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_FLOAT, MPI_MIN, comm));
+  MPI_CHECK(MPI_Allreduce(&n_local, &r.total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, comm));
+  r.reduce_ms = msSince(tc0);
   for (int a = 0; a < 3; ++a) {  // one rank's surfaceBounds() gives 0, 0 for no surface
-    lo[a] = n_total > 0 ? box[a] : 0.0f;
-    hi[a] = n_total > 0 ? -box[3 + a] : 0.0f;
+    lo[a] = r.total > 0 ? box[a] : 0.0f;
+    hi[a] = r.total > 0 ? -box[3 + a] : 0.0f;
   }
-  const FieldGrid g = frameGrid(m_s, lo, hi);
-  float cell[3];
-  int od[3];
-  occupancyGrid(m_s, g, cell, od);
+  r.grid = frameGrid(s, lo, hi);
+  const FieldGrid& g = r.grid;
+  occupancyGrid(s, g, r.cell, r.occ_dims);
 
   // 3 field, occupancy and points of this rank's particles over the global grid.
-  std::vector<float> field, points;
-  std::vector<uint8_t> occ;
 #ifdef SPH_RENDER_CUDA
-  if (m_gpu_path) {
-    m_gpu->computeField(g, ds.pos, ds.indices, ds.count);
-    m_gpu->computeOccupancy(ds.pos, ds.vel, ds.n, g.origin, cell, od);
-    m_gpu->gatherPoints(ds.pos, ds.indices, ds.count);
-    field = m_gpu->downloadField();
-    occ = m_gpu->downloadOccupancy();
-    points = m_gpu->downloadPoints(ds.count);
+  if (gpu_path) {
+    gpu->computeField(g, ds.pos, ds.indices, ds.count);
+    gpu->computeOccupancy(ds.pos, ds.vel, ds.n, g.origin, r.cell, r.occ_dims);
+    gpu->gatherPoints(ds.pos, ds.indices, ds.count);
+    r.field = gpu->downloadField();
+    r.occ = gpu->downloadOccupancy();
+    r.points = gpu->downloadPoints(ds.count);
   }
 #endif
-  if (!m_gpu_path) {
-    field = computeDistanceField(g, m_host.x.data(), m_host.y.data(), m_host.z.data(),
-                                 surface.data(), count);
-    occ = hostOccupancy(m_host, g, cell, od);
-    points = surfacePoints(m_host, surface);
+  if (!gpu_path) {
+    r.field = computeDistanceField(g, host.x.data(), host.y.data(), host.z.data(),
+                                   surface.data(), r.count);
+    r.occ = hostOccupancy(host, g, r.cell, r.occ_dims);
+    r.points = surfacePoints(host, surface);
   }
-  m_t.field_ms = msSince(t0) - composite;
+  t.field_ms = msSince(t0) - r.reduce_ms;
+  return r;
+}
+
+Image ExactCompositor::render(Backend& b) {
+  m_t = FrameTimes{};
+  // 1-3: this rank's surface, the global grid, its field over that grid.
+  RankField rf = fillRankField(b, m_s, m_comm, m_gpu_path, m_gpu.get(), m_host, false, m_t);
+  const FieldGrid& g = rf.grid;
+  const int* od = rf.occ_dims;
+  std::vector<float>& field = rf.field;
+  std::vector<uint8_t>& occ = rf.occ;
+  const std::vector<float>& points = rf.points;
+  const std::size_t count = rf.count;
+  const unsigned long long n_total = rf.total;
+  double composite = rf.reduce_ms;
   std::copy(g.dims, g.dims + 3, m_t.field_dims);
 
   // 4 composite onto rank 0.

@@ -56,6 +56,26 @@ std::unique_ptr<Compositor> makeCompositor(const std::string& mode, const std::s
 // alone. Collective.
 void agreeOnError(MPI_Comm comm, const std::string& error);
 
+// Steps 1-3 of both modes on this rank: its surface particles (owned fluid only; ghosts are never
+// flagged), the global grid from the all-reduced surface box (lo by MIN, hi by MIN of -hi:
+// exact; as one rank places it, frameGrid), and this rank's field, fluid occupancy and surface
+// points over that grid, by CUDA (gpu, the backend's device arrays) or on the host (host
+// receives the backend's particles). Sets t.extract_ms, t.surface_particles (this rank's) and
+// t.field_ms (the box and the field, less the all-reduce). barrier: the all-reduce is timed
+// after one (without the wait for the slowest rank's extraction). Collective.
+struct RankField {
+  FieldGrid grid;
+  float cell[3] = {0, 0, 0};  // occupancy cell size (m) and cells per axis
+  int occ_dims[3] = {0, 0, 0};
+  std::vector<float> field, points;
+  std::vector<std::uint8_t> occ;
+  std::size_t count = 0;          // this rank's surface particles
+  unsigned long long total = 0;   // every rank's
+  double reduce_ms = 0;           // the box's all-reduce
+};
+RankField fillRankField(Backend& b, const RenderSettings& s, MPI_Comm comm, bool gpu_path,
+                        GpuField* gpu, ParticleStore& host, bool barrier, FrameTimes& t);
+
 class ExactCompositor : public Compositor {
  public:
   // Collective over comm. cuda_device >= 0 (a CUDA backend on every rank): rank 0 tries an EGL

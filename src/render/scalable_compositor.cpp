@@ -118,77 +118,22 @@ ScalableCompositor::~ScalableCompositor() {
 
 Image ScalableCompositor::render(Backend& b) {
   m_t = FrameTimes{};
-  auto t0 = Clock::now();
-  // 1 extract (owned fluid only; ghosts are never flagged).
-  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  std::size_t count = 0;
-  std::vector<uint32_t> surface;
-  Backend::DeviceSurface ds;
-  if (m_gpu_path) {
-    if (!b.deviceSurface(ds))
-      throw std::logic_error("compositing: the GPU field path needs a CUDA backend");
-    count = ds.count;
-  } else {
-    surface = b.surfaceParticles();
-    b.download(m_host);
-    count = surface.size();
-  }
-  m_t.extract_ms = msSince(t0);
-  m_t.surface_particles = count;
-
-  // 2 box, as exact mode (compositor.cpp): lo by MIN, hi by MIN of -hi.
-  t0 = Clock::now();
-  if (!m_s.field.domain_bounds && count > 0) {
-#ifdef SPH_RENDER_CUDA
-    if (m_gpu_path) m_gpu->surfaceBounds(ds.pos, ds.indices, ds.count, m_s.field.r, lo, hi);
-#endif
-    if (!m_gpu_path)
-      surfaceBounds(m_host.x.data(), m_host.y.data(), m_host.z.data(), surface.data(), count,
-                    m_s.field.r, lo, hi);
-  }
-  float box[6];
-  for (int a = 0; a < 3; ++a) {
-    box[a] = count > 0 ? lo[a] : INFINITY;
-    box[3 + a] = count > 0 ? -hi[a] : INFINITY;
-  }
-  unsigned long long n_local = count, n_total = 0;
-  MPI_CHECK(MPI_Barrier(m_comm));
-  const auto tc0 = Clock::now();
-  MPI_CHECK(MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_FLOAT, MPI_MIN, m_comm));
-  MPI_CHECK(MPI_Allreduce(&n_local, &n_total, 1, MPI_UNSIGNED_LONG_LONG, MPI_SUM, m_comm));
-  double composite = msSince(tc0);
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = n_total > 0 ? box[a] : 0.0f;
-    hi[a] = n_total > 0 ? -box[3 + a] : 0.0f;
-  }
-  const FieldGrid g = frameGrid(m_s, lo, hi);
-  float cell[3];
-  int od[3];
-  occupancyGrid(m_s, g, cell, od);
-
-  // 3 field of this rank's particles over the global grid, then its sub-box.
-  std::vector<float> field, points;
-  std::vector<uint8_t> occ;
-#ifdef SPH_RENDER_CUDA
-  if (m_gpu_path) {
-    m_gpu->computeField(g, ds.pos, ds.indices, ds.count);
-    m_gpu->computeOccupancy(ds.pos, ds.vel, ds.n, g.origin, cell, od);
-    m_gpu->gatherPoints(ds.pos, ds.indices, ds.count);
-    field = m_gpu->downloadField();
-    occ = m_gpu->downloadOccupancy();
-    points = m_gpu->downloadPoints(ds.count);
-  }
-#endif
-  if (!m_gpu_path) {
-    field = computeDistanceField(g, m_host.x.data(), m_host.y.data(), m_host.z.data(),
-                                 surface.data(), count);
-    occ = hostOccupancy(m_host, g, cell, od);
-    points = surfacePoints(m_host, surface);
-  }
+  // 1-3 as exact mode (fillRankField), the box's all-reduce timed after a barrier; then the
+  // sub-box of the field this rank's surface touches.
+  RankField rf = fillRankField(b, m_s, m_comm, m_gpu_path, m_gpu.get(), m_host, true, m_t);
+  const auto t0 = Clock::now();
+  const FieldGrid& g = rf.grid;
+  const int* od = rf.occ_dims;
+  const std::vector<float>& field = rf.field;
+  std::vector<uint8_t>& occ = rf.occ;
+  const std::vector<float>& points = rf.points;
+  const std::size_t count = rf.count;
+  const unsigned long long n_total = rf.total;
+  double composite = rf.reduce_ms;
   int begin[3];
   const FieldGrid sub = fieldSubBox(g, field, begin);
   const std::vector<float> sub_field = cropField(g, field, sub, begin);
-  const double field_ms = msSince(t0) - composite;
+  const double field_ms = m_t.field_ms + msSince(t0);
 
   // 4 occupancy of every rank's fluid.
   if (occ.size() > std::size_t(INT_MAX))
