@@ -96,16 +96,8 @@ void CudaBackend::sortAndBlocks(bool compact) {
       debugSync();
     }
     if (n > 0) {
-      ensureTemp(sortTempBytes(n, m_end_bit));
-      launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n,
-                      m_end_bit, m_stream);
-      debugSync();
-      // Equal keys (one grid cell) in id order: the order depends on (key, id) only.
-      launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], n, m_stream);
-      debugSync();
-      launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], n, m_stream);
-      debugSync();
-      m_cur = 1 - m_cur;
+      sortByKeyAndId(n, m_id[m_cur]);
+      gatherParticles(m_vals[m_val_sel], n);
     }
     m_n = n;
   }
@@ -168,12 +160,8 @@ void CudaBackend::sortOwned() {
   }
   if (o > 0) {
     launchGatherKeys(m_dist.keys, m_vals[m_val_sel], o, m_keys[m_key_sel], m_stream);
-    ensureTemp(sortTempBytes(o, m_end_bit));
-    launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, o, m_end_bit,
-                    m_stream);
-    launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur], o, m_stream);
-    launchGather(particles(m_cur), particles(1 - m_cur), m_vals[m_val_sel], o, m_stream);
-    m_cur = 1 - m_cur;
+    sortByKeyAndId(o, m_id[m_cur]);
+    gatherParticles(m_vals[m_val_sel], o);
     launchInvert(m_vals[m_val_sel], o, m_dist.inv, m_stream);
     launchRemap(m_dist.exp_fluid, uint32_t(m_dist.n_exp_fluid), m_dist.inv, m_stream);
     launchRemap(m_dist.exp_wall, uint32_t(m_dist.n_exp_wall), m_dist.inv, m_stream);
@@ -198,11 +186,7 @@ void CudaBackend::mergeGhosts() {
   if (g > 0) {
     launchComputeKeys(m_pos[m_cur] + o, m_keys[m_key_sel], m_vals[m_val_sel], g, m_phys.grid,
                       m_stream);
-    ensureTemp(sortTempBytes(g, m_end_bit));
-    launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, g, m_end_bit,
-                    m_stream);
-    launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], m_id[m_cur] + o, g, m_stream);
-    debugSync();
+    sortByKeyAndId(g, m_id[m_cur] + o);
   }
   uint32_t* perm = m_vals[1 - m_val_sel];
   uint32_t* keys = m_keys[1 - m_key_sel];
@@ -210,9 +194,23 @@ void CudaBackend::mergeGhosts() {
                    m_id[m_cur] + o, g, perm, keys, m_stream);
   m_key_sel = 1 - m_key_sel;
   m_val_sel = 1 - m_val_sel;
+  if (n > 0) gatherParticles(perm, n);
+}
+
+void CudaBackend::sortByKeyAndId(uint32_t n, const uint32_t* ids) {
+  ensureTemp(sortTempBytes(n, m_end_bit));
+  launchSortPairs(m_temp, m_temp_bytes, m_keys, &m_key_sel, m_vals, &m_val_sel, n, m_end_bit,
+                  m_stream);
+  debugSync();
+  // Equal keys (one grid cell) in id order: the order depends on (key, id) only.
+  launchSortRunsById(m_keys[m_key_sel], m_vals[m_val_sel], ids, n, m_stream);
+  debugSync();
+}
+
+void CudaBackend::gatherParticles(const uint32_t* perm, uint32_t n) {
   launchGather(particles(m_cur), particles(1 - m_cur), perm, n, m_stream);
   debugSync();
-  if (n > 0) m_cur = 1 - m_cur;
+  m_cur = 1 - m_cur;
 }
 
 StepStatus CudaBackend::computeForces() {

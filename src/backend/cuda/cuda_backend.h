@@ -126,6 +126,11 @@ class CudaBackend final : public Backend {
   // ghosts are sorted and merged in (mergeGhosts).
   void sortAndBlocks(bool compact);
   void mergeGhosts();
+  // (m_keys, m_vals)[sel] of n particles sorted by (key, id), ids[v] the id of value v; the
+  // permutation is then in m_vals[m_val_sel].
+  void sortByKeyAndId(uint32_t n, const uint32_t* ids);
+  // Every particle array through perm (n > 0) into the other buffers, which become current.
+  void gatherParticles(const uint32_t* perm, uint32_t n);
 
   void computeFluidDensity(Pieces part) override {
     beginStage("density");
