@@ -11,39 +11,9 @@
 set -u
 exe=${SPH_EXE:?}; src=${SPH_SOURCE_DIR:?}; mpiexec=${MPIEXEC:?}
 backend=${BACKEND:-cpu}; ranks=${RANKS:-2 3}
-if [ "$backend" = cuda ] && ! "$exe" info 2>/dev/null | grep -q 'backends *:.*cuda'; then
-  if [ "${SPH_REQUIRE_GPU:-0}" = 1 ]; then echo "FAIL: SPH_REQUIRE_GPU=1 but no usable GPU"; exit 1; fi
-  echo "SKIP: no usable GPU"; exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-args=(run "$src/configs/dam_break.toml" --backend "$backend" --set particles.spacing=0.04
-      --max-steps 200 --set render.interval=100 --set render.width=160 --set render.height=120
-      --set render.field_resolution=48 --set output.interval=0)
-
-# run NAME NP [--set ...]: NP = 0 runs the executable without mpirun.
-run() {
-  local name=$1 np=$2
-  shift 2
-  local launch=()
-  [ "$np" -gt 0 ] && launch=("$mpiexec" -np "$np")
-  if ! "${launch[@]}" "$exe" "${args[@]}" "$@" --out "$tmp/$name" >"$tmp/$name.log" 2>&1; then
-    echo "FAIL: $name exited non-zero"; tail -5 "$tmp/$name.log"; fail=1; return 1
-  fi
-}
-same_frames() {  # one many label
-  local n=0 f
-  for f in "$tmp/$1"/frames/frame_*.png; do
-    n=$((n + 1))
-    if ! cmp -s "$f" "$tmp/$2/frames/$(basename "$f")"; then
-      echo "FAIL: $3: $(basename "$f") differs from the one-rank frame"; fail=1
-    fi
-  done
-  local m=$(ls "$tmp/$2/frames" 2>/dev/null | grep -c '^frame_.*\.png$')
-  [ "$n" -eq 3 ] && [ "$m" -eq 3 ] || { echo "FAIL: $3: $n and $m frames, want 3"; fail=1; return; }
-  echo "ok   $3: 3 frames bitwise equal to one rank's"
-}
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=render_runs.sh
+source "$here/render_runs.sh"
 path_of() { grep -oE '(CUDA|CPU) field path|CUDA-OpenGL interop path' "$tmp/$1.log" | head -1; }
 
 run one 0 || exit 1

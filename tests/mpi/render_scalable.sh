@@ -15,41 +15,11 @@
 set -u
 exe=${SPH_EXE:?}; src=${SPH_SOURCE_DIR:?}; mpiexec=${MPIEXEC:?}; diff_exe=${SPH_IMAGE_DIFF:?}
 backend=${BACKEND:-cpu}; ranks=${RANKS:-2 3 4}
-if [ "$backend" = cuda ] && ! "$exe" info 2>/dev/null | grep -q 'backends *:.*cuda'; then
-  if [ "${SPH_REQUIRE_GPU:-0}" = 1 ]; then echo "FAIL: SPH_REQUIRE_GPU=1 but no usable GPU"; exit 1; fi
-  echo "SKIP: no usable GPU"; exit 77
-fi
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0
-args=(run "$src/configs/dam_break.toml" --backend "$backend" --set particles.spacing=0.04
-      --max-steps 200 --set render.interval=100 --set render.width=160 --set render.height=120
-      --set render.field_resolution=48 --set output.interval=0)
+here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=render_runs.sh
+source "$here/render_runs.sh"
 straight=(--set render.refractions=0)
 scalable=(--set 'render.compositing="scalable"')
-
-# run NAME NP [--set ...]: NP = 0 runs the executable without mpirun.
-run() {
-  local name=$1 np=$2
-  shift 2
-  local launch=()
-  [ "$np" -gt 0 ] && launch=("$mpiexec" -np "$np")
-  if ! "${launch[@]}" "$exe" "${args[@]}" "$@" --out "$tmp/$name" >"$tmp/$name.log" 2>&1; then
-    echo "FAIL: $name exited non-zero"; tail -5 "$tmp/$name.log"; fail=1; return 1
-  fi
-}
-count_frames() { ls "$tmp/$1/frames" 2>/dev/null | grep -c '^frame_.*\.png$'; }
-same_frames() {  # reference other label
-  local n=0 f
-  for f in "$tmp/$1"/frames/frame_*.png; do
-    n=$((n + 1))
-    cmp -s "$f" "$tmp/$2/frames/$(basename "$f")" ||
-      { echo "FAIL: $3: $(basename "$f") differs"; fail=1; }
-  done
-  [ "$n" -eq 3 ] && [ "$(count_frames "$2")" -eq 3 ] ||
-    { echo "FAIL: $3: $n and $(count_frames "$2") frames, want 3"; fail=1; return; }
-  echo "ok   $3: 3 frames byte for byte equal"
-}
 # close_frames reference other label [bound]: every frame's mean |diff| (0-255) <= bound
 # (default 1, i.e. 1/255); bound "-" only prints.
 close_frames() {
