@@ -202,9 +202,19 @@ __global__ void mergeOrderKernel(const uint32_t* __restrict__ own_keys,
   }
 }
 
-__global__ void invertFlagsKernel(uint8_t* __restrict__ flag, uint32_t n) {
-  const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-  if (k < n) flag[k] = !flag[k];
+__global__ void classifyPiecesKernel(const uint32_t* __restrict__ piece_block,
+                                     const uint32_t* __restrict__ block_keys, uint32_t num_pieces,
+                                     int block_shift, const uint64_t* __restrict__ split,
+                                     int num_ranks, int me, uint8_t* __restrict__ border,
+                                     uint8_t* __restrict__ interior) {
+  const uint32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+  if (p >= num_pieces) return;
+  int lo = 0, hi = 0;
+  const bool exporting = border[p] != 0;
+  const bool inside = num_ranks > 1 && !neighbourRankSpan(split, num_ranks, block_keys[piece_block[p]],
+                                                          block_shift, me, &lo, &hi);
+  border[p] = !exporting && !inside;
+  interior[p] = !exporting && inside;
 }
 
 }  // namespace
@@ -356,9 +366,13 @@ void launchGatherPieces(const uint32_t* order, uint32_t m, const uint32_t* piece
   CUDA_CHECK_LAUNCH();
 }
 
-void launchInvertFlags(uint8_t* flag, uint32_t n, cudaStream_t stream) {
-  if (n == 0) return;
-  invertFlagsKernel<<<gridFor(n), kThreads, 0, stream>>>(flag, n);
+void launchClassifyPieces(const uint32_t* piece_block, const uint32_t* block_keys,
+                          uint32_t num_pieces, int block_shift, const uint64_t* split,
+                          int num_ranks, int me, uint8_t* border, uint8_t* interior,
+                          cudaStream_t stream) {
+  if (num_pieces == 0) return;
+  classifyPiecesKernel<<<gridFor(num_pieces), kThreads, 0, stream>>>(
+      piece_block, block_keys, num_pieces, block_shift, split, num_ranks, me, border, interior);
   CUDA_CHECK_LAUNCH();
 }
 

@@ -99,7 +99,12 @@ void launchGatherPieces(const uint32_t* order, uint32_t m, const uint32_t* piece
                         const uint32_t* piece_count, const uint32_t* piece_block,
                         uint32_t* out_start, uint32_t* out_count, uint32_t* out_block,
                         cudaStream_t stream);
-// flag[k] = !flag[k] for k < n.
-void launchInvertFlags(uint8_t* flag, uint32_t n, cudaStream_t stream);
+// The pieces that hold no export: border[p] (in: the exporting flags from launchMarkPieces,
+// out: some ghost can reach the piece) and interior[p] (no ghost can: neighbourRankSpan of the
+// piece's block finds no other rank; none when num_ranks == 1).
+void launchClassifyPieces(const uint32_t* piece_block, const uint32_t* block_keys,
+                          uint32_t num_pieces, int block_shift, const uint64_t* split,
+                          int num_ranks, int me, uint8_t* border, uint8_t* interior,
+                          cudaStream_t stream);
 
 }  // namespace sph

@@ -82,12 +82,13 @@ void logCommunication(Simulation& sim, const Domain::Stats& s0,
     const auto a = x.find(part), b = x0.find(part);
     return double((a == x.end() ? 0 : a->second) - (b == x0.end() ? 0 : b->second));
   };
-  double loc[10] = {delta("migrants"), delta("ghosts"), delta("refresh"), delta("control"),
+  double loc[12] = {delta("migrants"), delta("ghosts"), delta("refresh"), delta("control"),
                     double(s.mpi_migrants - s0.mpi_migrants), double(s.mpi_ghosts - s0.mpi_ghosts),
                     double(s.mpi_refresh - s0.mpi_refresh), double(s.mpi_control - s0.mpi_control),
-                    double(s.migrants - s0.migrants), double(s.ghosts - s0.ghosts)};
-  double sum[10] = {};
-  MPI_CHECK(MPI_Allreduce(loc, sum, 10, MPI_DOUBLE, MPI_SUM, comm));
+                    double(s.migrants - s0.migrants), double(s.ghosts - s0.ghosts),
+                    double(s.pieces - s0.pieces), double(s.interior_pieces - s0.interior_pieces)};
+  double sum[12] = {};
+  MPI_CHECK(MPI_Allreduce(loc, sum, 12, MPI_DOUBLE, MPI_SUM, comm));
   for (double& v : sum) v /= steps;
   const int refreshes = sim.pcisph() ? 0 : 2;  // WCSPH: rho/p after each density pass
   logInfo(fmt::format(
@@ -106,6 +107,13 @@ void logCommunication(Simulation& sim, const Domain::Stats& s0,
                       "{:.3f} refresh {:.3f}; {} rebalances",
                       1e3 * tm[0] / steps, 1e3 * tm[1] / steps, 1e3 * tm[2] / steps,
                       1e3 * tm[3] / steps, s.rebalances));
+  // The halo time includes the interior pieces' fluid density where it ran during the exchange.
+  logInfo(fmt::format("interior pieces (no ghost reaches them): {:.1f}% of {:.0f} per step; "
+                      "their fluid density {}",
+                      sum[10] > 0 ? 100.0 * sum[11] / sum[10] : 0.0, sum[10],
+                      sim.interiorDuringExchange() ? "ran during the ghost records' exchange"
+                                                   : "ran after it (continuity density, PCISPH "
+                                                     "or distribution.overlap = false)"));
 }
 
 int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {

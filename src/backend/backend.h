@@ -71,7 +71,18 @@ struct BackendOptions {
 // The pieces a neighbour pass covers. Under MPI a pass whose results other ranks wait for is run
 // in two launches around the ghost refresh (src/dist/domain.h): the pieces that hold exports
 // first, so that their values can be sent while the rest are computed.
-enum class Pieces { kAll, kExporting, kRest };
+//   kExporting  pieces holding an export (after the compacting sort; none on one rank)
+//   kRest       the others
+//   kInterior   pieces whose 27 neighbour blocks all lie in this rank's key range: no ghost can
+//               reach them, so their sums do not wait for the ghosts. Between sortOwned and
+//               appendGhosts (the ghost records in flight) they are the owned particles' pieces
+//               in the owned-only order, which the merge then carries over; after the sort the
+//               same particles' pieces. None on one rank.
+//   kBorderRest kRest without the interior pieces: what is left of a pass after its kInterior
+//               part ran during the exchange (the summed fluid density, Simulation).
+// kExporting, kBorderRest and kInterior are disjoint (an exported particle's block touches the
+// peer's) and cover every piece.
+enum class Pieces { kAll, kExporting, kRest, kInterior, kBorderRest };
 
 // What a ghost refresh moves: (rho, p) of the fluid or of the wall ghosts, the PCISPH
 // predicted positions (x*, mass) of the fluid ghosts, or the positions (x, mass) of the fluid
@@ -143,10 +154,11 @@ class Backend {
   virtual std::pair<std::size_t, std::size_t> selectExports(const std::vector<uint32_t>& peer_blocks) = 0;
   // 7. Records of every export: the fluid list, then the wall list. Valid until the next stage.
   virtual const ParticleRecord* packExports() = 0;
-  // 7a. Optional, after packExports: the owned particles are sorted now, while the ghost records
-  //     are exchanged (CUDA: queued on the stream, the host goes on to MPI); sortParticles then
-  //     sorts the ghosts alone and merges them in, in the same (key, id) order as sorting both.
-  //     Without it (or on a backend that does nothing here) sortParticles sorts everything.
+  // 7a. Optional, after packExports, while the ghost records are exchanged: the owned particles
+  //     are sorted now (CUDA: queued on the stream), with their block list, so that a pass over
+  //     Pieces::kInterior can run before the ghosts arrive; sortParticles then sorts the ghosts
+  //     alone and merges them in, in the same (key, id) order as sorting both. Without it (or on
+  //     a backend that does nothing here) sortParticles sorts everything.
   virtual void sortOwned() {}
   // 8. Appends the ghosts received: n_fluid fluid records, then n_wall wall records.
   virtual void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) = 0;
@@ -170,11 +182,16 @@ class Backend {
   virtual bool packsAsync() const { return false; }
   virtual void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) = 0;
   //     Called now and then by the calling thread while a pass runs (the CPU backend: OpenMP
-  //     thread 0, every few pieces), so that messages in flight progress without an MPI
-  //     progress thread; empty to stop. The CUDA backend's host waits inside MPI instead.
+  //     thread 0, every few pieces) or while the host waits for the device (CUDA: between polls
+  //     of the stream where it reads counts back), so that messages in flight progress without
+  //     an MPI progress thread; empty to stop.
   virtual void setPassProgress(std::function<void()> f) { (void)f; }
   //     Pieces holding exports after the last sortParticles (0 on one rank), for the stats.
   virtual std::size_t exportingPieces() const { return 0; }
+  //     Interior pieces (Pieces::kInterior) after the last sortParticles (0 on one rank), and
+  //     all pieces.
+  virtual std::size_t interiorPieces() const { return 0; }
+  virtual std::size_t numPieces() const = 0;
   // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",
   // "refresh", "control" (counts and block lists), "state" (upload/download of everything).
   virtual std::map<std::string, std::uint64_t> transferBytes() const { return {}; }

@@ -56,12 +56,12 @@ void Domain::appendArrivals(Backend& b, const Arrivals* arrivals) {
   b.appendOwned(in, mine.size());
 }
 
-void Domain::redistribute(Backend& b, double rebalance_threshold, long long step,
-                          const Arrivals* arrivals) {
+bool Domain::redistribute(Backend& b, double rebalance_threshold, long long step,
+                          const Arrivals* arrivals, const std::function<void()>& during_exchange) {
   if (!distributed()) {
     if (!m_open) {
       b.buildNeighbours();
-      return;
+      return false;
     }
     // The stages with one rank's split: what leaves the domain is dropped, the arrivals are
     // appended, and the compacting sort orders the rest by (key, id) as buildNeighbours would.
@@ -70,7 +70,7 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
     m_removed += b.removedCount();
     appendArrivals(b, arrivals);
     b.sortParticles();
-    return;
+    return false;
   }
   ++m_stats.steps;
   const double t0 = commClock();
@@ -98,11 +98,14 @@ void Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   }
   const double t1 = commClock();
   m_stats.t_migrate += t1 - t0;
-  buildHalo(b);
+  const bool ran = buildHalo(b, during_exchange);
   const double t2 = commClock();
   m_stats.t_halo += t2 - t1;
   b.sortParticles();
   m_stats.t_sort += commClock() - t2;
+  m_stats.interior_pieces += b.interiorPieces();
+  m_stats.pieces += b.numPieces();
+  return ran;
 }
 
 void Domain::migrate(Backend& b, std::size_t num_migrants) {
@@ -137,7 +140,7 @@ ParticleRecord* Domain::inbox(Backend& b, std::size_t n) {
   return m_recv.data();
 }
 
-void Domain::buildHalo(Backend& b) {
+bool Domain::buildHalo(Backend& b, const std::function<void()>& during_exchange) {
   // Blocks facing each peer, sorted and distinct, go to that peer; what comes back are the
   // peer's occupied blocks facing this rank, and the particles touching them are its ghosts.
   int lo = -1, hi = -1;
@@ -172,9 +175,6 @@ void Domain::buildHalo(Backend& b) {
   m_fluid_plan.buildFromCounts(m_comm, fluid, &m_comm_stats);
   m_wall_plan.buildFromCounts(m_comm, wall, &m_comm_stats);
   const ParticleRecord* out = b.packExports();
-  // With overlap the owned particles are sorted while the records are in flight (CUDA: queued
-  // on the device before the host enters MPI); the sort after appendGhosts merges the ghosts in.
-  if (m_overlap) b.sortOwned();
   const std::size_t nf = m_fluid_plan.numImport(), nw = m_wall_plan.numImport();
   ParticleRecord* in = inbox(b, nf + nw);
   before = m_comm_stats.bytes_sent;
@@ -185,11 +185,25 @@ void Domain::buildHalo(Backend& b) {
   m_fluid_plan.postSends(reinterpret_cast<const std::uint32_t*>(out), kRecordWords, x);
   m_wall_plan.postSends(reinterpret_cast<const std::uint32_t*>(out + m_fluid_plan.numExport()),
                         kRecordWords, x);
+  // With overlap, while the records are in flight: the owned particles are sorted (CUDA:
+  // queued on the device) and the caller's interior work runs; the backend lets the messages
+  // progress meanwhile. The sort after appendGhosts merges the ghosts in.
+  bool ran = false;
+  if (m_overlap) {
+    b.setPassProgress([&] { m_fluid_plan.test(x); });
+    b.sortOwned();
+    if (during_exchange) {
+      during_exchange();
+      ran = true;
+    }
+    b.setPassProgress({});
+  }
   m_fluid_plan.wait(x);
   m_stats.mpi_ghosts += m_comm_stats.bytes_sent - before;
   m_num_ghosts = nf + nw;
   m_stats.ghosts += m_num_ghosts;
   b.appendGhosts(in, nf, nw);
+  return ran;
 }
 
 void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest) {

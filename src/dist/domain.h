@@ -24,12 +24,15 @@
 //                plus ghosts in the global order restricted to them, so the sums run over the
 //                same neighbours in the same order as on one rank   (sortParticles). With
 //                overlap the owned half is sorted while the ghost records of step 4 are in
-//                flight (sortOwned), and sortParticles sorts the ghosts and merges them in.
+//                flight (sortOwned), the caller's work on the interior pieces runs then too
+//                (redistribute's `during_exchange`: the summed fluid density), and
+//                sortParticles sorts the ghosts and merges them in.
 //   then, from the solver: density passes with refresh(kFluidRhoP) after the fluid density and
 //   refresh(kWallRhoP) after the wall pressure; PCISPH also refresh(kFluidPredicted) after each
 //   predict; dt and the guards are global decisions (maxAll, firstFlagged).
-// Overlap (distribution.overlap, default on): the owned sort runs during the ghost exchange
-// (step 5), and a pass whose values the peers wait for runs over
+// Overlap (distribution.overlap, default on): the owned sort and the interior pieces' fluid
+// density run during the ghost exchange (step 5), and a pass whose values the peers wait for
+// runs over
 // the pieces holding exports first (Pieces::kExporting); their refresh words are packed and
 // sent, and the rest of the pass (Pieces::kRest) runs while the messages are in flight
 // (refresh(b, f, rest)). On CUDA the words leave on a second stream while the rest's kernels run;
@@ -86,9 +89,12 @@ class Domain {
     std::vector<SortKey> keys;
   };
   // Steps 1-5 on b. `step` names the step in the rebalance log line. arrivals: appended where
-  // their sort key is owned (may be null).
-  void redistribute(Backend& b, double rebalance_threshold, long long step,
-                    const Arrivals* arrivals = nullptr);
+  // their sort key is owned (may be null). during_exchange (may be empty): work on
+  // Pieces::kInterior that runs while the ghost records are in flight, after sortOwned, when
+  // the domain overlaps; returns whether it ran (then what is left is Pieces::kBorderRest).
+  bool redistribute(Backend& b, double rebalance_threshold, long long step,
+                    const Arrivals* arrivals = nullptr,
+                    const std::function<void()>& during_exchange = {});
   // The particle count may change (emitters, outflow): the staged path on one rank too.
   void setOpen(bool open) { m_open = open; }
   bool open() const { return m_open; }
@@ -118,13 +124,16 @@ class Domain {
     std::uint64_t migrants = 0, ghosts = 0, steps = 0, rebalances = 0;
     std::uint64_t mpi_migrants = 0, mpi_ghosts = 0, mpi_refresh = 0, mpi_control = 0;
     double t_migrate = 0, t_halo = 0, t_sort = 0, t_refresh = 0;  // t_refresh: not rest()
+    // Pieces after the sort, and the interior ones among them (Pieces::kInterior), summed over
+    // the steps; t_halo includes the work of during_exchange.
+    std::uint64_t pieces = 0, interior_pieces = 0;
   };
   const Stats& stats() const { return m_stats; }
   std::size_t numGhosts() const { return m_num_ghosts; }
 
  private:
   void migrate(Backend& b, std::size_t num_migrants);
-  void buildHalo(Backend& b);
+  bool buildHalo(Backend& b, const std::function<void()>& during_exchange);
   ParticleRecord* inbox(Backend& b, std::size_t n);
 
   MPI_Comm m_comm = MPI_COMM_NULL;

@@ -153,19 +153,28 @@ StepStatus Simulation::globalMotion(StepStatus st) const {
 
 void Simulation::prepareForces() {
   Domain& d = *m_domain;
+  // WCSPH with the summed density: the fluid density of the pieces no ghost reaches runs while
+  // the ghost records are exchanged (it reads positions and masses only, which the merge of the
+  // ghosts then carries over). The continuity density reads the densities of before the pass
+  // in the order of the step, and PCISPH predicts positions first: they keep the refresh split.
+  std::function<void()> interior;
+  if (!m_pcisph && m_scene.phys.density_rate == DensityRate::kSummation)
+    interior = [this] { m_backend->computeFluidDensity(Pieces::kInterior); };
   if (d.open()) {
     // Open scene: the emitters' layers due now join, what left the domain goes (counted).
     Domain::Arrivals arrivals;
     if (!m_scene.nozzles.empty())
       emitLayers(m_scene, m_tables, m_time, m_step, m_emit, arrivals);
     const uint64_t before = d.removedLocal();
-    d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step, &arrivals);
+    m_interior_early =
+        d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step, &arrivals, interior);
     uint64_t gone = d.removedLocal() - before;
     if (m_scene.phys.outflow_remove) gone = uint64_t(d.sumAll((long long)gone));
     m_removed += gone;
     m_count = m_count + arrivals.records.size() - gone;
   } else {
-    d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step);
+    m_interior_early =
+        d.redistribute(*m_backend, m_scene.cfg.rebalance_threshold, m_step, nullptr, interior);
   }
   if (m_pcisph) {
     // rho(t) for the viscosity term, keeping the pressure (warm start): the predicted-density
@@ -178,13 +187,14 @@ void Simulation::prepareForces() {
   } else {
     // The continuity density advances here, by the step that brought x and v (solver.h).
     m_backend->setDensityStep(float(m_dt));
-    passThenRefresh(&Backend::computeFluidDensity, HaloField::kFluidRhoP);
+    passThenRefresh(&Backend::computeFluidDensity, HaloField::kFluidRhoP,
+                    m_interior_early ? Pieces::kBorderRest : Pieces::kRest);
     passThenRefresh(&Backend::computeWallPressure, HaloField::kWallRhoP);
     m_status = globalMotion(m_backend->computeForces());
   }
 }
 
-void Simulation::passThenRefresh(void (Backend::*pass)(Pieces), HaloField f) {
+void Simulation::passThenRefresh(void (Backend::*pass)(Pieces), HaloField f, Pieces rest) {
   // Split around the refresh when the domain overlaps (domain.h): the exporting pieces, then
   // the rest while the refresh is in flight. Per-particle results do not depend on the split.
   Backend& b = *m_backend;
@@ -195,7 +205,7 @@ void Simulation::passThenRefresh(void (Backend::*pass)(Pieces), HaloField f) {
     return;
   }
   (b.*pass)(Pieces::kExporting);
-  d.refresh(b, f, [&] { (b.*pass)(Pieces::kRest); });
+  d.refresh(b, f, [&] { (b.*pass)(rest); });
 }
 
 void Simulation::prepareStep() {

@@ -125,6 +125,9 @@ class Simulation {
   double dtLimit() const { return m_dt_limit; }
   const StepStatus& lastStatus() const { return m_status; }
   bool pcisph() const { return m_pcisph; }
+  // Whether the last step's interior pieces computed their fluid density while the ghost
+  // records were exchanged (Domain::redistribute; WCSPH with the summed density, overlap on).
+  bool interiorDuringExchange() const { return m_interior_early; }
   const PcisphStats& pcisphStats() const { return m_pcisph_stats; }
   Backend& backend() { return *m_backend; }
   const Scene& scene() const { return m_scene; }
@@ -165,7 +168,9 @@ class Simulation {
   void finishStep(const StepStatus& guards);  // advance time and step; throw on a guard
   StepStatus globalMotion(StepStatus st) const;  // max |v|, max |a| over the ranks
   // A density pass, then the ghost refresh of f (split around it when the domain overlaps).
-  void passThenRefresh(void (Backend::*pass)(Pieces), HaloField f);
+  // rest: the pieces left for the refresh's flight, Pieces::kRest or (after an interior part ran
+  // during the ghost exchange) Pieces::kBorderRest.
+  void passThenRefresh(void (Backend::*pass)(Pieces), HaloField f, Pieces rest = Pieces::kRest);
   // Throws SimulationError when m_dt does not advance time (naming which bound set it).
   void checkDt(double acoustic, double flow) const;
 
@@ -178,6 +183,7 @@ class Simulation {
   bool m_initialised = false;
   bool m_restored = false;  // particles come from restore(): masses are already set
   bool m_forces_ready = false;  // forces of the current state computed (after initialise)
+  bool m_interior_early = false;  // see interiorDuringExchange()
   bool m_pcisph = false;        // solver.method == "pcisph"
   double m_grad_square_sum = 0; // PCISPH: sum |grad W|^2 over the prototype lattice
   double m_dt_limit = 0;        // PCISPH adaptive dt: limit for the next step (0 = none yet)

@@ -278,7 +278,10 @@ TEST(Halo, GhostsEqualBruteForceAndOwnedInRange) {
 // The overlap's split passes on ranks (domain.h): after the stages of a step in motion, the
 // pieces holding exports alone give every export its density and wall pressure (what the
 // refresh sends while the rest is computed), and the two parts give the whole pass bitwise.
-void expectSplitPassesEqualTheWholePass(bool gpu) {
+// interior: the fluid density of the interior pieces runs during the ghost records' exchange
+// (on the owned particles alone, before the merge), then the exporting and the border pieces;
+// the three parts give the whole pass bitwise.
+void expectSplitPassesEqualTheWholePass(bool gpu, bool interior = false) {
   const SceneConfig cfg = coarseDamBreak();
   ParticleStore part;
   std::vector<SortKey> sk;
@@ -304,7 +307,14 @@ void expectSplitPassesEqualTheWholePass(bool gpu) {
   auto b = makeBackend(cfg, gpu);
   b->setParams(scene.phys, scene.surf);
   b->upload(part);
-  d.redistribute(*b, 1e9, 0);
+  bool ran = false;
+  const bool early = d.redistribute(*b, 1e9, 0, nullptr, [&] {
+    if (!interior) return;
+    b->computeFluidDensity(Pieces::kInterior);
+    ran = true;
+  });
+  EXPECT_EQ(early, sizeOf() > 1) << "the hook runs on ranks, with the overlap";
+  EXPECT_EQ(ran, interior && sizeOf() > 1);
   const std::size_t np = b->blockList().piece_start.size();
   auto words = [&](HaloField f) {
     std::size_t w = 0;
@@ -314,7 +324,7 @@ void expectSplitPassesEqualTheWholePass(bool gpu) {
   };
   b->computeFluidDensity(Pieces::kExporting);
   const auto fluid_early = words(HaloField::kFluidRhoP);
-  b->computeFluidDensity(Pieces::kRest);
+  b->computeFluidDensity(ran ? Pieces::kBorderRest : Pieces::kRest);
   b->computeWallPressure(Pieces::kExporting);
   const auto wall_early = words(HaloField::kWallRhoP);
   b->computeWallPressure(Pieces::kRest);
@@ -331,16 +341,22 @@ void expectSplitPassesEqualTheWholePass(bool gpu) {
   for (std::size_t i = 0; i < whole.size(); ++i)
     stale += !isGhost(whole.kind[i]) && whole.rho[i] == -1.0f;
   EXPECT_EQ(stale, 0u) << "owned particles the passes did not reach";
+  EXPECT_EQ(b->numPieces(), np);
   if (sizeOf() > 1) {
     EXPECT_GT(b->exportingPieces(), 0u);
-    EXPECT_LT(b->exportingPieces(), np);
+    EXPECT_LT(b->exportingPieces() + b->interiorPieces(), np) << "border pieces left";
     EXPECT_FALSE(fluid_early.empty());
+    EXPECT_TRUE(anyRank(b->interiorPieces() > 0));
   } else {
     EXPECT_EQ(b->exportingPieces(), 0u);
+    EXPECT_EQ(b->interiorPieces(), 0u);
   }
 }
 
 TEST(Halo, SplitPassesEqualTheWholePass) { expectSplitPassesEqualTheWholePass(false); }
+TEST(Halo, InteriorDuringExchangeThenBorderEqualTheWholePass) {
+  expectSplitPassesEqualTheWholePass(false, true);
+}
 
 // `steps` steps of cfg on all ranks against one rank (on rank 0), bitwise, by particle id.
 void expectBitwiseEqualToOneRank(const SceneConfig& cfg, int steps, bool gpu,
@@ -669,6 +685,11 @@ TEST(DeviceStages, MigrantsAndHaloEqualCpuBackend) {
 TEST(DeviceStages, SplitPassesEqualTheWholePass) {
   SPH_NEED_GPU();
   expectSplitPassesEqualTheWholePass(true);
+}
+
+TEST(DeviceStages, InteriorDuringExchangeThenBorderEqualTheWholePass) {
+  SPH_NEED_GPU();
+  expectSplitPassesEqualTheWholePass(true, true);
 }
 
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {

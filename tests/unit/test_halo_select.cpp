@@ -9,6 +9,7 @@
 #include <set>
 #include <vector>
 
+#include "backend/cpu/cpu_neighbours.h"
 #include "halo_select.cuh"
 
 namespace {
@@ -174,6 +175,30 @@ TEST(HaloSelect, MergeOfTwoSortedRunsIsTheSortOfBoth) {
     std::sort(want.begin(), want.end(), less);
     ASSERT_EQ(merged, want) << "trial " << trial << ": " << n_own << " owned, " << n_ghost
                             << " ghosts";
+  }
+}
+
+// The CPU backend's merge (mergeSortedRuns): a sorted run followed by an unsorted one comes out
+// in the order sortOrder gives both, ties in key included.
+TEST(HaloSelect, CpuMergeOfASortedRunWithTheRestIsTheSortOfBoth) {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 40; ++trial) {
+    const std::size_t o = trial == 0 ? 0 : rng() % 300, g = trial == 1 ? 0 : rng() % 120;
+    std::uniform_int_distribution<uint32_t> key(0, trial % 2 ? 8 : 100000);
+    std::vector<uint32_t> keys(o + g), ids(o + g);
+    for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = uint32_t(i * 7 + 3);
+    std::shuffle(ids.begin(), ids.end(), rng);
+    for (auto& k : keys) k = key(rng);
+    // [0, o) into (key, id) order, as sortOwned leaves the owned particles.
+    std::vector<uint32_t> idx(o);
+    for (std::size_t i = 0; i < o; ++i) idx[i] = uint32_t(i);
+    std::sort(idx.begin(), idx.end(), [&](uint32_t a, uint32_t b) {
+      return sortKeyHD(keys[a], ids[a]) < sortKeyHD(keys[b], ids[b]);
+    });
+    std::vector<uint32_t> k2(keys), i2(ids);
+    for (std::size_t i = 0; i < o; ++i) k2[i] = keys[idx[i]], i2[i] = ids[idx[i]];
+    ASSERT_EQ(mergeSortedRuns(k2, i2, o, o + g), sortOrder(k2, i2))
+        << "trial " << trial << ": " << o << " sorted, " << g << " not";
   }
 }
 

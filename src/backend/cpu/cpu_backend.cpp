@@ -58,7 +58,8 @@ class CpuBackend final : public Backend {
     m_keys.swap(sorted);
     t.next("blocks");
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
-    m_piece_exporting.clear();  // no piece holds an export (covers())
+    m_piece_exporting.clear();  // no piece holds an export or is interior (covers())
+    m_piece_interior.clear();
   }
 
   void computeFluidDensity(Pieces part) override {
@@ -99,6 +100,7 @@ class CpuBackend final : public Backend {
     m_exp_fluid.clear();
     m_exp_wall.clear();
     m_cand.clear();
+    m_owned_sorted = false;
     return m_mig.size();
   }
   const ParticleRecord* packMigrants() override {
@@ -199,24 +201,35 @@ class CpuBackend final : public Backend {
     m_n_imp_fluid = n_fluid;
     m_n_imp_wall = n_wall;
   }
+  void sortOwned() override {
+    // Backend step 7a: the owned (live) particles alone in (key, id) order, with their block
+    // list and interior pieces, while the ghost records are exchanged; the migrants that left
+    // and the particles removed go here. sortParticles merges the ghosts in.
+    if (m_split.size() <= 2 || m_owned_sorted) return;
+    Timer t(this, "keys+sort");
+    const std::vector<uint32_t> perm = sortedLive();
+    applyOrder(perm);
+    m_dkeys = m_keys;
+    m_live.assign(m_s.size(), 1);
+    t.next("blocks");
+    buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
+    m_piece_exporting.clear();
+    markInteriorPieces();
+    m_owned_sorted = true;
+  }
   void sortParticles() override {
     Timer t(this, "keys+sort");
-    std::vector<uint32_t> live, keys;
-    for (std::size_t i = 0; i < m_s.size(); ++i)
-      if (m_live[i]) live.push_back(uint32_t(i)), keys.push_back(m_dkeys[i]);
-    std::vector<uint32_t> ids(live.size());
-    for (std::size_t k = 0; k < live.size(); ++k) ids[k] = m_s.id[live[k]];
-    const auto order = sortOrder(keys, ids);
-    std::vector<uint32_t> perm(order.size()), inv(m_s.size(), 0);
-    m_keys.resize(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) {
-      perm[k] = live[order[k]];
-      m_keys[k] = keys[order[k]];
-      inv[perm[k]] = uint32_t(k);
+    // After sortOwned the owned particles [0, ghost base) are in order: the ghosts are sorted
+    // alone and merged in (mergeSortedRuns), the same order as one sort of both.
+    std::vector<uint32_t> perm;
+    if (m_owned_sorted) {
+      const std::size_t o = m_ghost_base, n = m_s.size();
+      perm = mergeSortedRuns(m_dkeys, m_s.id, o, n);
+    } else {
+      perm = sortedLive();
     }
-    m_s.permute(perm);
-    for (auto& e : m_exp_fluid) e = inv[e];
-    for (auto& e : m_exp_wall) e = inv[e];
+    m_owned_sorted = false;
+    std::vector<uint32_t> inv = applyOrder(perm);
     m_imp.resize(m_n_imp_fluid + m_n_imp_wall);
     for (std::size_t k = 0; k < m_imp.size(); ++k) m_imp[k] = inv[m_ghost_base + k];
     const std::size_t n = m_s.size();
@@ -227,9 +240,14 @@ class CpuBackend final : public Backend {
     t.next("blocks");
     buildBlockList(m_keys, m_phys.grid.block_shift, m_opt.max_block_particles, m_blocks);
     markExportingPieces();
+    markInteriorPieces();
   }
   std::size_t exportingPieces() const override {
     return std::size_t(std::count(m_piece_exporting.begin(), m_piece_exporting.end(), uint8_t(1)));
+  }
+  std::size_t numPieces() const override { return m_blocks.piece_start.size(); }
+  std::size_t interiorPieces() const override {
+    return std::size_t(std::count(m_piece_interior.begin(), m_piece_interior.end(), uint8_t(1)));
   }
   void setPassProgress(std::function<void()> f) override { m_progress = std::move(f); }
   const uint32_t* packRefresh(HaloField f, std::size_t* words) override {
@@ -445,6 +463,45 @@ class CpuBackend final : public Backend {
                      m_phys.grid.block_shift, t, rb[t], re[t]);
   }
 
+  // The live particles in (key, id) order: perm[k] = the index that goes to place k.
+  std::vector<uint32_t> sortedLive() const {
+    std::vector<uint32_t> live, keys, ids;
+    for (std::size_t i = 0; i < m_s.size(); ++i)
+      if (m_live[i]) live.push_back(uint32_t(i)), keys.push_back(m_dkeys[i]);
+    ids.resize(live.size());
+    for (std::size_t k = 0; k < live.size(); ++k) ids[k] = m_s.id[live[k]];
+    const auto order = sortOrder(keys, ids);
+    std::vector<uint32_t> perm(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) perm[k] = live[order[k]];
+    return perm;
+  }
+  // Particles, sorted keys (m_keys) and export lists to the order perm; returns the inverse
+  // (old index -> new index) for the other lists.
+  std::vector<uint32_t> applyOrder(const std::vector<uint32_t>& perm) {
+    std::vector<uint32_t> inv(m_s.size(), 0);
+    m_keys.resize(perm.size());
+    for (std::size_t k = 0; k < perm.size(); ++k) {
+      m_keys[k] = m_dkeys[perm[k]];
+      inv[perm[k]] = uint32_t(k);
+    }
+    m_s.permute(perm);
+    for (auto& e : m_exp_fluid) e = inv[e];
+    for (auto& e : m_exp_wall) e = inv[e];
+    return inv;
+  }
+  // Pieces no ghost can reach (Pieces::kInterior): their block's 27 neighbours meet no other
+  // rank's key range (neighbourRankSpan, the candidates' test). None on one rank.
+  void markInteriorPieces() {
+    const auto& B = m_blocks;
+    const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
+    m_piece_interior.clear();
+    if (P <= 1) return;
+    m_piece_interior.assign(B.piece_start.size(), 0);
+    int lo = 0, hi = 0;
+    for (std::size_t pc = 0; pc < B.piece_start.size(); ++pc)
+      m_piece_interior[pc] = !neighbourRankSpan(m_split.data(), P, B.block_keys[B.piece_block[pc]],
+                                                shift, m_me, &lo, &hi);
+  }
   // Pieces holding an export of either list (after the compacting sort), for split passes.
   void markExportingPieces() {
     const auto& B = m_blocks;
@@ -459,9 +516,17 @@ class CpuBackend final : public Backend {
     if (m_progress && (pc & 15) == 0 && omp_get_thread_num() == 0) m_progress();
   }
   bool covers(Pieces part, int pc) const {
-    const bool exporting =
-        std::size_t(pc) < m_piece_exporting.size() && m_piece_exporting[std::size_t(pc)] != 0;
-    return part == Pieces::kAll || exporting == (part == Pieces::kExporting);
+    const std::size_t k = std::size_t(pc);
+    const bool exporting = k < m_piece_exporting.size() && m_piece_exporting[k] != 0;
+    const bool interior = k < m_piece_interior.size() && m_piece_interior[k] != 0;
+    switch (part) {
+      case Pieces::kAll: return true;
+      case Pieces::kExporting: return exporting;
+      case Pieces::kRest: return !exporting;
+      case Pieces::kInterior: return interior;
+      case Pieces::kBorderRest: return !exporting && !interior;
+    }
+    return false;
   }
 
   // The loop of the density-type passes: every particle of exactly `kind` in the pieces of
@@ -504,7 +569,10 @@ class CpuBackend final : public Backend {
   // pass (m_rho_prev: the first part of a split pass keeps them for the second).
   template <DensityRate kRate, class K>
   void continuityImpl(const K& k, Pieces part) {
-    if (part != Pieces::kRest) m_rho_prev = m_s.rho;
+    // (No interior part: it would run on the owned-only order, which the merge then changes.)
+    if (part == Pieces::kInterior)
+      throw std::logic_error("cpu backend: the continuity density has no interior pass");
+    if (part == Pieces::kAll || part == Pieces::kExporting) m_rho_prev = m_s.rho;
     else if (m_rho_prev.size() != m_s.size())
       throw std::logic_error("cpu backend: the rest of a split density pass before its first part");
     const float dt = densityStep();
@@ -711,6 +779,8 @@ class CpuBackend final : public Backend {
   std::vector<uint8_t> m_live;
   std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
   std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes); empty: none
+  std::vector<uint8_t> m_piece_interior;   // per piece: no ghost can reach it; empty: none
+  bool m_owned_sorted = false;             // sortOwned ran: [0, ghost base) in (key, id) order
   std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::size_t m_n_removed = 0;  // fluid dropped by the last assignOwners (domain.outflow)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <numeric>
 
+#include "halo_select.cuh"
+
 namespace sph {
 
 void computeKeys(const MortonTables& tables, const GridParams& grid, const ParticleStore& s,
@@ -46,6 +48,25 @@ std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys, const std::ve
     a = b;
   }
   return idx;
+}
+
+std::vector<uint32_t> mergeSortedRuns(const std::vector<uint32_t>& keys,
+                                      const std::vector<uint32_t>& ids, std::size_t o,
+                                      std::size_t n) {
+  // [0, o) is in (key, id) order already; [o, n) is sorted alone, then the two runs merged by
+  // (key, id), which is distinct per particle: the order one sort of both gives.
+  const std::vector<uint32_t> bk(keys.begin() + std::ptrdiff_t(o), keys.begin() + std::ptrdiff_t(n));
+  const std::vector<uint32_t> bi(ids.begin() + std::ptrdiff_t(o), ids.begin() + std::ptrdiff_t(n));
+  const std::vector<uint32_t> border = sortOrder(bk, bi);
+  std::vector<uint32_t> perm;
+  perm.reserve(n);
+  std::size_t a = 0, b = 0;
+  auto sk = [&](std::size_t i) { return sortKeyHD(keys[i], ids[i]); };
+  while (a < o || b < border.size()) {
+    const bool take_a = b == border.size() || (a < o && sk(a) < sk(o + border[b]));
+    perm.push_back(take_a ? uint32_t(a++) : uint32_t(o + border[b++]));
+  }
+  return perm;
 }
 
 void buildBlockList(const std::vector<uint32_t>& keys, int shift, int max_per_piece,

@@ -20,6 +20,12 @@ std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys);
 // order does not depend on the order before the sort; MPI ranks rely on it).
 std::vector<uint32_t> sortOrder(const std::vector<uint32_t>& keys, const std::vector<uint32_t>& ids);
 
+// The order of particles [0, n) by (key, id) when [0, o) is in that order already (the owned
+// particles after sortOwned) and [o, n) is not (the ghosts): perm[k] = the index at place k.
+std::vector<uint32_t> mergeSortedRuns(const std::vector<uint32_t>& keys,
+                                      const std::vector<uint32_t>& ids, std::size_t o,
+                                      std::size_t n);
+
 // Block list from sorted keys: occupied blocks (ascending keys), their starts, and pieces.
 void buildBlockList(const std::vector<uint32_t>& sorted_keys, int block_shift, int max_per_piece,
                     BlockList& out);

@@ -102,6 +102,7 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_n = n;
   }
   m_dist.owned_sorted = false;
+  m_dist.owned_blocks = false;
   if (compact && n > 0) {
     // Export and ghost lists to the sorted indices: inv[old index] = new index.
     launchInvert(m_vals[m_val_sel], n, m_dist.inv, m_stream);
@@ -113,7 +114,16 @@ void CudaBackend::sortAndBlocks(bool compact) {
     debugSync();
   }
   endStage();
+  buildBlocks(n);
+  if (compact && m_dist.num_ranks > 1) {
+    partitionPieces();
+  } else {  // one rank (also an open scene's staged sort): no piece holds an export
+    m_dist.pieces_split = false;
+    m_dist.n_exp_pieces = m_dist.n_border_pieces = m_dist.n_interior_pieces = 0;
+  }
+}
 
+void CudaBackend::buildBlocks(uint32_t n) {
   beginStage("blocks");
   m_blocks_valid = true;
   m_num_blocks = m_num_pieces = 0;
@@ -132,12 +142,6 @@ void CudaBackend::sortAndBlocks(bool compact) {
     m_num_pieces = readScalar(&m_scalars->num_pieces);
   }
   endStage();
-  if (compact && m_dist.num_ranks > 1) {
-    partitionPieces();
-  } else {  // one rank (also an open scene's staged sort): no piece holds an export
-    m_dist.pieces_split = false;
-    m_dist.n_exp_pieces = 0;
-  }
 }
 
 void CudaBackend::sortOwned() {
@@ -171,6 +175,7 @@ void CudaBackend::sortOwned() {
   }
   m_n = o;
   m_dist.owned_sorted = true;
+  m_dist.owned_blocks = false;
   endStage();
 }
 

@@ -70,6 +70,7 @@ class CudaBackend final : public Backend {
     uploadMortonTables(m_tables);
     m_scalars = alloc<DeviceScalars>(1);
     CUDA_CHECK(cudaMemsetAsync(m_scalars, 0, sizeof(DeviceScalars), m_stream));
+    CUDA_CHECK(cudaMallocHost(&m_h_scalar, sizeof(int)));
   }
 
   ~CudaBackend() override {
@@ -88,6 +89,7 @@ class CudaBackend final : public Backend {
     if (m_dist.unpacked) cudaEventDestroy(m_dist.unpacked);
     if (m_dist.copy) cudaStreamDestroy(m_dist.copy);
     if (m_dist.h_ints) cudaFreeHost(m_dist.h_ints);
+    if (m_h_scalar) cudaFreeHost(m_h_scalar);
     if (m_stream) cudaStreamDestroy(m_stream);
   }
 
@@ -133,12 +135,16 @@ class CudaBackend final : public Backend {
   void gatherParticles(const uint32_t* perm, uint32_t n);
 
   void computeFluidDensity(Pieces part) override {
+    // The continuity density reads the neighbours' densities of before the pass from the
+    // alternate rhop buffer (free between the sort and the next one); it has no interior part
+    // (that would run on the owned-only order, which the merge then changes).
+    const bool continuity = continuityDensity(m_phys.density_rate);
+    if (continuity && part == Pieces::kInterior)
+      throw std::logic_error("cuda backend: the continuity density has no interior pass");
+    if (part == Pieces::kInterior) ownedInteriorPieces();
     beginStage("density");
     const PieceView v = pieces(part);
-    // The continuity density reads the neighbours' densities of before the pass from the
-    // alternate rhop buffer (free between the sort and the next one).
-    const bool continuity = continuityDensity(m_phys.density_rate);
-    if (continuity && part != Pieces::kRest && m_n > 0)
+    if (continuity && (part == Pieces::kAll || part == Pieces::kExporting) && m_n > 0)
       CUDA_CHECK(cudaMemcpyAsync(m_rhop[1 - m_cur], m_rhop[m_cur], m_n * sizeof(float2),
                                  cudaMemcpyDeviceToDevice, m_stream));
     launchFluidDensity(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp(),
@@ -147,6 +153,7 @@ class CudaBackend final : public Backend {
     endStage();
   }
   void computeWallPressure(Pieces part) override {
+    if (part == Pieces::kInterior) ownedInteriorPieces();
     beginStage("density");
     const PieceView v = pieces(part);
     launchWallPressure(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp());
@@ -266,6 +273,9 @@ class CudaBackend final : public Backend {
   uint32_t* refreshInbox(std::size_t words) override;
   bool packsAsync() const override { return true; }
   std::size_t exportingPieces() const override { return m_dist.n_exp_pieces; }
+  std::size_t interiorPieces() const override { return m_dist.n_interior_pieces; }
+  std::size_t numPieces() const override { return std::size_t(m_num_pieces); }
+  void setPassProgress(std::function<void()> f) override { m_progress = std::move(f); }
   void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override;
   std::map<std::string, std::uint64_t> transferBytes() const override { return m_xfer; }
 
@@ -299,15 +309,19 @@ class CudaBackend final : public Backend {
     // sortOwned ran: particles [0, n_owned) are in (key, id) order with their keys in keys[],
     // the export lists already at those indices; sortAndBlocks merges the ghosts in.
     bool owned_sorted = false;
+    // ownedInteriorPieces ran: the block list is the owned particles' (until the merge).
+    bool owned_blocks = false;
     ParticleRecord* rec = nullptr;
     std::size_t rec_cap = 0;
     uint32_t* words = nullptr;     // refresh words packed (sent)
     std::size_t words_cap = 0;
     uint32_t* words_in = nullptr;  // refresh words received
     std::size_t words_in_cap = 0;
-    // Split passes (Pieces): the pieces holding exports, then the rest, as piece arrays.
+    // Split passes (Pieces): the pieces holding exports, the other pieces a ghost can reach
+    // (border), then the interior ones, as piece arrays; before the merge only the owned
+    // particles' interior pieces.
     bool pieces_split = false;
-    std::size_t n_exp_pieces = 0;
+    std::size_t n_exp_pieces = 0, n_border_pieces = 0, n_interior_pieces = 0, interior_first = 0;
     uint32_t *pc_start = nullptr, *pc_count = nullptr, *pc_block = nullptr;
     std::size_t pc_start_cap = 0, pc_count_cap = 0, pc_block_cap = 0;
     // Refresh copies run on their own stream, ordered by events against m_stream.
@@ -321,6 +335,11 @@ class CudaBackend final : public Backend {
   };
   PieceView pieces(Pieces part) const;
   void partitionPieces();
+  // Pieces::kInterior between sortOwned and the merge: the block list of the owned particles
+  // and its interior pieces, built on the first pass that asks (the merge rebuilds the list).
+  void ownedInteriorPieces();
+  // Steps 3 of buildNeighbours: the block list and pieces of the n sorted keys (two counts read).
+  void buildBlocks(uint32_t n);
 
   // A device array that only grows; preserve keeps its first `keep` elements.
   template <class T>
@@ -372,8 +391,22 @@ class CudaBackend final : public Backend {
     CUDA_CHECK(cudaMemcpyAsync(m_dist.h_ints + first, m_dist.ints + first,
                                std::size_t(count) * sizeof(int), cudaMemcpyDeviceToHost,
                                m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    waitStream();
     return m_dist.h_ints + first;
+  }
+  // The host waits for the work queued so far; while messages are in flight (setPassProgress)
+  // it polls the stream and lets them progress in between (Open MPI has no progress thread).
+  void waitStream() {
+    if (!m_progress) {
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      return;
+    }
+    for (;;) {
+      const cudaError_t e = cudaStreamQuery(m_stream);
+      if (e == cudaSuccess) return;
+      if (e != cudaErrorNotReady) CUDA_CHECK(e);
+      m_progress();
+    }
   }
   // CUB select of flagged entries with the count left on the device (*d_num).
   void selectInto(const uint32_t* in, const uint8_t* flags, uint32_t n, uint32_t* out,
@@ -382,11 +415,12 @@ class CudaBackend final : public Backend {
     launchSelectFlagged(m_temp, m_temp_bytes, in, flags, n, out, d_num, m_stream);
     debugSync();
   }
+  // Through pinned memory: a copy into pageable memory would return only once the stream has
+  // drained, with no chance to poll.
   int readScalar(const int* d) {
-    int v = 0;
-    CUDA_CHECK(cudaMemcpyAsync(&v, d, sizeof v, cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
-    return v;
+    CUDA_CHECK(cudaMemcpyAsync(m_h_scalar, d, sizeof(int), cudaMemcpyDeviceToHost, m_stream));
+    waitStream();
+    return *m_h_scalar;
   }
   DeviceScalars readScalars() {
     DeviceScalars sc;
@@ -431,6 +465,8 @@ class CudaBackend final : public Backend {
   SurfaceParams m_surf{};
   int m_end_bit = kKeyBits;
   cudaStream_t m_stream = nullptr;
+  std::function<void()> m_progress;  // setPassProgress
+  int* m_h_scalar = nullptr;         // pinned, readScalar
 
   std::size_t m_n = 0, m_cap = 0, m_n_fluid = 0;
   int m_cur = 0, m_key_sel = 0, m_val_sel = 0;

@@ -243,28 +243,48 @@ void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t wor
 }
 
 CudaBackend::PieceView CudaBackend::pieces(Pieces part) const {
-  // Without a split (one rank, or before the first compacting sort) no piece holds an export.
+  // Without a split (one rank, or before the first compacting sort) no piece holds an export
+  // and none is interior.
   PieceView v{neighbours(), uint32_t(m_num_pieces)};
   if (part == Pieces::kAll) return v;
   if (!m_dist.pieces_split) {
-    if (part == Pieces::kExporting) v.count = 0;
+    if (part == Pieces::kExporting || part == Pieces::kInterior) v.count = 0;
     return v;
   }
-  const std::size_t first = part == Pieces::kExporting ? 0 : m_dist.n_exp_pieces;
+  // The piece arrays: [exporting | border | interior] (partitionPieces), or before the merge
+  // the owned interior pieces alone (ownedInteriorPieces).
+  std::size_t first = 0, count = 0;
+  switch (part) {
+    case Pieces::kExporting: count = m_dist.n_exp_pieces; break;
+    case Pieces::kRest:
+      first = m_dist.n_exp_pieces;
+      count = m_dist.n_border_pieces + m_dist.n_interior_pieces;
+      break;
+    case Pieces::kBorderRest:
+      first = m_dist.n_exp_pieces;
+      count = m_dist.n_border_pieces;
+      break;
+    case Pieces::kInterior:
+      first = m_dist.interior_first;
+      count = m_dist.n_interior_pieces;
+      break;
+    case Pieces::kAll: break;
+  }
   v.nb.piece_start = m_dist.pc_start + first;
   v.nb.piece_count = m_dist.pc_count + first;
   v.nb.piece_block = m_dist.pc_block + first;
-  v.count = uint32_t(part == Pieces::kExporting ? m_dist.n_exp_pieces
-                                                : std::size_t(m_num_pieces) - m_dist.n_exp_pieces);
+  v.count = uint32_t(count);
   return v;
 }
 
 void CudaBackend::partitionPieces() {
-  // The pieces holding an export of either list first (pieceOfIndex), then the others, both in
-  // piece order, copied into piece arrays of their own: the block list stays as it is.
+  // Three runs of piece arrays, each in piece order: the pieces holding an export of either
+  // list (pieceOfIndex), the other pieces a ghost can reach, and the interior ones
+  // (launchClassifyPieces); the block list stays as it is. The three counts are read together.
   const uint32_t np = uint32_t(m_num_pieces);
   m_dist.pieces_split = true;
-  m_dist.n_exp_pieces = 0;
+  m_dist.n_exp_pieces = m_dist.n_border_pieces = m_dist.n_interior_pieces = 0;
+  m_dist.interior_first = 0;
   if (np == 0) return;
   beginStage("blocks");
   growDevice(m_dist.pc_start, m_dist.pc_start_cap, np, false, 0);
@@ -276,13 +296,61 @@ void CudaBackend::partitionPieces() {
   launchMarkPieces(pieceStart(), np, m_dist.exp_wall, uint32_t(m_dist.n_exp_wall), m_dist.flag,
                    m_stream);
   debugSync();
-  const std::size_t ne = selectCount(nullptr, m_dist.flag, np, m_dist.sel);
-  launchInvertFlags(m_dist.flag, np, m_stream);
-  selectInto(nullptr, m_dist.flag, np, m_dist.sel + ne, m_dist.ints + 3);  // np - ne: not read
-  launchGatherPieces(m_dist.sel, np, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
+  // Lists after the sort: sel (exporting), idx (border) and scratch (interior) are free.
+  selectInto(nullptr, m_dist.flag, np, m_dist.sel, m_dist.ints + 3);
+  launchClassifyPieces(pieceBlock(), blockKeys(), np, m_phys.grid.block_shift, m_dist.split,
+                       m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.flag2, m_stream);
+  debugSync();
+  selectInto(nullptr, m_dist.flag, np, m_dist.idx, m_dist.ints + 4);
+  selectInto(nullptr, m_dist.flag2, np, m_dist.scratch, m_dist.ints + 5);
+  const int* c = readInts(3, 3);
+  const uint32_t ne = uint32_t(c[0]), nb = uint32_t(c[1]), ni = uint32_t(c[2]);
+  if (ne + nb + ni != np)
+    throw std::logic_error("cuda backend: " + std::to_string(np) + " pieces split into " +
+                           std::to_string(ne) + " exporting, " + std::to_string(nb) +
+                           " border and " + std::to_string(ni) + " interior");
+  launchGatherPieces(m_dist.sel, ne, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
                      m_dist.pc_count, m_dist.pc_block, m_stream);
+  launchGatherPieces(m_dist.idx, nb, pieceStart(), pieceCount(), pieceBlock(),
+                     m_dist.pc_start + ne, m_dist.pc_count + ne, m_dist.pc_block + ne, m_stream);
+  launchGatherPieces(m_dist.scratch, ni, pieceStart(), pieceCount(), pieceBlock(),
+                     m_dist.pc_start + ne + nb, m_dist.pc_count + ne + nb,
+                     m_dist.pc_block + ne + nb, m_stream);
   debugSync();
   m_dist.n_exp_pieces = ne;
+  m_dist.n_border_pieces = nb;
+  m_dist.n_interior_pieces = ni;
+  m_dist.interior_first = ne + nb;
+  endStage();
+}
+
+void CudaBackend::ownedInteriorPieces() {
+  if (!m_dist.owned_sorted)
+    throw std::logic_error("cuda backend: a pass over the interior pieces needs sortOwned first");
+  if (m_dist.owned_blocks) return;
+  // The block list of the owned particles [0, n_owned) in the memory the merge's sort reuses
+  // afterwards (stream order: the interior pass has read it by then), and its interior pieces.
+  buildBlocks(uint32_t(m_n));
+  m_dist.owned_blocks = true;
+  m_dist.pieces_split = true;
+  m_dist.n_exp_pieces = m_dist.n_border_pieces = m_dist.n_interior_pieces = 0;
+  m_dist.interior_first = 0;
+  const uint32_t np = uint32_t(m_num_pieces);
+  if (np == 0) return;
+  beginStage("blocks");
+  growDevice(m_dist.pc_start, m_dist.pc_start_cap, np, false, 0);
+  growDevice(m_dist.pc_count, m_dist.pc_count_cap, np, false, 0);
+  growDevice(m_dist.pc_block, m_dist.pc_block_cap, np, false, 0);
+  CUDA_CHECK(cudaMemsetAsync(m_dist.flag, 0, np, m_stream));  // no exports marked
+  launchClassifyPieces(pieceBlock(), blockKeys(), np, m_phys.grid.block_shift, m_dist.split,
+                       m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.flag2, m_stream);
+  debugSync();
+  selectInto(nullptr, m_dist.flag2, np, m_dist.sel, m_dist.ints + 5);
+  const uint32_t ni = uint32_t(readInts(5, 1)[0]);
+  launchGatherPieces(m_dist.sel, ni, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
+                     m_dist.pc_count, m_dist.pc_block, m_stream);
+  debugSync();
+  m_dist.n_interior_pieces = ni;
   endStage();
 }
 
