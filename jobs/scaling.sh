@@ -5,10 +5,11 @@
 #   bash jobs/scaling.sh [build-dir] [baseline-build-dir]
 # Environment: RANKS (default "1 2"), SIZES (total fluid particles, default "1000000 4000000"),
 # STEPS (default 50), BACKEND (auto|cuda|cpu), SOLVER (wcsph|pcisph), SETS (extra key=value
-# settings, e.g. "distribution.overlap=false"), SORT_MS (the device time of the owned particles'
-# sort at the largest size per rank, e.g. `sph bench`'s keys+sort at that count: the model then
-# hides that much of the ghost records' exchange, which runs beside that sort), REPORT_ONLY=1
-# (no runs: scaling.md again from the logs in $OUT).
+# settings, e.g. "distribution.overlap=false"), HIDDEN_MS (the device time that runs beside the
+# ghost records' exchange at the largest size per rank: the owned particles' sort and the interior
+# pieces' fluid density, e.g. `sph bench`'s keys+sort + density x the interior share the 2-rank
+# log prints; the model then hides that much of the exchange; SORT_MS is the older name),
+# REPORT_ONLY=1 (no runs: scaling.md again from the logs in $OUT).
 # Each size runs at every rank count with the spacing that gives that many fluid particles
 # (the column is 0.4 x 0.6 x 0.8 m: n = 0.192 m^3 / dx^3), no output. With a baseline build
 # (e.g. an older commit) its one-rank run is timed in the same call beside this build's.
@@ -50,7 +51,7 @@ for n in $SIZES; do
   for np in $RANKS; do run "n${n}_np${np}" "$np" "$n" "$b/sph"; done
 done
 
-python3 - "$out" "$SIZES" "$RANKS" "${SORT_MS:-0}" <<'PY'
+python3 - "$out" "$SIZES" "$RANKS" "${HIDDEN_MS:-${SORT_MS:-0}}" <<'PY'
 import glob, os, re, sys
 out, sizes, ranks = sys.argv[1], sys.argv[2].split(), sys.argv[3].split()
 sort_ms = float(sys.argv[4])
@@ -65,6 +66,10 @@ def parse(name):
     r["fluid"], r["boundary"] = (int(m.group(1)), int(m.group(2))) if m else (0, 0)
     m = re.search(r"exchange ms per step \(slowest rank\): migrate (\S+) halo (\S+) sort (\S+) refresh (\S+);", t)
     r["parts"] = [float(x) for x in m.groups()] if m else None
+    m = re.search(r"interior pieces \(no ghost reaches them\): ([0-9.]+)% .*?their fluid density ran (during|after)", t)
+    r["interior"] = (float(m.group(1)), m.group(2) == "during") if m else None
+    m = re.search(r"per step and rank \(the most of any rank\): ([0-9.]+) host synchronisations with the device, ([0-9.]+) MPI messages sent", t)
+    r["latencies"] = (float(m.group(1)), float(m.group(2))) if m else None
     m = re.search(r"exchange per step \(all ranks\): (\S+) migrants, (\S+) ghosts; PCIe bytes: migrants (\S+) .*?ghosts (\S+) \(model .*? = (\S+)\), refresh (\S+)(?: \(model .*? = (\S+)\))?, control (\S+); MPI bytes: migrants (\S+), ghosts (\S+), refresh (\S+), control (\S+)", t)
     if m:
         g = [float(x) if x else float("nan") for x in m.groups()]
@@ -117,18 +122,23 @@ if r1 and r2 and r2.get("ghosts"):
     n = r1["fluid"] + r1["boundary"]
     T1 = r1["ms"]
     g_half = r2["ghosts"] / 2  # per rank at n/2 particles per rank, one face
-    syncs, msgs, lat = 25, 12, 15e-6  # device synchronisations and MPI messages per step, s each
+    # Device synchronisations and MPI messages per step (measured at 2 ranks where the log says;
+    # 6 collectives added: dt, guards, counts), s each.
+    measured = r2.get("latencies")
+    syncs, msgs = (measured[0], measured[1] + 6) if measured else (25, 12)
+    lat = 15e-6
     L += ["", f"## Weak-scaling model ({n:,} particles per rank, T1 = {T1:.2f} ms measured at one rank)", "",
           f"Inputs measured here: {g_half:,.0f} ghosts per rank at 2 ranks and {n // 2:,} particles per rank "
           f"({100 * g_half / (n / 2):.2f}%); fluid load of the busiest rank {imb:.3f} x the mean (distribution.wall_weight as run).",
           f"Assumed: ghosts per rank at n per rank = {2 ** (2 / 3):.2f} x that (interface ~ (n/P)^(2/3)), x 2 from 4 ranks on (two faces);",
           "device time T1 x (1 + ghosts/n) x imbalance; PCIe 25 GB/s each way for the ghost records (48 B down + 48 B up per ghost);",
           "MPI payload of the records (48 B per ghost) through host memory at 10 GB/s in a node (Open MPI not CUDA-aware), at 150 GB/s",
-          f"with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs} synchronisations and {msgs} messages per",
-          f"step at {lat * 1e6:.0f} us each. Received records land in pinned buffers (no staging copy). The refreshes (8 B per ghost each way,",
+          f"with CUDA-aware MPI over NVLink, 12.5 / 25 GB/s over InfiniBand 100 / 200 Gb/s; {syncs:.1f} synchronisations and {msgs:.1f} messages per",
+          f"step ({'measured at 2 ranks, messages + 6 collectives' if measured else 'assumed'}) at {lat * 1e6:.0f} us each. Received records land in pinned buffers (no staging copy). The refreshes (8 B per ghost each way,",
           "twice per step) overlap the rest of their pass (distribution.overlap) and are not counted; the ghost records' PCIe and MPI time",
-          f"runs beside the owned particles' sort (distribution.overlap), which hides {sort_ms:.2f} ms of it (SORT_MS"
-          + (", not given: nothing hidden" if sort_ms <= 0 else "") + ").",
+          f"runs beside the owned particles' sort and the interior pieces' fluid density (distribution.overlap), which hide {sort_ms:.2f} ms of it (HIDDEN_MS"
+          + (", not given: nothing hidden" if sort_ms <= 0 else "") + ")"
+          + (f"; interior pieces at 2 ranks: {r2['interior'][0]:.1f}%, their density ran {'during' if r2['interior'][1] else 'after'} the exchange" if r2.get("interior") else "") + ".",
           "Last column: balanced, and the records hidden entirely.", "",
           "| configuration | ghosts per rank | device ms | PCIe ms | MPI ms | latency ms | step ms | efficiency | balanced, records hidden |",
           "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]

@@ -69,7 +69,7 @@ bool mpiCudaAware() {
 // (PCIe: host <-> device, summed over the ranks; MPI: sent, summed over the ranks), with the
 // model bytes-per-particle x particles beside them.
 void logCommunication(Simulation& sim, const Domain::Stats& s0,
-                      const std::map<std::string, std::uint64_t>& x0) {
+                      const std::map<std::string, std::uint64_t>& x0, std::uint64_t syncs0) {
   MPI_Comm comm = sim.domain().comm();
   const Domain::Stats& s = sim.domain().stats();
   const double steps = double(std::max<std::uint64_t>(s.steps - s0.steps, 1));
@@ -107,6 +107,14 @@ void logCommunication(Simulation& sim, const Domain::Stats& s0,
                       "{:.3f} refresh {:.3f}; {} rebalances",
                       1e3 * tm[0] / steps, 1e3 * tm[1] / steps, 1e3 * tm[2] / steps,
                       1e3 * tm[3] / steps, s.rebalances));
+  // The latencies a step pays: the host's waits for its device and the messages it sends.
+  double lat[2] = {double(sim.backend().hostSyncs() - syncs0) / steps,
+                   double(s.messages - s0.messages) / steps};
+  double latm[2] = {0, 0};
+  MPI_CHECK(MPI_Allreduce(lat, latm, 2, MPI_DOUBLE, MPI_MAX, comm));
+  logInfo(fmt::format("per step and rank (the most of any rank): {:.1f} host synchronisations "
+                      "with the device, {:.1f} MPI messages sent",
+                      latm[0], latm[1]));
   // The halo time includes the interior pieces' fluid density where it ran during the exchange.
   logInfo(fmt::format("interior pieces (no ghost reaches them): {:.1f}% of {:.0f} per step; "
                       "their fluid density {}",
@@ -418,6 +426,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const Domain::Stats dist0 = sim.domain().stats();
   const auto xfer0 = sim.backend().transferBytes();
+  const std::uint64_t syncs0 = sim.backend().hostSyncs();
   in_loop = true;
   try {
     while (sim.time() < cfg.end_time && (cfg.max_steps == 0 || sim.stepCount() < cfg.max_steps)) {
@@ -484,7 +493,7 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
   progress.update(sim.stepCount(), sim.time(), sim.lastDt(), sim.particleCount(), true,
                   removedNow());
   diagnose("completed", "");
-  if (size > 1) logCommunication(sim, dist0, xfer0);
+  if (size > 1) logCommunication(sim, dist0, xfer0, syncs0);
   if (frames && frames->totals().frames > 0) {
     const FrameTotals& ft = frames->totals();
     const double k = double(ft.frames);

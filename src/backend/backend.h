@@ -192,6 +192,9 @@ class Backend {
   //     all pieces.
   virtual std::size_t interiorPieces() const { return 0; }
   virtual std::size_t numPieces() const = 0;
+  //     Times the host has waited for the device so far (CUDA: stream synchronisations and the
+  //     polled waits; 0 for the CPU backend), for the exchange's latency model.
+  virtual std::uint64_t hostSyncs() const { return 0; }
   // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",
   // "refresh", "control" (counts and block lists), "state" (upload/download of everything).
   virtual std::map<std::string, std::uint64_t> transferBytes() const { return {}; }

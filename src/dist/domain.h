@@ -127,6 +127,7 @@ class Domain {
     // Pieces after the sort, and the interior ones among them (Pieces::kInterior), summed over
     // the steps; t_halo includes the work of during_exchange.
     std::uint64_t pieces = 0, interior_pieces = 0;
+    std::uint64_t messages = 0;  // point-to-point messages this rank sent (plans)
   };
   const Stats& stats() const { return m_stats; }
   std::size_t numGhosts() const { return m_num_ghosts; }

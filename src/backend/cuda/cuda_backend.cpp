@@ -44,7 +44,7 @@ void CudaBackend::upload(const ParticleStore& s) {
   m_xfer["state"] += n * (2 * sizeof(float4) + sizeof(float2) + sizeof(uint32_t));
   // Accelerations start at zero (as in the CPU backend) until the first force pass.
   CUDA_CHECK(cudaMemsetAsync(m_vel[1], 0, n * sizeof(float4), m_stream));
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
 }
 
 void CudaBackend::download(ParticleStore& s) {
@@ -62,7 +62,7 @@ void CudaBackend::download(ParticleStore& s) {
                              m_stream));
   CUDA_CHECK(cudaMemcpyAsync(s.id.data(), m_id[m_cur], n * sizeof(uint32_t),
                              cudaMemcpyDeviceToHost, m_stream));
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   m_xfer["state"] += n * (2 * sizeof(float4) + sizeof(float2) + sizeof(uint32_t));
   for (std::size_t i = 0; i < n; ++i) {
     s.x[i] = pos[i].x;
@@ -303,7 +303,7 @@ std::vector<uint32_t> CudaBackend::surfaceParticles() {
     if (count > 0) {
       CUDA_CHECK(cudaMemcpyAsync(out.data(), idx, out.size() * sizeof(uint32_t),
                                  cudaMemcpyDeviceToHost, m_stream));
-      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      syncStream();
     }
   }
   endStage();
@@ -368,7 +368,7 @@ void CudaBackend::releaseParticleBuffers(std::size_t old) {
 
 void CudaBackend::ensureCapacity(std::size_t n) {
   if (n <= m_cap && m_pos[0]) return;
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   const std::size_t old = std::max<std::size_t>(m_cap, 1);
   releaseParticleBuffers(old);
   m_cap = std::max<std::size_t>(n, 1);
@@ -388,7 +388,7 @@ void CudaBackend::ensureCapacity(std::size_t n) {
 void CudaBackend::ensurePredictor() {
   const std::size_t want = m_predictor ? std::max<std::size_t>(m_cap, 1) : 0;
   if (want == m_pred_cap) return;
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   release(m_xstar, m_pred_cap * sizeof(float4));
   release(m_anp, m_pred_cap * sizeof(float4));
   m_xstar = m_anp = nullptr;
@@ -401,7 +401,7 @@ void CudaBackend::ensurePredictor() {
 
 void CudaBackend::ensureTemp(std::size_t bytes) {
   if (bytes <= m_temp_bytes && m_temp) return;
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   release(m_temp, m_temp_bytes);
   m_temp = nullptr;
   // Geometric too (a growing particle count asks for a little more every few steps).
@@ -431,7 +431,7 @@ void CudaBackend::describe(uint32_t i, StepStatus& st) {
   CUDA_CHECK(cudaMemcpyAsync(&v, m_vel[m_cur] + i, sizeof v, cudaMemcpyDeviceToHost, m_stream));
   CUDA_CHECK(cudaMemcpyAsync(&q, m_rhop[m_cur] + i, sizeof q, cudaMemcpyDeviceToHost, m_stream));
   CUDA_CHECK(cudaMemcpyAsync(&id, m_id[m_cur] + i, sizeof id, cudaMemcpyDeviceToHost, m_stream));
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   const uint32_t f = guardFlags(m_phys, Vec3{x.x, x.y, x.z}, Vec3{v.x, v.y, v.z}, q.x);
   st.flags = f;
   st.particle_index = i;

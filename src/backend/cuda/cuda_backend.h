@@ -275,6 +275,7 @@ class CudaBackend final : public Backend {
   std::size_t exportingPieces() const override { return m_dist.n_exp_pieces; }
   std::size_t interiorPieces() const override { return m_dist.n_interior_pieces; }
   std::size_t numPieces() const override { return std::size_t(m_num_pieces); }
+  std::uint64_t hostSyncs() const override { return m_syncs; }
   void setPassProgress(std::function<void()> f) override { m_progress = std::move(f); }
   void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) override;
   std::map<std::string, std::uint64_t> transferBytes() const override { return m_xfer; }
@@ -349,7 +350,7 @@ class CudaBackend final : public Backend {
     T* q = alloc<T>(c);
     if (preserve && keep > 0)
       CUDA_CHECK(cudaMemcpyAsync(q, p, keep * sizeof(T), cudaMemcpyDeviceToDevice, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
     release(p, cap * sizeof(T));
     p = q;
     cap = c;
@@ -394,13 +395,19 @@ class CudaBackend final : public Backend {
     waitStream();
     return m_dist.h_ints + first;
   }
-  // The host waits for the work queued so far; while messages are in flight (setPassProgress)
+  // The host waits for the work queued so far (counted: hostSyncs).
+  void syncStream() {
+    ++m_syncs;
+    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  }
+  // The same where counts are read back: while messages are in flight (setPassProgress)
   // it polls the stream and lets them progress in between (Open MPI has no progress thread).
   void waitStream() {
     if (!m_progress) {
-      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      syncStream();
       return;
     }
+    ++m_syncs;
     for (;;) {
       const cudaError_t e = cudaStreamQuery(m_stream);
       if (e == cudaSuccess) return;
@@ -425,7 +432,7 @@ class CudaBackend final : public Backend {
   DeviceScalars readScalars() {
     DeviceScalars sc;
     CUDA_CHECK(cudaMemcpyAsync(&sc, m_scalars, sizeof sc, cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
     return sc;
   }
   std::vector<uint32_t> fetch(const uint32_t* d, std::size_t count) {
@@ -433,13 +440,13 @@ class CudaBackend final : public Backend {
     if (count == 0) return h;
     CUDA_CHECK(cudaMemcpyAsync(h.data(), d, count * sizeof(uint32_t), cudaMemcpyDeviceToHost,
                                m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
     return h;
   }
 
   void debugSync() {
     if (m_opt.gpu_debug) {
-      CUDA_CHECK(cudaStreamSynchronize(m_stream));
+      CUDA_CHECK(cudaStreamSynchronize(m_stream));  // not counted: debugging
       CUDA_CHECK(cudaDeviceSynchronize());
       CUDA_CHECK(cudaGetLastError());
     }
@@ -467,6 +474,7 @@ class CudaBackend final : public Backend {
   cudaStream_t m_stream = nullptr;
   std::function<void()> m_progress;  // setPassProgress
   int* m_h_scalar = nullptr;         // pinned, readScalar
+  std::uint64_t m_syncs = 0;         // hostSyncs
 
   std::size_t m_n = 0, m_cap = 0, m_n_fluid = 0;
   int m_cur = 0, m_key_sel = 0, m_val_sel = 0;

@@ -67,7 +67,7 @@ void CudaBackend::ownedSortKeys(std::vector<uint64_t>& out, std::vector<uint8_t>
     CUDA_CHECK(cudaMemcpyAsync(live.data(), m_dist.live, m_n, cudaMemcpyDeviceToHost, m_stream));
     CUDA_CHECK(cudaMemcpyAsync(vel.data(), m_vel[m_cur], m_n * sizeof(float4),
                                cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
   }
   m_xfer["control"] += m_n * (9 + sizeof(float4));
   out.clear();
@@ -117,7 +117,7 @@ void CudaBackend::facingBlocks(int peer, std::vector<uint32_t>& blocks) {
     uint32_t* h = staging<uint32_t>(6, std::size_t(u));
     CUDA_CHECK(cudaMemcpyAsync(h, m_dist.cand_block, std::size_t(u) * sizeof(uint32_t),
                                cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
     m_xfer["control"] += std::size_t(u) * sizeof(uint32_t);
     blocks.assign(h, h + u);
   }
@@ -211,7 +211,10 @@ uint32_t* CudaBackend::refreshInbox(std::size_t words) {
 }
 
 void CudaBackend::refreshPacked() {
-  if (m_dist.copy) CUDA_CHECK(cudaStreamSynchronize(m_dist.copy));
+  if (m_dist.copy) {
+    ++m_syncs;
+    CUDA_CHECK(cudaStreamSynchronize(m_dist.copy));
+  }
 }
 
 void CudaBackend::unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) {
@@ -387,7 +390,7 @@ void CudaBackend::reserveParticles(std::size_t need) {
   if (need >= (std::size_t(1) << 31))
     throw std::runtime_error("CUDA backend: " + std::to_string(need) +
                              " particles; at most 2^31 - 1 per device (32-bit sorted indices)");
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   // Geometric growth (1.5x): a growing particle count (emitters, migrants) reallocates
   // O(log n) times, never every step.
   const std::size_t c = std::max(need, m_cap * 3 / 2);
@@ -399,7 +402,7 @@ void CudaBackend::reserveParticles(std::size_t need) {
   CUDA_CHECK(cudaMemcpyAsync(vel, m_vel[m_cur], m_n * sizeof(float4), cudaMemcpyDeviceToDevice, m_stream));
   CUDA_CHECK(cudaMemcpyAsync(rhop, m_rhop[m_cur], m_n * sizeof(float2), cudaMemcpyDeviceToDevice, m_stream));
   CUDA_CHECK(cudaMemcpyAsync(id, m_id[m_cur], m_n * sizeof(uint32_t), cudaMemcpyDeviceToDevice, m_stream));
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));
+  syncStream();
   const std::size_t old = m_cap;
   releaseParticleBuffers(old);
   m_cap = c;
@@ -446,7 +449,7 @@ const ParticleRecord* CudaBackend::downloadRecords(std::size_t n, const char* pa
   if (n > 0) {
     CUDA_CHECK(cudaMemcpyAsync(h, m_dist.rec, n * sizeof(ParticleRecord),
                                cudaMemcpyDeviceToHost, m_stream));
-    CUDA_CHECK(cudaStreamSynchronize(m_stream));
+    syncStream();
     m_xfer[part] += n * sizeof(ParticleRecord);
   }
   return h;
@@ -466,7 +469,7 @@ void CudaBackend::appendRecords(const ParticleRecord* r, std::size_t n, uint32_t
   launchComputeKeys(m_pos[m_cur] + m_n, m_dist.keys + m_n, m_dist.scratch, uint32_t(n),
                     m_phys.grid, m_stream);
   debugSync();
-  CUDA_CHECK(cudaStreamSynchronize(m_stream));  // the staging buffer is reused next
+  syncStream();  // the staging buffer is reused next
   m_n += n;
 }
 
