@@ -38,6 +38,8 @@ struct BenchArgs {
   std::string backend = "auto";
   std::string sizes;
   std::string scene;
+  std::string geometry;    // "column" | "scene"; empty: column for the default scene
+  std::string scene_path;  // the scene file read (set when the command runs)
   std::vector<std::string> sets;
   int steps = 20;
   int warmup = 5;
@@ -82,10 +84,46 @@ std::vector<long long> parseSizes(const std::string& list) {
   return out;
 }
 
-// The scene for a target fluid count: the tank and domain of the scene file, a square column
-// in the first fluid block's corner.
-SceneConfig sizedScene(const SceneConfig& base, long long target, long long& nx, long long& nz) {
+// The scene for a target fluid count. Geometry "column": the tank and domain of the scene file,
+// a square column in the first fluid block's corner (the paper's counts: 24 x 24 x 28 = 16128 ...).
+// Geometry "scene": the scene as written (tank, obstacles, every fluid block) at the spacing that
+// gives about `target` fluid particles, dx = cbrt(fluid volume / target); nx = nz = 0 then.
+SceneConfig sizedScene(const SceneConfig& base, long long target, long long& nx, long long& nz,
+                       const std::string& geometry, const std::string& path) {
   SceneConfig c = base;
+  if (base.fluids.empty())
+    throw ConfigError(fmt::format(
+        "sph bench: {} has no [[fluid]] block to size to {} fluid particles (a scene that starts "
+        "empty, filled by its emitters, is timed with `sph run`: its progress line prints "
+        "steps/s)",
+        path, target));
+  if (geometry == "scene") {
+    double volume = 0;
+    for (const FluidBlock& f : base.fluids)
+      volume += (f.box.max[0] - f.box.min[0]) * (f.box.max[1] - f.box.min[1]) *
+                (f.box.max[2] - f.box.min[2]);
+    nx = nz = 0;
+    // The lattice count falls as dx grows: bisect around cbrt(V / n) for the dx whose count
+    // (the blocks' lattices, before obstacles and overlaps take sites out) is nearest the target.
+    auto count = [&](double dx) {
+      long long n = 0;
+      for (const FluidBlock& f : base.fluids)
+        n += latticeCount(f.box.min[0], f.box.max[0], dx) *
+             latticeCount(f.box.min[1], f.box.max[1], dx) *
+             latticeCount(f.box.min[2], f.box.max[2], dx);
+      return n;
+    };
+    const double dx0 = std::cbrt(volume / double(target));
+    double lo = 0.5 * dx0, hi = 2.0 * dx0;  // count(lo) >= target > count(hi)
+    for (int it = 0; it < 100; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (count(mid) >= target ? lo : hi) = mid;
+    }
+    c.spacing = std::llabs(count(lo) - target) <= std::llabs(count(hi) - target) ? lo : hi;
+    c.output_interval = 0;
+    c.name = fmt::format("{}_{}", base.name, target);
+    return c;
+  }
   nx = std::max(1LL, (long long)std::llround(std::cbrt(double(target) * 24.0 / 28.0)));
   nz = std::max(1LL, (long long)std::llround(double(target) / double(nx * nx)));
   const auto& f = base.fluids.at(0);
@@ -164,7 +202,7 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
   const double n = double(std::max<std::size_t>(r.particles(), 1));
   return fmt::format(
       "  {{\"target\": {}, \"status\": \"{}\", \"backend\": \"{}\", \"card\": \"{}\", "
-      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"tpp\": {}, \"column\": [{}, {}, {}], "
+      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"tpp\": {}, \"geometry\": \"{}\", \"column\": [{}, {}, {}], "
       "\"spacing_m\": {}, \"particles\": {}, \"fluid\": {}, \"boundary\": {}, "
       "\"steps\": {}, \"warmup\": {}, \"repeats\": {}, \"ms\": {{{}}}, \"step_ms\": {}, "
       "\"surface_wall_ms\": {}, \"steps_per_s\": {}, \"particle_steps_per_s\": {}, "
@@ -176,7 +214,7 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"pcisph_mean_iterations\": {}, \"pcisph_max_iterations\": {}, "
       "\"pcisph_max_density_error\": {}, \"pcisph_cap_hits\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
-      a.block, a.tpp, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
+      a.block, a.tpp, a.geometry, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
       a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
       jsonNumber(r.stepsPerS()), jsonNumber(r.particleStepsPerS()), jsonNumber(r.fluidStepsPerS()),
       jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
@@ -275,7 +313,7 @@ int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vecto
   int failures = 0;
   for (long long target : targets) {
     long long nx = 0, nz = 0;
-    SceneConfig cfg = sizedScene(base, target, nx, nz);
+    SceneConfig cfg = sizedScene(base, target, nx, nz, a.geometry, a.scene_path);
     cfg.render_width = a.width;
     cfg.render_height = a.height;
     try {
@@ -340,6 +378,11 @@ std::function<int()> addBenchCommand(CLI::App& app) {
                   "16128,75200,129024,255600,1M,4M,16M on the GPU, 16128 on the CPU)");
   cmd->add_option("--scene", a->scene, "scene file giving tank, domain and physics (default: "
                                        "configs/dam_break.toml)");
+  cmd->add_option("--geometry", a->geometry,
+                  "column: the scene's tank with a square fluid column sized to each count (the "
+                  "paper's counts; the default without --scene); scene: the scene as written, "
+                  "its spacing scaled to each count (the default with --scene)")
+      ->check(CLI::IsMember({"column", "scene"}));
   cmd->add_option("--set", a->sets, "scene override section.key=value (repeatable)");
   cmd->add_option("--steps", a->steps, "timed steps per repeat")
       ->check(CLI::Range(1, 100000))
@@ -401,15 +444,18 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     if (!a->solver.empty()) sets.push_back("solver.method=\"" + a->solver + "\"");
     if (a->viscosity >= 0) sets.push_back(fmt::format("physics.viscosity_alpha={}", a->viscosity));
     const SceneConfig base = loadScene(path, sets);
+    a->scene_path = path;
+    if (a->geometry.empty()) a->geometry = a->scene.empty() ? "column" : "scene";
     const std::string card = which == "cuda" ? cudaDeviceName(0) : cpuName();
 #ifdef SPH_HAVE_EGL
     if (a->render) return runRenderBench(*a, base, targets, which, card);
 #endif
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
-    fmt::print("scene {} ({}), solver {}, density {}{}, kernel {}, h = {} x spacing, viscosity "
-               "alpha {}, N = {}, tpp = {}, {} warm-up + {} timed steps x {} repeats (median)\n",
-               path, base.name, base.solver, base.density,
+    fmt::print("scene {} ({}, geometry {}), solver {}, density {}{}, kernel {}, h = {} x "
+               "spacing, viscosity alpha {}, N = {}, tpp = {}, {} warm-up + {} timed steps x {} "
+               "repeats (median)\n",
+               path, base.name, a->geometry, base.solver, base.density,
                base.density_diffusion == "none" ? "" : " + " + base.density_diffusion + " diffusion",
                base.kernel, base.h_factor, base.viscosity_alpha, a->block, a->tpp, a->warmup,
                a->steps, a->repeats);
@@ -429,7 +475,7 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     for (long long target : targets) {
       Record r;
       r.target = target;
-      SceneConfig cfg = sizedScene(base, target, r.nx, r.nz);
+      SceneConfig cfg = sizedScene(base, target, r.nx, r.nz, a->geometry, a->scene_path);
       r.spacing = cfg.spacing;
       try {
         runSize(r, cfg, *a, which);

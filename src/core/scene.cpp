@@ -47,15 +47,15 @@ double latticeKernelSum(KernelType kernel, double h, double dx) {
   return sum;
 }
 
+long long latticeCount(double lo, double hi, double dx) {
+  return std::max(0LL, (long long)std::floor((hi - lo) / dx + 1e-9));
+}
+
 namespace {
 
 bool inside(const BoxRegion& b, double x, double y, double z, double pad = 0) {
   return x > b.min[0] - pad && x < b.max[0] + pad && y > b.min[1] - pad && y < b.max[1] + pad &&
          z > b.min[2] - pad && z < b.max[2] + pad;
-}
-
-long long latticeCount(double lo, double hi, double dx) {
-  return std::max(0LL, (long long)std::floor((hi - lo) / dx + 1e-9));
 }
 
 void checkInDomain(const SceneConfig& c, const ParticleStore& s, std::size_t from,

@@ -24,6 +24,10 @@ struct Scene {
   std::vector<NozzleLattice> nozzles;  // one per cfg.emitters[i] (core/emitters.h)
 };
 
+// Lattice sites of spacing dx in [lo, hi) (first at lo + dx/2): what a fluid block holds along
+// one side.
+long long latticeCount(double lo, double hi, double dx);
+
 // Throws ConfigError (naming the offending scene key) when the geometry is impossible.
 Scene buildScene(const SceneConfig& cfg);
 

@@ -154,6 +154,22 @@ expect2 exit_unknown_subcommand "subcommand" frobnicate
 expect2 exit_bench_bad_sizes "--sizes" bench --backend cpu --sizes abc
 expect2 exit_bench_bad_steps "--steps" bench --backend cpu --steps 0
 expect2 exit_bench_bad_scene "time.ned" bench --backend cpu --sizes 1000 --set time.ned=1
+expect2 exit_bench_bad_geometry "--geometry" bench --backend cpu --geometry sphere
+expect2 exit_bench_emitter_scene "has no [[fluid]] block" bench --backend cpu --sizes 1000 \
+  --scene "$src/configs/water_jet.toml"
+# bench --scene keeps the scene's geometry and scales its spacing to the count asked for.
+if "$exe" bench --backend cpu --scene "$src/configs/validation/hydrostatic_tank.toml" --sizes 2000 \
+     --steps 1 --warmup 0 --repeats 1 --json "$tmp/bench.json" >"$tmp/bench.txt" 2>&1 &&
+   python3 - "$tmp/bench.json" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))[0]
+assert r["geometry"] == "scene" and r["status"] == "ok", r
+assert abs(r["fluid"] - 2000) <= 0.15 * 2000, r["fluid"]
+# the tank's column 0.1 x 0.1 x 0.2 m at that spacing: about 2000 sites
+assert abs(r["spacing_m"] - (0.002 / 2000) ** (1 / 3)) < 0.1 * r["spacing_m"], r["spacing_m"]
+PY
+then ok "bench_scene_geometry: the hydrostatic tank at about 2000 fluid particles"
+else bad "bench_scene_geometry: $(tail -3 "$tmp/bench.txt")"; fi
 "$exe" --help >/dev/null 2>&1 && "$exe" run --help >/dev/null 2>&1 && "$exe" --version >/dev/null 2>&1 \
   && ok "exit_help_and_version: 0" || bad "exit_help_and_version: --help or --version did not exit 0"
 "$exe" run "$base" --out "$tmp/gpu" --set particles.spacing=0.05 --max-steps 1 >"$tmp/o.txt" 2>"$tmp/e.txt"
