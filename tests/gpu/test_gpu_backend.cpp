@@ -360,6 +360,11 @@ TEST(GpuBackend, DistributionStagesMatchCpu) {
     ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "sorted particle " << i;
   }
   expectSameBlocks(c->blockList(), g->blockList());
+  // The same pieces are interior (Pieces::kInterior: no ghost reaches them) on both backends.
+  EXPECT_EQ(c->numPieces(), g->numPieces());
+  EXPECT_EQ(c->interiorPieces(), g->interiorPieces());
+  EXPECT_GT(c->interiorPieces(), 0u);
+  EXPECT_LT(c->interiorPieces() + c->exportingPieces(), c->numPieces());
   // Refresh: pack equal; unpack writes exactly the ghosts of that kind.
   for (HaloField f : {HaloField::kFluidRhoP, HaloField::kWallRhoP}) {
     std::size_t wc = 0, wg = 0;
