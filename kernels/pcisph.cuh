@@ -23,7 +23,7 @@
 namespace sph {
 
 struct PcisphParams {
-  float delta;     // Solenthaler eq. 8 for this step's dt: p += delta (rho* - rho0)
+  float delta;     // Solenthaler eq. 8 for this step's dt, relaxed: p += delta (rho* - rho0)
   float rho0;
   float inv_rho0;
   float carry;     // 1: continue from the current pressure; 0: start from 0 (first iteration
@@ -47,11 +47,22 @@ inline double latticeGradSquareSum(const Kernel& k, double h, double dx) {
   return sum;
 }
 
+// Relaxation of the pressure update (damped Jacobi). Eq. 8's delta is the exact correction for
+// one particle whose neighbours keep their pressure; applied to all particles at once it is
+// Jacobi with omega = 1, where the error mode whose neighbour corrections add to the particle's
+// own (and next to walls, whose Adami pressure follows the fluid's) is not damped: measured on a
+// 10-particle-wide column at H/dx = 40, the largest compression alternated between two
+// particles from one iteration to the next, solves ran to 12-39 iterations, the pressure built
+// in the meantime reached 3-7 times hydrostatic and the column blew up within 1 s. omega = 0.5
+// (as IISPH's relaxed Jacobi, Ihmsen et al. 2014) converges monotonically there in 7-8.
+constexpr double kPcisphRelaxation = 0.5;
+
 // Solenthaler & Pajarola 2009, eq. 8 with beta = 2 (m dt / rho0)^2:
-//   delta = -1 / (beta (-sum grad W . sum grad W - sum grad W . grad W)) = 1 / (beta S).
+//   delta = -1 / (beta (-sum grad W . sum grad W - sum grad W . grad W)) = 1 / (beta S),
+// times kPcisphRelaxation.
 inline float pcisphDelta(double grad_square_sum, double mass, double dt, double rho0) {
   const double beta = 2.0 * (mass * dt / rho0) * (mass * dt / rho0);
-  return float(1.0 / (beta * grad_square_sum));
+  return float(kPcisphRelaxation / (beta * grad_square_sum));
 }
 
 // Prediction of one fluid particle: v* = v + dt a (a = non-pressure + pressure acceleration so

@@ -274,8 +274,10 @@ void Simulation::stepPcisph() {
       q.carry = (it == 0 && (!c.warm_start || retries > 0)) ? 0.0f : 1.0f;
       m_backend->predict(float(m_dt));
       d.refresh(*m_backend, HaloField::kFluidPredicted);
+      const float err_before = err;
       err = m_backend->predictedDensity(q);
       m_domain->maxAll(&err, 1);
+      if (it > 0 && err > err_before) ++S.rising_iterations;
       d.refresh(*m_backend, HaloField::kFluidRhoP);
       passThenRefresh(&Backend::computeWallPressure, HaloField::kWallRhoP);
       st = globalMotion(m_backend->pressureForces());

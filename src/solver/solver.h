@@ -84,6 +84,8 @@ struct PcisphStats {
                                     // solver.adaptive_dt the time step at its floor)
   long long retries = 0;            // solver.adaptive_dt: steps taken again with a smaller dt
   double min_dt = 0;                // the smallest time step taken (s)
+  long long rising_iterations = 0;  // iterations whose error exceeded the previous iteration's
+                                    // in the same solve (an over-relaxed solve oscillates)
   double meanIterations() const { return steps ? double(iterations) / double(steps) : 0.0; }
 };
 

@@ -125,6 +125,39 @@ TEST(Pcisph, IterationCapIsCountedWhenTheTargetIsOutOfReach) {
   EXPECT_GT(st.max_density_error, 1e-7f);
 }
 
+// Fine resolution (issue 18): a column 10 particles wide, H/dx = 40. With the unrelaxed eq. 8
+// delta (omega = 1) the largest compression alternated between two particles from one iteration
+// to the next (the error rose in about every other iteration after the first 25 steps), solves
+// ran long, and the column blew up within 1 s (kicks with 3-7 times the hydrostatic wall
+// pressure). Relaxed (kPcisphRelaxation) every solve converges monotonically.
+TEST(Pcisph, FineColumnSolveConvergesMonotonically) {
+  SceneConfig cfg = loadScene(sourcePath("configs/validation/hydrostatic_tank.toml"),
+                              {"output.interval=0", "solver.method=\"pcisph\"",
+                               "particles.spacing=0.005"});
+  cfg.fluids[0].box.max[0] = cfg.fluids[0].box.max[1] = 0.05;
+  cfg.container.max[0] = cfg.container.max[1] = 0.05;
+  cfg.container.max[2] = 0.21;
+  const double H = cfg.fluids[0].box.max[2] - cfg.fluids[0].box.min[2];
+  Simulation sim(buildScene(cfg), makeCpuBackend(BackendOptions{}));
+  sim.initialise();
+  float pmax_wall = 0;
+  for (int i = 0; i < 40; ++i) {
+    sim.step();
+    ASSERT_LE(sim.pcisphStats().last_density_error, cfg.density_error) << "step " << i + 1;
+  }
+  const ParticleStore s = sim.snapshot();
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.kind[i] != kFluid) pmax_wall = std::max(pmax_wall, s.p[i]);
+  const PcisphStats& st = sim.pcisphStats();
+  const double p_floor = cfg.rest_density * -cfg.gravity[2] * H;
+  std::printf("fine column PCISPH: %lld steps, %lld iterations, %lld with a rising error, most "
+              "%d in one solve, wall pressure %.4g Pa (rho0 g H = %.4g)\n",
+              st.steps, st.iterations, st.rising_iterations, st.max_iterations_used,
+              double(pmax_wall), p_floor);
+  EXPECT_EQ(st.rising_iterations, 0) << "the pressure iteration oscillates";
+  EXPECT_LT(pmax_wall, 1.5 * p_floor);
+}
+
 TEST(Pcisph, DamBreakStaysFiniteAndInside) {
   test_support::DamBreakRun r;
   ASSERT_NO_FATAL_FAILURE(test_support::runDamBreakChecked({"solver.method=\"pcisph\""}, 100, r));
