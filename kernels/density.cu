@@ -13,11 +13,14 @@ namespace sph {
 
 namespace {
 
-template <class Kernel>
+// kWalls: sph.wall_density = "extrapolated" (pair_terms.cuh): wall neighbours summed apart (their
+// kinds staged too), then the fluid sum normalised; false is the summation over every neighbour.
+template <class Kernel, bool kWalls>
 __global__ void fluidDensityKernel(const float4* __restrict__ pos,
                                    const float4* __restrict__ vel, float2* __restrict__ rhop,
                                    DeviceNeighbours nb, PhysicsParams P, Kernel k, int tpp) {
   extern __shared__ float4 s_pos[];  // (x, y, z, m) of the staged particles
+  uint32_t* s_wall = reinterpret_cast<uint32_t*>(s_pos + blockDim.x);  // kWalls only
   __shared__ StagedRanges r;
   const uint32_t piece = blockIdx.x;
   const uint32_t count = nb.piece_count[piece];
@@ -33,17 +36,33 @@ __global__ void fluidDensityKernel(const float4* __restrict__ pos,
   if (active) xi = pos[i];
   const float support2 = P.support2;
   float rho = 0.0f;
+  WallDensitySums walls;
   forEachStaged(
-      r, [&](int slot, uint32_t j) { s_pos[slot] = pos[j]; },
+      r,
+      [&](int slot, uint32_t j) {
+        s_pos[slot] = pos[j];
+        if (kWalls) s_wall[slot] = baseKind(kindOf(vel[j])) != kFluid;
+      },
       [&](int m) {
         if (!fluid) return;
         for (int s = sub; s < m; s += tpp) {
           const float4 pj = s_pos[s];
           const float r2 = distance2Rn(xi.x, xi.y, xi.z, pj.x, pj.y, pj.z);
-          if (r2 < support2) rho += densityTerm(k, pj.w, r2);
+          if (!(r2 < support2)) continue;
+          if (kWalls && s_wall[s]) {
+            const Vec3 rv{__fsub_rn(xi.x, pj.x), __fsub_rn(xi.y, pj.y), __fsub_rn(xi.z, pj.z)};
+            wallDensityTerm(k, P, walls, pj.w, rv, r2);
+          } else {
+            rho += densityTerm(k, pj.w, r2);
+          }
         }
       });
   rho = groupSum(rho, tpp);
+  if (kWalls) {
+    walls.volume = groupSum(walls.volume, tpp);
+    walls.rise = groupSum(walls.rise, tpp);
+    rho = extrapolatedWallDensity(rho, walls);
+  }
   if (fluid && sub == 0) rhop[i] = make_float2(rho, P.eos.pressure(rho));
 }
 
@@ -181,9 +200,13 @@ void launchPasses(bool wall_pass, const DeviceParticles& d, const DeviceNeighbou
     else
       launchContinuity<Kernel, DensityRate::kContinuity>(d, nb, num_pieces, threads, phys, k,
                                                          stream, tpp, rho_prev, dt);
+  } else if (!wall_pass && phys.wall_density == WallDensity::kExtrapolated) {
+    const std::size_t smem = std::size_t(threads) * (sizeof(float4) + sizeof(uint32_t));
+    fluidDensityKernel<Kernel, true>
+        <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k, tpp);
   } else if (!wall_pass) {
     const std::size_t smem = std::size_t(threads) * sizeof(float4);
-    fluidDensityKernel<Kernel>
+    fluidDensityKernel<Kernel, false>
         <<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, nb, phys, k, tpp);
   } else {
     const std::size_t smem =

@@ -37,6 +37,47 @@ SPH_HD float wallPressure(const PhysicsParams& P, const WallSums& acc) {
   return (P.eos.clamp_negative && p < 0.0f) ? 0.0f : p;
 }
 
+// Wall density in the fluid density sum (sph.wall_density).
+// "rest" (the paper's, the default): densityTerm over every neighbour, a wall particle with its
+// mass psi_b, i.e. at the rest density however compressed the water beside it is. Water at depth d
+// is compressed by about g d / c0^2 (0.5% at the floor of a tank with c0 = 10 sqrt(2 g H)), so a
+// fluid particle whose sum is partly a wall's reads less than the water around it.
+// "extrapolated": wall particle b keeps its volume V_b = psi_b / rho0 (it does not move) and
+// takes the density of fluid particle i continued to it by the hydrostatic gradient,
+//   rho_b = rho_i + rho0 g . (x_b - x_i) / c0^2      (P.hydrostatic_drho = rho0 g / c0^2),
+// the first-order extrapolation that mDBC (English et al. 2022, eq. 7-8) makes from a ghost node
+// in the fluid, here from i itself, in density form (d rho = d p / c0^2 with the Adami pressure's
+// rho g gradient). Then rho_i = F_i + sum_b V_b rho_b W_ib with F_i = sum_f m_f W_if gives
+//   rho_i = (F_i + sum_b V_b W_ib drho . (x_b - x_i)) / (1 - sum_b V_b W_ib):
+// the fluid sum normalised by the fluid's share of the kernel (a Shepard normalisation over the
+// fluid, its deficiency measured by the wall volume, not by the fluid's own volumes), which is
+// exactly F_i away from walls. It needs only positions and the static psi_b: no value from the
+// wall pass, no lag, nothing new for the MPI ghosts. On the rest lattice F_i = rho0 (1 - sum V_b
+// W_ib) (the wall lattice continues the fluid's), so both choices start from rho0.
+struct WallDensitySums {
+  float volume = 0.0f;  // sum_b V_b W_ib
+  float rise = 0.0f;    // sum_b V_b W_ib drho . (x_b - x_i)
+};
+
+// Wall neighbour b of fluid particle i, r_ib = x_i - x_b within the support.
+template <class Kernel>
+SPH_HD void wallDensityTerm(const Kernel& k, const PhysicsParams& P, WallDensitySums& acc,
+                            float psi_b, Vec3 r_ib, float r2) {
+  const float vw = psi_b * P.eos.inv_rho0 * k.W(r2);
+  acc.volume += vw;
+  acc.rise -= vw * dot(P.hydrostatic_drho, r_ib);  // x_b - x_i = -r_ib
+}
+
+// The fluid share of the kernel below which the normalisation stops growing (a particle pushed
+// deep into a wall corner; at the collision surfaces a 3-wall corner leaves about a quarter).
+constexpr float kWallShareMin = 0.05f;
+
+// rho_i from the fluid sum F_i and the wall sums ("extrapolated" above).
+SPH_HD float extrapolatedWallDensity(float fluid_sum, const WallDensitySums& acc) {
+  const float share = 1.0f - acc.volume;
+  return (fluid_sum + acc.rise) / (share > kWallShareMin ? share : kWallShareMin);
+}
+
 // Everything about particle i that the force pass needs, computed once per particle.
 struct ForceSelf {
   Vec3 x, v;

@@ -16,6 +16,12 @@ namespace sph {
 // A template parameter of the force loops, so a scene without a term does not compute it.
 enum class DensityRate : int { kSummation = 0, kContinuity = 1, kMolteni = 2, kFourtakas = 3 };
 
+// The density with which wall particles enter the fluid density sum (sph.wall_density;
+// pair_terms.cuh, extrapolatedWallDensity): the rest density of their mass (the paper's), or the
+// fluid particle's own density continued to them by the hydrostatic gradient. A template
+// parameter of the density loops, so the default loop is the one it was.
+enum class WallDensity : int { kRest = 0, kExtrapolated = 1 };
+
 struct PhysicsParams {
   float h;            // smoothing length (m); support radius R = 2h
   float support2;     // R^2
@@ -35,6 +41,7 @@ struct PhysicsParams {
   float diffusion;           // 2 delta h c0 (kg/m^3 per s per unit psi; density_rate.cuh)
   Vec3 hydrostatic_drho;     // rho0 g / c0^2 (kg/m^4): the hydrostatic density gradient
   uint32_t outflow_remove;  // domain.outflow = "remove": fluid outside the domain leaves the run
+  WallDensity wall_density;  // kRest (0, the paper) unless sph.wall_density = "extrapolated"
 };
 
 // Outside [domain_min, domain_max]: the escape guard's test, and what domain.outflow = "remove"

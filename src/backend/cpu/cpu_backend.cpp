@@ -497,7 +497,8 @@ class CpuBackend final : public Backend {
       case DensityRate::kFourtakas: return continuityImpl<DensityRate::kFourtakas>(k, part);
       case DensityRate::kSummation: break;
     }
-    densityImpl(k, part);
+    if (m_phys.wall_density == WallDensity::kExtrapolated) densityImpl<true>(k, part);
+    else densityImpl<false>(k, part);
   }
 
   // rho_i += dt drho_i/dt over the owned fluid, from the neighbours' densities of before the
@@ -528,17 +529,25 @@ class CpuBackend final : public Backend {
     });
   }
 
-  template <class K>
+  // kWalls: sph.wall_density = "extrapolated" (pair_terms.cuh): walls summed apart, then the
+  // fluid sum normalised; false is the summation over every neighbour.
+  template <bool kWalls, class K>
   void densityImpl(const K& k, Pieces part) {
     forParticlesOfKind(part, kFluid, [&](uint32_t i, const uint32_t* rb, const uint32_t* re) {
       const float xi = m_s.x[i], yi = m_s.y[i], zi = m_s.z[i];
       float rho = 0.0f;
+      WallDensitySums walls;
       for (int t = 0; t < 27; ++t)
         for (uint32_t j = rb[t]; j < re[t]; ++j) {
           const float dx = xi - m_s.x[j], dy = yi - m_s.y[j], dz = zi - m_s.z[j];
           const float r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 < m_phys.support2) rho += densityTerm(k, m_s.mass[j], r2);
+          if (!(r2 < m_phys.support2)) continue;
+          if (kWalls && baseKind(m_s.kind[j]) != kFluid)
+            wallDensityTerm(k, m_phys, walls, m_s.mass[j], Vec3{dx, dy, dz}, r2);
+          else
+            rho += densityTerm(k, m_s.mass[j], r2);
         }
+      if (kWalls) rho = extrapolatedWallDensity(rho, walls);
       m_s.rho[i] = rho;
       m_s.p[i] = m_phys.eos.pressure(rho);
     });
