@@ -47,7 +47,7 @@ SceneConfig parseScene(const std::string& toml_text, const std::string& path,
 // The fully resolved scene (every key, defaults filled in) as TOML that loadScene reads back
 // to an identical SceneConfig.
 // legacy_hash: leave out the keys added after checkpoint format 4 (domain.outflow, sph.density,
-// sph.density_diffusion, sph.density_diffusion_coefficient, render.compositing,
+// sph.density_diffusion, sph.density_diffusion_coefficient, sph.wall_density, render.compositing,
 // render.depth_compositing, probe.diameter)
 // while they hold their defaults, so that the restart hash of a scene that does not use them is
 // the one a format-4 checkpoint recorded (app/run_control.h: restartSceneHash).

@@ -302,6 +302,19 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
     cx.fail("sph.density", "sph.density = \"continuity\" is a WCSPH option: PCISPH corrects the "
                            "summation density at the predicted positions; use solver.method = "
                            "\"wcsph\" or sph.density = \"summation\"");
+  // The extrapolated wall density is a form of the summation density of WCSPH
+  // (kernels/pair_terms.cuh, extrapolatedWallDensity); PCISPH's predicted density and the
+  // continuity rate count the walls at rest.
+  if (c.wall_density == "extrapolated" && c.solver == "pcisph")
+    cx.fail("sph.wall_density", "sph.wall_density = \"extrapolated\" is a WCSPH option: PCISPH "
+                                "keeps its walls at the rest density; use solver.method = "
+                                "\"wcsph\" or sph.wall_density = \"rest\"");
+  else if (c.wall_density == "extrapolated" && c.density != "summation")
+    cx.fail("sph.wall_density",
+            fmt::format("sph.wall_density = \"extrapolated\" needs sph.density = \"summation\" "
+                        "(it is a form of the summed density; with sph.density = {} the walls "
+                        "enter the continuity rate at rest); use sph.wall_density = \"rest\"",
+                        schema::quoteString(c.density)));
   if (c.min_iterations > c.max_iterations)
     cx.fail("solver.min_iterations",
             fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",

@@ -269,6 +269,9 @@ Scene buildScene(const SceneConfig& cfg) {
   P.hydrostatic_drho =
       Vec3{float(hg * cfg.gravity[0]), float(hg * cfg.gravity[1]), float(hg * cfg.gravity[2])};
   if (continuityDensity(P.density_rate)) setHydrostaticDensity(s, sc.n_fluid, P, dx);
+  // Wall density in the fluid density sum (kernels/pair_terms.cuh, extrapolatedWallDensity).
+  P.wall_density =
+      cfg.wall_density == "extrapolated" ? WallDensity::kExtrapolated : WallDensity::kRest;
   // Collision boxes: the container's inner faces and each obstacle's faces (the boundary
   // particles sit half a spacing behind them).
   auto v3 = [](const Vec3d& a, double d) {

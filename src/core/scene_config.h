@@ -85,6 +85,7 @@ struct SceneConfig {
                                      // (kernels/density_rate.cuh; needs continuity)
   double density_diffusion_coefficient = 0.1;  // sph.density_diffusion_coefficient (1): delta,
                                      // (0, 1]
+  std::string wall_density = "rest";  // sph.wall_density: rest | extrapolated (pair_terms.cuh)
 
   std::string solver = "wcsph";      // solver.method: wcsph | pcisph
   double density_error = 0.01;       // solver.density_error (1): PCISPH target max compression

@@ -275,6 +275,20 @@ const std::vector<Key>& keys() {
       {"sph", "density_diffusion_coefficient", T::Number, "1", false, nullptr, openClosed(0, 1),
        kNone, "delta of the density diffusion term (0.1 is Molteni & Colagrossi's value)",
        setD<&C::density_diffusion_coefficient>, getD<&C::density_diffusion_coefficient>},
+      {"sph",
+       "wall_density",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"rest", "extrapolated"},
+       "density of the wall particles in the fluid density sum: rest (their mass psi_b at the "
+       "rest density, the paper) or extrapolated (their volume psi_b / rho0 at the fluid "
+       "particle's own density continued by the hydrostatic gradient, so fluid at a wall reads "
+       "the density of the water it is part of; kernels/pair_terms.cuh); extrapolated needs "
+       "solver.method = \"wcsph\" and sph.density = \"summation\"",
+       setS<&C::wall_density>, getS<&C::wall_density>},
       // solver
       {"solver",
        "method",
