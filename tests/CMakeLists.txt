@@ -33,7 +33,8 @@ add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/t
   validation/test_pcisph.cpp
   validation/test_martin_moyce.cpp
   validation/test_density_diffusion.cpp
-  validation/test_water_jet.cpp)
+  validation/test_water_jet.cpp
+  validation/test_wall_density.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)

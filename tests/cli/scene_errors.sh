@@ -47,6 +47,10 @@ expect_error diffusion_needs_continuity "sph.density_diffusion: sph.density_diff
   "$base" --set sph.density_diffusion=fourtakas
 expect_error continuity_pcisph "sph.density: sph.density = \"continuity\" is a WCSPH option" "$base" \
   --set sph.density=continuity --set solver.method=pcisph
+expect_error bad_wall_density "sph.wall_density: unknown value \"extrapolate\" (did you mean 'extrapolated'?)" \
+  "$base" --set sph.wall_density=extrapolate
+expect_error wall_density_pcisph "sph.wall_density: sph.wall_density = \"extrapolated\" is a WCSPH option" \
+  "$base" --set sph.wall_density=extrapolated --set solver.method=pcisph
 expect_error bad_gauge_method "gauge[0].method" "$base" --set 'gauge[0].name="g"' --set gauge[0].x=0.1 \
   --set gauge[0].y=0.1 --set gauge[0].method=wave
 expect_error sensor_off_wall "probe[0].diameter: a sensor disc" "$base" --set 'probe[0].name="s"' \

@@ -718,5 +718,67 @@ TEST(GpuBackend, DensityDiffusionDamBreakMatchesCpu) {
   }
 }
 
+// sph.wall_density = "extrapolated" (kernels/pair_terms.cuh): the density pass (walls summed
+// apart, the fluid sum normalised) on random input with walls and on the dam break, then 200
+// steps of the dam break, GPU against CPU.
+TEST(GpuBackend, ExtrapolatedWallDensityMatchesCpu) {
+  SPH_NEED_GPU();
+  {
+    SCOPED_TRACE("random scene, extrapolated walls");
+    RandomScene r = randomScene(30000, 7u);
+    r.phys.wall_density = WallDensity::kExtrapolated;
+    r.phys.hydrostatic_drho = Vec3{0.0f, 0.0f, -1000.0f * 9.81f / (r.phys.c0 * r.phys.c0)};
+    auto c = cpu();
+    auto g = gpu();
+    buildBoth(*c, *g, r.s, r.phys, r.surf);
+    expectDensityClose(*c, *g, r.phys);
+  }
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
+  SceneConfig cfg = loadScene(
+      path, {"particles.spacing=0.04", "output.interval=0", "container.max=[0.8, 0.6, 0.85]",
+             "domain.min=[-0.2, -0.2, -0.2]", "domain.max=[1.0, 0.8, 1.2]",
+             "sph.wall_density=\"extrapolated\""});
+  Scene base = buildScene(cfg);
+  computeBoundaryMasses(base.particles, base.phys, cfg.rest_density);
+  ASSERT_EQ(base.phys.wall_density, WallDensity::kExtrapolated);
+  {
+    SCOPED_TRACE("dam break, extrapolated walls");
+    auto c = cpu(64);
+    auto g = gpu(64);
+    buildBoth(*c, *g, base.particles, base.phys, base.surf);
+    expectDensityClose(*c, *g, base.phys);
+  }
+  Simulation sc(base, cpu(), 64);
+  Simulation sg(base, gpu(), 64);
+  sc.initialise();
+  sg.initialise();
+  for (int s = 0; s < 200; ++s) {
+    sc.step();
+    sg.step();
+  }
+  EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
+  ParticleStore a = sc.snapshot(), b = sg.snapshot();
+  ASSERT_EQ(a.size(), b.size());
+  std::vector<std::size_t> where(a.size());
+  for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
+  const double extent = std::max({cfg.domain.max[0] - cfg.domain.min[0],
+                                  cfg.domain.max[1] - cfg.domain.min[1],
+                                  cfg.domain.max[2] - cfg.domain.min[2]});
+  double dx = 0, drho = 0, moved = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::size_t j = where[a.id[i]];
+    dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
+                   std::abs(double(a.z[i]) - b.z[j])});
+    if (a.kind[i] == kFluid) drho = std::max(drho, std::abs(double(a.rho[i]) - b.rho[j]));
+    moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[a.id[i]]));
+  }
+  std::printf("    extrapolated walls, 200 steps (t = %.4f s): max |dx| CPU vs GPU = %.3g m, max "
+              "|drho| = %.3g kg/m^3, max fall = %.3g m\n",
+              sc.time(), dx, drho, moved);
+  EXPECT_LE(dx, 1e-3 * extent);
+  EXPECT_LE(drho, 0.002 * cfg.rest_density);
+  EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
+}
+
 }  // namespace
 }  // namespace sph

@@ -247,6 +247,24 @@ TEST(Config, BadEnumListsAllowedValues) {
                   "position, velocity, density, pressure, id");
 }
 
+// sph.wall_density (kernels/pair_terms.cuh): "rest" by default; a bad value or a solver it does not
+// serve is an error naming the key.
+TEST(Config, WallDensity) {
+  EXPECT_EQ(parseScene(kMinimal, "x.toml", {}).wall_density, "rest");
+  EXPECT_EQ(parseScene(kMinimal, "x.toml", {"sph.wall_density=extrapolated"}).wall_density,
+            "extrapolated");
+  std::string m = errorOf(kMinimal + "[sph]\nwall_density = \"shepherd\"\n");
+  EXPECT_CONTAINS(m, "sph.wall_density");
+  EXPECT_CONTAINS(m, "shepherd");
+  EXPECT_CONTAINS(m, "rest, extrapolated");
+  m = errorOf(kMinimal, {"sph.wall_density=extrapolated", "solver.method=pcisph"});
+  EXPECT_CONTAINS(m, "sph.wall_density");
+  EXPECT_CONTAINS(m, "WCSPH option");
+  m = errorOf(kMinimal, {"sph.wall_density=extrapolated", "sph.density=continuity"});
+  EXPECT_CONTAINS(m, "sph.wall_density");
+  EXPECT_CONTAINS(m, "needs sph.density = \"summation\"");
+}
+
 TEST(Config, RenderCompositing) {
   EXPECT_EQ(parseScene(kMinimal, "x.toml", {}).render_compositing, "exact");
   EXPECT_EQ(parseScene(kMinimal + "[render]\ncompositing = \"exact\"\n", "x.toml", {})
