@@ -402,6 +402,12 @@ TEST(DamBreak, ContinuityDensityBitwiseEqualToOneRank) {
                                 100, false);
 }
 
+TEST(DamBreak, ExtrapolatedWallDensityBitwiseEqualToOneRank) {
+  // sph.wall_density = "extrapolated" reads only positions, kinds and wall masses of the
+  // neighbours (kernels/pair_terms.cuh), which every ghost record carries.
+  expectBitwiseEqualToOneRank(coarseDamBreak({"sph.wall_density=\"extrapolated\""}), 100, false);
+}
+
 TEST(DamBreak, PcisphBitwiseEqualToOneRank) {
   // A ghost refresh of x* and of rho/p per pressure iteration, and the global error decides.
   expectBitwiseEqualToOneRank(coarseDamBreak({"solver.method=\"pcisph\""}), 40, false);
