@@ -119,9 +119,10 @@ void logCommunication(Simulation& sim, const Domain::Stats& s0,
   logInfo(fmt::format("interior pieces (no ghost reaches them): {:.1f}% of {:.0f} per step; "
                       "their fluid density {}",
                       sum[10] > 0 ? 100.0 * sum[11] / sum[10] : 0.0, sum[10],
-                      sim.interiorDuringExchange() ? "ran during the ghost records' exchange"
-                                                   : "ran after it (continuity density, PCISPH "
-                                                     "or distribution.overlap = false)"));
+                      sim.interiorDuringExchange()
+                          ? "ran during the ghost records' exchange"
+                          : "ran after it (distribution.interior_during_exchange = false, "
+                            "continuity density, PCISPH or distribution.overlap = false)"));
 }
 
 int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {

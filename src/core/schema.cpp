@@ -385,6 +385,11 @@ const std::vector<Key>& keys() {
        "refresh while the rest of the pass runs; false runs the whole pass, then the refresh "
        "(results are bitwise the same)",
        setB<&C::overlap_exchange>, getB<&C::overlap_exchange>},
+      {"distribution", "interior_during_exchange", T::Bool, "", false, nullptr, none, kNone,
+       "MPI with overlap, WCSPH with the summed density: compute the fluid density of the pieces "
+       "no ghost reaches while the ghost records are exchanged (it then delays the pieces the "
+       "peers wait for: slower on CPU ranks; results are bitwise the same)",
+       setB<&C::interior_during_exchange>, getB<&C::interior_during_exchange>},
       // checkpoint
       {"checkpoint", "interval_steps", T::Integer, "1", false, nullptr, closed(0, 1e9), kNone,
        "write a restart checkpoint every this many steps (0 = off)",

@@ -157,8 +157,11 @@ void Simulation::prepareForces() {
   // the ghost records are exchanged (it reads positions and masses only, which the merge of the
   // ghosts then carries over). The continuity density reads the densities of before the pass
   // in the order of the step, and PCISPH predicts positions first: they keep the refresh split.
+  // Only where asked (distribution.interior_during_exchange): it delays the exporting pieces,
+  // which the peers wait for, behind the interior work (measured slower on CPU ranks).
   std::function<void()> interior;
-  if (!m_pcisph && m_scene.phys.density_rate == DensityRate::kSummation)
+  if (m_scene.cfg.interior_during_exchange && !m_pcisph &&
+      m_scene.phys.density_rate == DensityRate::kSummation)
     interior = [this] { m_backend->computeFluidDensity(Pieces::kInterior); };
   if (d.open()) {
     // Open scene: the emitters' layers due now join, what left the domain goes (counted).

@@ -403,6 +403,12 @@ TEST(DamBreak, BitwiseEqualToOneRankThroughRebalances) {
                               false, 1);
 }
 
+TEST(DamBreak, InteriorDuringExchangeBitwiseEqualToOneRank) {
+  // The interior pieces' fluid density while the ghost records are exchanged (domain.h).
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=true"}), 60,
+                              false);
+}
+
 TEST(DamBreak, WithoutOverlapBitwiseEqualToOneRank) {
   // distribution.overlap = false: whole passes, then the refresh.
   expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.overlap=false"}), 60, false);
@@ -701,6 +707,12 @@ TEST(DeviceStages, InteriorDuringExchangeThenBorderEqualTheWholePass) {
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {
   SPH_NEED_GPU();
   expectBitwiseEqualToOneRank(coarseDamBreak(), 100, true);
+}
+
+TEST(DeviceStages, CudaInteriorDuringExchangeRanksBitwiseEqualToOneRank) {
+  SPH_NEED_GPU();
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=true"}), 100,
+                              true);
 }
 
 TEST(DeviceStages, CudaContinuityRanksBitwiseEqualToOneRank) {

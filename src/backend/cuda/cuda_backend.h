@@ -141,7 +141,7 @@ class CudaBackend final : public Backend {
     const bool continuity = continuityDensity(m_phys.density_rate);
     if (continuity && part == Pieces::kInterior)
       throw std::logic_error("cuda backend: the continuity density has no interior pass");
-    if (part == Pieces::kInterior) ownedInteriorPieces();
+    if (part == Pieces::kInterior && m_dist.owned_sorted) ownedInteriorPieces();
     beginStage("density");
     const PieceView v = pieces(part);
     if (continuity && (part == Pieces::kAll || part == Pieces::kExporting) && m_n > 0)
@@ -153,7 +153,7 @@ class CudaBackend final : public Backend {
     endStage();
   }
   void computeWallPressure(Pieces part) override {
-    if (part == Pieces::kInterior) ownedInteriorPieces();
+    if (part == Pieces::kInterior && m_dist.owned_sorted) ownedInteriorPieces();
     beginStage("density");
     const PieceView v = pieces(part);
     launchWallPressure(particles(m_cur), v.nb, v.count, pairThreads(), m_phys, m_stream, tpp());

@@ -328,8 +328,6 @@ void CudaBackend::partitionPieces() {
 }
 
 void CudaBackend::ownedInteriorPieces() {
-  if (!m_dist.owned_sorted)
-    throw std::logic_error("cuda backend: a pass over the interior pieces needs sortOwned first");
   if (m_dist.owned_blocks) return;
   // The block list of the owned particles [0, n_owned) in the memory the merge's sort reuses
   // afterwards (stream order: the interior pass has read it by then), and its interior pieces.
