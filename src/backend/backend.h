@@ -158,7 +158,8 @@ class Backend {
   //     are sorted now (CUDA: queued on the stream), with their block list, so that a pass over
   //     Pieces::kInterior can run before the ghosts arrive; sortParticles then sorts the ghosts
   //     alone and merges them in, in the same (key, id) order as sorting both. Without it (or on
-  //     a backend that does nothing here) sortParticles sorts everything.
+  //     a backend that does nothing here: the CPU, which sorts the owned particles only when a
+  //     kInterior pass asks) sortParticles sorts everything.
   virtual void sortOwned() {}
   // 8. Appends the ghosts received: n_fluid fluid records, then n_wall wall records.
   virtual void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) = 0;

@@ -63,11 +63,13 @@ class CpuBackend final : public Backend {
   }
 
   void computeFluidDensity(Pieces part) override {
+    if (part == Pieces::kInterior && m_exchange_open) ownedOrder();
     Timer t(this, "density");
     if (m_phys.kernel == KernelType::kWendlandC2) densityPass(WendlandC2::make(m_phys.h), part);
     else densityPass(CubicSpline::make(m_phys.h), part);
   }
   void computeWallPressure(Pieces part) override {
+    if (part == Pieces::kInterior && m_exchange_open) ownedOrder();
     Timer t(this, "density");
     if (m_phys.kernel == KernelType::kWendlandC2) wallPressureImpl(WendlandC2::make(m_phys.h), part);
     else wallPressureImpl(CubicSpline::make(m_phys.h), part);
@@ -100,7 +102,7 @@ class CpuBackend final : public Backend {
     m_exp_fluid.clear();
     m_exp_wall.clear();
     m_cand.clear();
-    m_owned_sorted = false;
+    m_owned_sorted = m_exchange_open = false;
     return m_mig.size();
   }
   const ParticleRecord* packMigrants() override {
@@ -190,21 +192,27 @@ class CpuBackend final : public Backend {
     return {f, w};
   }
   const ParticleRecord* packExports() override {
+    m_exchange_open = true;
     m_rec.clear();
     for (uint32_t i : m_exp_fluid) m_rec.push_back(m_s.record(i));
     for (uint32_t i : m_exp_wall) m_rec.push_back(m_s.record(i));
     return m_rec.data();
   }
   void appendGhosts(const ParticleRecord* r, std::size_t n_fluid, std::size_t n_wall) override {
+    m_exchange_open = false;
     m_ghost_base = m_s.size();
     appendRecords(r, n_fluid + n_wall, kGhostFlag);
     m_n_imp_fluid = n_fluid;
     m_n_imp_wall = n_wall;
   }
-  void sortOwned() override {
-    // Backend step 7a: the owned (live) particles alone in (key, id) order, with their block
-    // list and interior pieces, while the ghost records are exchanged; the migrants that left
-    // and the particles removed go here. sortParticles merges the ghosts in.
+  // Backend step 7a does nothing here: the host would only sort earlier, not beside anything,
+  // and pay a second reordering for the merge. The owned-only order is made when a pass over
+  // Pieces::kInterior asks for it during the exchange (ownedOrder).
+  void sortOwned() override {}
+  // The owned (live) particles alone in (key, id) order, with their block list and interior
+  // pieces; the migrants that left and the particles removed go here. sortParticles merges the
+  // ghosts in.
+  void ownedOrder() {
     if (m_split.size() <= 2 || m_owned_sorted) return;
     Timer t(this, "keys+sort");
     const std::vector<uint32_t> perm = sortedLive();
@@ -789,7 +797,8 @@ class CpuBackend final : public Backend {
   std::vector<uint32_t> m_mig, m_cand, m_exp_fluid, m_exp_wall, m_imp;
   std::vector<uint8_t> m_piece_exporting;  // per piece: holds an export (split passes); empty: none
   std::vector<uint8_t> m_piece_interior;   // per piece: no ghost can reach it; empty: none
-  bool m_owned_sorted = false;             // sortOwned ran: [0, ghost base) in (key, id) order
+  bool m_owned_sorted = false;             // ownedOrder ran: [0, ghost base) in (key, id) order
+  bool m_exchange_open = false;            // between packExports and appendGhosts
   std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::size_t m_n_removed = 0;  // fluid dropped by the last assignOwners (domain.outflow)
