@@ -103,7 +103,6 @@ bool Domain::redistribute(Backend& b, double rebalance_threshold, long long step
   m_stats.t_halo += t2 - t1;
   b.sortParticles();
   m_stats.t_sort += commClock() - t2;
-  m_stats.messages = m_comm_stats.messages;
   m_stats.interior_pieces += b.interiorPieces();
   m_stats.pieces += b.numPieces();
   return ran;
@@ -246,7 +245,6 @@ void Domain::refresh(Backend& b, HaloField f, const std::function<void()>& rest)
   m_stats.mpi_refresh += m_comm_stats.bytes_sent - before;
   b.unpackRefresh(f, in, n_in);
   m_stats.t_refresh += commClock() - t0 - t_rest;
-  m_stats.messages = m_comm_stats.messages;
 }
 
 void Domain::maxAll(float* v, int n) const {

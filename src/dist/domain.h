@@ -129,7 +129,11 @@ class Domain {
     std::uint64_t pieces = 0, interior_pieces = 0;
     std::uint64_t messages = 0;  // point-to-point messages this rank sent (plans)
   };
-  const Stats& stats() const { return m_stats; }
+  Stats stats() const {
+    Stats s = m_stats;
+    s.messages = m_comm_stats.messages;
+    return s;
+  }
   std::size_t numGhosts() const { return m_num_ghosts; }
 
  private:
