@@ -337,7 +337,8 @@ class CudaBackend final : public Backend {
   PieceView pieces(Pieces part) const;
   void partitionPieces();
   // Pieces::kInterior between sortOwned and the merge: the block list of the owned particles
-  // and its interior pieces, built on the first pass that asks (the merge rebuilds the list).
+  // and its pieces split as partitionPieces does, built on the first pass that asks (the merge
+  // rebuilds both).
   void ownedInteriorPieces();
   // Steps 3 of buildNeighbours: the block list and pieces of the n sorted keys (two counts read).
   void buildBlocks(uint32_t n);

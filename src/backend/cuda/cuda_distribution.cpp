@@ -254,8 +254,8 @@ CudaBackend::PieceView CudaBackend::pieces(Pieces part) const {
     if (part == Pieces::kExporting || part == Pieces::kInterior) v.count = 0;
     return v;
   }
-  // The piece arrays: [exporting | border | interior] (partitionPieces), or before the merge
-  // the owned interior pieces alone (ownedInteriorPieces).
+  // The piece arrays: [exporting | border | interior] (partitionPieces; before the merge those
+  // of the owned particles, ownedInteriorPieces).
   std::size_t first = 0, count = 0;
   switch (part) {
     case Pieces::kExporting: count = m_dist.n_exp_pieces; break;
@@ -330,29 +330,11 @@ void CudaBackend::partitionPieces() {
 void CudaBackend::ownedInteriorPieces() {
   if (m_dist.owned_blocks) return;
   // The block list of the owned particles [0, n_owned) in the memory the merge's sort reuses
-  // afterwards (stream order: the interior pass has read it by then), and its interior pieces.
+  // afterwards (stream order: the interior pass has read it by then), split as after the merge:
+  // the export lists are at the owned particles' sorted indices already (sortOwned).
   buildBlocks(uint32_t(m_n));
+  partitionPieces();
   m_dist.owned_blocks = true;
-  m_dist.pieces_split = true;
-  m_dist.n_exp_pieces = m_dist.n_border_pieces = m_dist.n_interior_pieces = 0;
-  m_dist.interior_first = 0;
-  const uint32_t np = uint32_t(m_num_pieces);
-  if (np == 0) return;
-  beginStage("blocks");
-  growDevice(m_dist.pc_start, m_dist.pc_start_cap, np, false, 0);
-  growDevice(m_dist.pc_count, m_dist.pc_count_cap, np, false, 0);
-  growDevice(m_dist.pc_block, m_dist.pc_block_cap, np, false, 0);
-  CUDA_CHECK(cudaMemsetAsync(m_dist.flag, 0, np, m_stream));  // no exports marked
-  launchClassifyPieces(pieceBlock(), blockKeys(), np, m_phys.grid.block_shift, m_dist.split,
-                       m_dist.num_ranks, m_dist.me, m_dist.flag, m_dist.flag2, m_stream);
-  debugSync();
-  selectInto(nullptr, m_dist.flag2, np, m_dist.sel, m_dist.ints + 5);
-  const uint32_t ni = uint32_t(readInts(5, 1)[0]);
-  launchGatherPieces(m_dist.sel, ni, pieceStart(), pieceCount(), pieceBlock(), m_dist.pc_start,
-                     m_dist.pc_count, m_dist.pc_block, m_stream);
-  debugSync();
-  m_dist.n_interior_pieces = ni;
-  endStage();
 }
 
 void CudaBackend::ensureDist() {
