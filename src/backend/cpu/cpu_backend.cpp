@@ -102,7 +102,8 @@ class CpuBackend final : public Backend {
     m_exp_fluid.clear();
     m_exp_wall.clear();
     m_cand.clear();
-    m_owned_sorted = m_exchange_open = false;
+    m_cand_blocks.clear();
+    m_cand_valid = m_owned_sorted = m_exchange_open = false;
     return m_mig.size();
   }
   const ParticleRecord* packMigrants() override {
@@ -135,6 +136,7 @@ class CpuBackend final : public Backend {
     const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
     int l = P, h = -1;
     m_cand.clear();
+    m_cand_blocks.clear();
     // Particles lie mostly block by block (the last sort's order): one answer per run of a block.
     uint32_t last = 0xFFFFFFFFu;
     bool cand = false;
@@ -145,12 +147,16 @@ class CpuBackend final : public Backend {
       if (bk != last) {
         last = bk;
         cand = neighbourRankSpan(m_split.data(), P, bk, shift, m_me, &a, &b);
+        if (cand) m_cand_blocks.push_back(bk);
       }
       if (!cand) continue;
       m_cand.push_back(uint32_t(i));
       l = std::min(l, a);
       h = std::max(h, b);
     }
+    std::sort(m_cand_blocks.begin(), m_cand_blocks.end());
+    m_cand_blocks.erase(std::unique(m_cand_blocks.begin(), m_cand_blocks.end()), m_cand_blocks.end());
+    m_cand_valid = true;
     *lo = m_cand.empty() ? -1 : l;
     *hi = m_cand.empty() ? -1 : h;
     return m_cand.size();
@@ -498,17 +504,19 @@ class CpuBackend final : public Backend {
     return inv;
   }
   // Pieces no ghost can reach (Pieces::kInterior): their block's 27 neighbours meet no other
-  // rank's key range (neighbourRankSpan, the candidates' test). None on one rank.
+  // rank's key range. haloCandidates answered that for every owned block (the candidate blocks
+  // are the others); a piece of ghosts lies in another rank's range. None on one rank, or before
+  // this step's candidates (a rebalance's sort).
   void markInteriorPieces() {
     const auto& B = m_blocks;
-    const int P = int(m_split.size()) - 1, shift = m_phys.grid.block_shift;
     m_piece_interior.clear();
-    if (P <= 1) return;
+    if (m_split.size() <= 2 || !m_cand_valid) return;
     m_piece_interior.assign(B.piece_start.size(), 0);
-    int lo = 0, hi = 0;
     for (std::size_t pc = 0; pc < B.piece_start.size(); ++pc)
-      m_piece_interior[pc] = !neighbourRankSpan(m_split.data(), P, B.block_keys[B.piece_block[pc]],
-                                                shift, m_me, &lo, &hi);
+      m_piece_interior[pc] =
+          !isGhost(m_s.kind[B.piece_start[pc]]) &&
+          !std::binary_search(m_cand_blocks.begin(), m_cand_blocks.end(),
+                              B.block_keys[B.piece_block[pc]]);
   }
   // Pieces holding an export of either list (after the compacting sort), for split passes.
   void markExportingPieces() {
@@ -799,6 +807,8 @@ class CpuBackend final : public Backend {
   std::vector<uint8_t> m_piece_interior;   // per piece: no ghost can reach it; empty: none
   bool m_owned_sorted = false;             // ownedOrder ran: [0, ghost base) in (key, id) order
   bool m_exchange_open = false;            // between packExports and appendGhosts
+  std::vector<uint32_t> m_cand_blocks;     // this step's candidate blocks, sorted (haloCandidates)
+  bool m_cand_valid = false;               // haloCandidates ran this step
   std::function<void()> m_progress;
   std::size_t m_n_owned = 0, m_ghost_base = 0, m_n_imp_fluid = 0, m_n_imp_wall = 0;
   std::size_t m_n_removed = 0;  // fluid dropped by the last assignOwners (domain.outflow)
