@@ -479,36 +479,55 @@ TEST(GpuBackend, ForcesAndIntegrateMatchCpu) {
               dt * fc.max_accel);
 }
 
-TEST(GpuBackend, DamBreak200StepsMatchesCpu) {
-  SPH_NEED_GPU();
-  Scene base = damBreak();
+// `steps` steps of base on the CPU and the CUDA backend side by side, compared by particle id:
+// the largest position difference, fluid density difference and fall (z from the start), and
+// the domain's extent; the two states are kept for further checks.
+struct SideBySide {
+  double time = 0, extent = 0, dx = 0, drho = 0, moved = 0;
+  ParticleStore cpu, gpu;
+};
+SideBySide runSideBySide(const Scene& base, int steps) {
   Simulation sc(base, cpu(), 64);
   Simulation sg(base, gpu(), 64);
   sc.initialise();
   sg.initialise();
-  for (int s = 0; s < 200; ++s) {
+  for (int s = 0; s < steps; ++s) {
     sc.step();
     sg.step();
   }
   EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
-  ParticleStore a = sc.snapshot(), b = sg.snapshot();
-  ASSERT_EQ(a.size(), b.size());
+  SideBySide r;
+  r.time = sc.time();
+  r.cpu = sc.snapshot();
+  r.gpu = sg.snapshot();
+  const ParticleStore &a = r.cpu, &b = r.gpu;
+  EXPECT_EQ(a.size(), b.size());
+  if (a.size() != b.size()) return r;
   std::vector<std::size_t> where(a.size());
   for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
-  const double extent = std::max({base.cfg.domain.max[0] - base.cfg.domain.min[0],
-                                  base.cfg.domain.max[1] - base.cfg.domain.min[1],
-                                  base.cfg.domain.max[2] - base.cfg.domain.min[2]});
-  double dx = 0, moved = 0;
+  const auto& d = base.cfg.domain;
+  r.extent = std::max({d.max[0] - d.min[0], d.max[1] - d.min[1], d.max[2] - d.min[2]});
   for (std::size_t i = 0; i < a.size(); ++i) {
     const std::size_t j = where[a.id[i]];
-    dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
-                   std::abs(double(a.z[i]) - b.z[j])});
-    const std::size_t k = a.id[i];
-    moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[k]));
+    r.dx = std::max({r.dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
+                     std::abs(double(a.z[i]) - b.z[j])});
+    if (a.kind[i] == kFluid) r.drho = std::max(r.drho, std::abs(double(a.rho[i]) - b.rho[j]));
+    r.moved = std::max(r.moved, std::abs(double(a.z[i]) - base.particles.z[a.id[i]]));
   }
+  return r;
+}
+
+TEST(GpuBackend, DamBreak200StepsMatchesCpu) {
+  SPH_NEED_GPU();
+  Scene base = damBreak();
+  const SideBySide r = runSideBySide(base, 200);
+  ASSERT_EQ(r.cpu.size(), r.gpu.size());
+  const ParticleStore& a = r.cpu;
+  const ParticleStore& b = r.gpu;
+  const double dx = r.dx, moved = r.moved, extent = r.extent;
   std::printf("    200 steps (t = %.4f s, %zu particles): max |dx| CPU vs GPU = %.3g m, "
               "max fall = %.3g m, bound = %.3g m\n",
-              sc.time(), a.size(), dx, moved, 1e-3 * extent);
+              r.time, a.size(), dx, moved, 1e-3 * extent);
   EXPECT_LE(dx, 1e-3 * extent);
   EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
 
@@ -690,33 +709,12 @@ TEST(GpuBackend, DensityDiffusionDamBreakMatchesCpu) {
   for (const char* diffusion : {"molteni", "fourtakas"}) {
     SCOPED_TRACE(std::string("continuity, diffusion ") + diffusion);
     Scene base = damBreakContinuity(diffusion);
-    Simulation sc(base, cpu(), 64);
-    Simulation sg(base, gpu(), 64);
-    sc.initialise();
-    sg.initialise();
-    for (int s = 0; s < 200; ++s) {
-      sc.step();
-      sg.step();
-    }
-    EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
-    ParticleStore a = sc.snapshot(), b = sg.snapshot();
-    ASSERT_EQ(a.size(), b.size());
-    std::vector<std::size_t> where(a.size());
-    for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
-    const double extent = std::max({base.cfg.domain.max[0] - base.cfg.domain.min[0],
-                                    base.cfg.domain.max[1] - base.cfg.domain.min[1],
-                                    base.cfg.domain.max[2] - base.cfg.domain.min[2]});
-    double dx = 0, drho = 0, moved = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      const std::size_t j = where[a.id[i]];
-      dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
-                     std::abs(double(a.z[i]) - b.z[j])});
-      if (a.kind[i] == kFluid) drho = std::max(drho, std::abs(double(a.rho[i]) - b.rho[j]));
-      moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[a.id[i]]));
-    }
+    const SideBySide r = runSideBySide(base, 200);
+    ASSERT_EQ(r.cpu.size(), r.gpu.size());
+    const double dx = r.dx, drho = r.drho, moved = r.moved, extent = r.extent;
     std::printf("    %s, 200 steps (t = %.4f s): max |dx| CPU vs GPU = %.3g m, max |drho| = %.3g "
                 "kg/m^3, max fall = %.3g m\n",
-                diffusion, sc.time(), dx, drho, moved);
+                diffusion, r.time, dx, drho, moved);
     EXPECT_LE(dx, 1e-3 * extent);
     EXPECT_LE(drho, 0.002 * base.cfg.rest_density);
     EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
@@ -753,34 +751,13 @@ TEST(GpuBackend, ExtrapolatedWallDensityMatchesCpu) {
     buildBoth(*c, *g, base.particles, base.phys, base.surf);
     expectDensityClose(*c, *g, base.phys);
   }
-  Simulation sc(base, cpu(), 64);
-  Simulation sg(base, gpu(), 64);
-  sc.initialise();
-  sg.initialise();
-  for (int s = 0; s < 200; ++s) {
-    sc.step();
-    sg.step();
-  }
-  EXPECT_NEAR(sc.time(), sg.time(), 1e-3 * sc.time());
-  ParticleStore a = sc.snapshot(), b = sg.snapshot();
-  ASSERT_EQ(a.size(), b.size());
-  std::vector<std::size_t> where(a.size());
-  for (std::size_t i = 0; i < b.size(); ++i) where[b.id[i]] = i;
-  const double extent = std::max({cfg.domain.max[0] - cfg.domain.min[0],
-                                  cfg.domain.max[1] - cfg.domain.min[1],
-                                  cfg.domain.max[2] - cfg.domain.min[2]});
-  double dx = 0, drho = 0, moved = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    const std::size_t j = where[a.id[i]];
-    dx = std::max({dx, std::abs(double(a.x[i]) - b.x[j]), std::abs(double(a.y[i]) - b.y[j]),
-                   std::abs(double(a.z[i]) - b.z[j])});
-    if (a.kind[i] == kFluid) drho = std::max(drho, std::abs(double(a.rho[i]) - b.rho[j]));
-    moved = std::max(moved, std::abs(double(a.z[i]) - base.particles.z[a.id[i]]));
-  }
+  const SideBySide r = runSideBySide(base, 200);
+  ASSERT_EQ(r.cpu.size(), r.gpu.size());
+  const double dx = r.dx, drho = r.drho, moved = r.moved;
   std::printf("    extrapolated walls, 200 steps (t = %.4f s): max |dx| CPU vs GPU = %.3g m, max "
               "|drho| = %.3g kg/m^3, max fall = %.3g m\n",
-              sc.time(), dx, drho, moved);
-  EXPECT_LE(dx, 1e-3 * extent);
+              r.time, dx, drho, moved);
+  EXPECT_LE(dx, 1e-3 * r.extent);
   EXPECT_LE(drho, 0.002 * cfg.rest_density);
   EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
 }
