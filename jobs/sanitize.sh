@@ -8,8 +8,11 @@
 # - ci (run by jobs/test.sh; SPH_SANITIZE=0 skips it there): the `sanitize-ci` preset
 #   (build-sanitize-ci: -O1 -g1, Ninja) building only sph_unit_tests, sph_mpi_tests,
 #   sph_mpi_abort_helper and sph, then the unit, cli and mpi tests but cli.estimate, slurm.jobs
-#   and mpi.dist_np4 (39 s alone on 2 cores; np1-np3 run): core, io, the CPU backend, the dist
-#   plans and stages, the command line, checkpoints and restarts; no validation or GPU tests.
+#   and mpi.dist_np1/2/4: the distributed tests run at 3 ranks only, where the middle rank has
+#   two neighbours and the end ranks one, so every halo and migration path of 1, 2 and 4 ranks
+#   runs there too (under ASan np1 took 71 s, np2 66 s, np3 78 s on 2 cores): core, io, the CPU
+#   backend, the dist plans and stages, the command line, checkpoints and restarts; no
+#   validation or GPU tests.
 #   Measured on 2 cores from scratch in a clean clone: configure + build 3.0 min, tests 3.7 min
 #   (unit 6 s); 6.6 min in all, and jobs/test.sh ~17.6 min (an earlier build, with the machine's
 #   other user busy, took 5.2 min: sph_unit_tests 2.5, sph_mpi_tests 0.2, sph 2.4).
@@ -61,7 +64,7 @@ if [ $# -gt 0 ]; then
 else
   run_ctest unit 1 -L unit
   if [ $mode = ci ]; then
-    run_ctest cli_mpi 0 -L 'cli|mpi' -E 'cli.estimate|slurm|mpi.dist_np4'
+    run_ctest cli_mpi 0 -L 'cli|mpi' -E 'cli.estimate|slurm|mpi.dist_np[124]'
   else
     run_ctest rest 0 -LE unit -E cli.estimate
   fi

@@ -37,7 +37,10 @@ add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/t
   validation/test_wall_density.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)
+# One OpenMP thread per test: CTest runs two at once (-j 2), and two 2-thread runs on 2 cores
+# spin against each other at every parallel loop's barrier.
+gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation
+  ENVIRONMENT OMP_NUM_THREADS=1)
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
 add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp
