@@ -3,17 +3,20 @@
 #include "forces.cuh"
 #include "neighbour_staging.cuh"
 #include "pair_terms.cuh"
+#include "shifting.cuh"
 
 namespace sph {
 
 namespace {
 
 // kVisc: the viscosity term is compiled in (physics.viscosity_alpha > 0), chosen per launch.
-template <class Kernel, bool kVisc>
+// kShift: sph.shifting = "fickian" (shifting.cuh): the concentration gradient summed beside,
+// shift[i] = (shiftGradient, 0) for integrateKernel.
+template <class Kernel, bool kVisc, bool kShift>
 __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __restrict__ vel,
                              const float2* __restrict__ rhop, float4* __restrict__ acc,
-                             DeviceNeighbours nb, PhysicsParams P, Kernel k,
-                             DeviceScalars* __restrict__ scalars, int tpp) {
+                             float4* __restrict__ shift, DeviceNeighbours nb, PhysicsParams P,
+                             Kernel k, DeviceScalars* __restrict__ scalars, int tpp) {
   // Staged per neighbour, computed once per staged particle: (x, y, z, m), (v, kind),
   // (1/rho, p).
   extern __shared__ float4 smem[];
@@ -33,6 +36,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
   const bool fluid = active && kindOf(vi4) == kFluid;
   if (!__syncthreads_or(fluid)) {  // walls only: no acceleration
     if (active && sub == 0) acc[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (kShift && active && sub == 0) shift[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     return;
   }
   if (threadIdx.x == 0) s_vmax2 = s_amax2 = 0u;
@@ -51,6 +55,7 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
     self = ForceSelf{Vec3{0, 0, 0}, Vec3{0, 0, 0}, 1.0f, 1.0f, 0.0f};
   }
   Vec3 a{0.0f, 0.0f, 0.0f};
+  ShiftSums sh;
   forEachStaged(
       r,
       [&](int slot, uint32_t j) {
@@ -73,11 +78,27 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
           const float p_j = q.y;
           a += pairAccelerationT<Kernel, true, kVisc>(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j,
                                                       pj.w, inv_rho_j, p_j);
+          if (kShift) {
+            const Vec3 rv{__fsub_rn(self.x.x, pj.x), __fsub_rn(self.x.y, pj.y),
+                          __fsub_rn(self.x.z, pj.z)};
+            // In range (forEachInRange tested the same rounded distance).
+            const float r2 = distance2Rn(self.x.x, self.x.y, self.x.z, pj.x, pj.y, pj.z);
+            shiftingTerm(k, P, sh, rv, r2, k.gradFactor(r2), pj.w);
+          }
         });
       });
   a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
+  if (kShift) {
+    sh.grad_c = Vec3{groupSum(sh.grad_c.x, tpp), groupSum(sh.grad_c.y, tpp),
+                     groupSum(sh.grad_c.z, tpp)};
+    sh.div_r = groupSum(sh.div_r, tpp);
+  }
   if (active && sub == 0) {
     acc[i] = fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (kShift) {
+      const Vec3 gc = fluid ? shiftGradient(P, sh) : Vec3{0.0f, 0.0f, 0.0f};
+      shift[i] = make_float4(gc.x, gc.y, gc.z, 0.0f);
+    }
     if (fluid) {
       // Block maxima in shared memory, then one global atomic per block (deterministic: max).
       // NaN is skipped (as std::max in the CPU reduction skips it); +inf is kept.
@@ -94,19 +115,24 @@ __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __res
 }
 
 
-// Symplectic Euler and wall collisions (integrateParticle, shared with the CPU backend), then
-// the guards.
+// Symplectic Euler and wall collisions (integrateParticle, shared with the CPU backend; with
+// shift: integrateShiftedParticle, sph.shifting), then the guards.
 __global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ vel,
-                                const float4* __restrict__ acc, const float2* __restrict__ rhop,
-                                uint32_t n, float dt, PhysicsParams P,
-                                DeviceScalars* __restrict__ scalars) {
+                                const float4* __restrict__ acc, const float4* __restrict__ shift,
+                                const float2* __restrict__ rhop, uint32_t n, float dt,
+                                PhysicsParams P, DeviceScalars* __restrict__ scalars) {
   const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
   if (i >= n) return;
   const float4 v4 = vel[i];
   if (kindOf(v4) != kFluid) return;
   const float4 x4 = pos[i], a4 = acc[i];
   Vec3 x{x4.x, x4.y, x4.z}, v{v4.x, v4.y, v4.z};
-  integrateParticle(P.walls, dt, Vec3{a4.x, a4.y, a4.z}, x, v);
+  if (shift) {
+    const float4 s4 = shift[i];
+    integrateShiftedParticle(P, dt, Vec3{a4.x, a4.y, a4.z}, Vec3{s4.x, s4.y, s4.z}, x, v);
+  } else {
+    integrateParticle(P.walls, dt, Vec3{a4.x, a4.y, a4.z}, x, v);
+  }
   vel[i] = make_float4(v.x, v.y, v.z, v4.w);
   pos[i] = make_float4(x.x, x.y, x.z, x4.w);
   const uint32_t f = guardFlags(P, x, v, rhop[i].x);
@@ -116,40 +142,55 @@ __global__ void integrateKernel(float4* __restrict__ pos, float4* __restrict__ v
   }
 }
 
-template <class Kernel>
-void launchForcesT(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
-                   uint32_t num_pieces, int threads, const PhysicsParams& phys, Kernel k,
-                   DeviceScalars* scalars, cudaStream_t stream, int tpp) {
+template <class Kernel, bool kShift>
+void launchForcesS(const DeviceParticles& d, float4* acc, float4* shift,
+                   const DeviceNeighbours& nb, uint32_t num_pieces, int threads,
+                   const PhysicsParams& phys, Kernel k, DeviceScalars* scalars,
+                   cudaStream_t stream, int tpp) {
   const std::size_t smem = std::size_t(threads) * (2 * sizeof(float4) + sizeof(float2));
   if (viscosityOn(phys))
-    forcesKernel<Kernel, true><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc,
-                                                                      nb, phys, k, scalars, tpp);
+    forcesKernel<Kernel, true, kShift><<<num_pieces, threads, smem, stream>>>(
+        d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
   else
-    forcesKernel<Kernel, false><<<num_pieces, threads, smem, stream>>>(d.pos, d.vel, d.rhop, acc,
-                                                                       nb, phys, k, scalars, tpp);
+    forcesKernel<Kernel, false, kShift><<<num_pieces, threads, smem, stream>>>(
+        d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
   CUDA_CHECK_LAUNCH();
+}
+
+template <class Kernel>
+void launchForcesT(const DeviceParticles& d, float4* acc, float4* shift,
+                   const DeviceNeighbours& nb, uint32_t num_pieces, int threads,
+                   const PhysicsParams& phys, Kernel k, DeviceScalars* scalars,
+                   cudaStream_t stream, int tpp) {
+  if (shift)
+    launchForcesS<Kernel, true>(d, acc, shift, nb, num_pieces, threads, phys, k, scalars, stream,
+                                tpp);
+  else
+    launchForcesS<Kernel, false>(d, acc, nullptr, nb, num_pieces, threads, phys, k, scalars,
+                                 stream, tpp);
 }
 
 }  // namespace
 
 void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
                   uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                  DeviceScalars* scalars, cudaStream_t stream, int tpp) {
+                  DeviceScalars* scalars, cudaStream_t stream, int tpp, float4* shift) {
   if (num_pieces == 0) return;
   if (phys.kernel == KernelType::kWendlandC2)
-    launchForcesT(d, acc, nb, num_pieces, threads, phys, WendlandC2::make(phys.h), scalars,
-                  stream, tpp);
+    launchForcesT(d, acc, shift, nb, num_pieces, threads, phys, WendlandC2::make(phys.h),
+                  scalars, stream, tpp);
   else
-    launchForcesT(d, acc, nb, num_pieces, threads, phys, CubicSpline::make(phys.h), scalars,
-                  stream, tpp);
+    launchForcesT(d, acc, shift, nb, num_pieces, threads, phys, CubicSpline::make(phys.h),
+                  scalars, stream, tpp);
 }
 
 void launchIntegrate(const DeviceParticles& d, const float4* acc, uint32_t n, float dt,
-                     const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream) {
+                     const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream,
+                     const float4* shift) {
   if (n == 0) return;
   const int threads = 256;
-  integrateKernel<<<(n + threads - 1) / threads, threads, 0, stream>>>(d.pos, d.vel, acc, d.rhop,
-                                                                       n, dt, phys, scalars);
+  integrateKernel<<<(n + threads - 1) / threads, threads, 0, stream>>>(
+      d.pos, d.vel, acc, shift, d.rhop, n, dt, phys, scalars);
   CUDA_CHECK_LAUNCH();
 }
 

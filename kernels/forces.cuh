@@ -29,15 +29,19 @@ struct DeviceScalars {
 };
 
 // acc[i] = acceleration of fluid particle i (0 for boundary); atomically raises
-// scalars->vmax2 / amax2 (reset them before).
+// scalars->vmax2 / amax2 (reset them before). shift (sph.shifting = "fickian", else nullptr):
+// shift[i] = (the concentration gradient i shifts down, 0) of shifting.cuh, 0 for walls and at
+// the free surface.
 void launchForces(const DeviceParticles& d, float4* acc, const DeviceNeighbours& nb,
                   uint32_t num_pieces, int threads, const PhysicsParams& phys,
-                  DeviceScalars* scalars, cudaStream_t stream, int tpp = 1);
+                  DeviceScalars* scalars, cudaStream_t stream, int tpp = 1,
+                  float4* shift = nullptr);
 
-// v += dt a; x += dt v and wall collisions for fluid particles (integrateParticle), then the
-// guards (NaN/inf, escaped, density band): scalars->status |= flags, scalars->first_bad =
-// min(index) (reset them before).
+// v += dt a; x += dt v and wall collisions for fluid particles (integrateParticle; with shift,
+// the shift of launchForces too: integrateShiftedParticle), then the guards (NaN/inf, escaped,
+// density band): scalars->status |= flags, scalars->first_bad = min(index) (reset them before).
 void launchIntegrate(const DeviceParticles& d, const float4* acc, uint32_t n, float dt,
-                     const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream);
+                     const PhysicsParams& phys, DeviceScalars* scalars, cudaStream_t stream,
+                     const float4* shift = nullptr);
 
 }  // namespace sph

@@ -22,6 +22,9 @@ enum class DensityRate : int { kSummation = 0, kContinuity = 1, kMolteni = 2, kF
 // parameter of the density loops, so the default loop is the one it was.
 enum class WallDensity : int { kRest = 0, kExtrapolated = 1 };
 
+// Particle shifting (sph.shifting; kernels/shifting.cuh).
+enum class Shifting : int { kNone = 0, kFickian = 1 };
+
 struct PhysicsParams {
   float h;            // smoothing length (m); support radius R = 2h
   float support2;     // R^2
@@ -42,6 +45,10 @@ struct PhysicsParams {
   Vec3 hydrostatic_drho;     // rho0 g / c0^2 (kg/m^4): the hydrostatic density gradient
   uint32_t outflow_remove;  // domain.outflow = "remove": fluid outside the domain leaves the run
   WallDensity wall_density;  // kRest (0, the paper) unless sph.wall_density = "extrapolated"
+  Shifting shifting;         // kNone (0, the paper) unless sph.shifting = "fickian"
+  float shift_coefficient;   // A of D = A h |v| dt (Lind et al. 2012), times h (m)
+  float shift_inv_w_dx;      // 1 / W(dx): the anti-clumping term of Sun et al. 2017
+  float shift_divergence;    // div r at or above which a particle shifts (1)
 };
 
 // Outside [domain_min, domain_max]: the escape guard's test, and what domain.outflow = "remove"

@@ -553,6 +553,10 @@ bool addedKeyAtDefault(const Key& k, const SceneConfig& s, std::size_t i) {
   if (p == "sph.density_diffusion_coefficient")
     return s.density_diffusion_coefficient == d.density_diffusion_coefficient;
   if (p == "sph.wall_density") return s.wall_density == d.wall_density;
+  if (p == "sph.shifting") return s.shifting == d.shifting;
+  if (p == "sph.shifting_coefficient") return s.shifting_coefficient == d.shifting_coefficient;
+  if (p == "sph.shifting_surface_divergence")
+    return s.shifting_surface_divergence == d.shifting_surface_divergence;
   if (p == "distribution.interior_during_exchange")
     return s.interior_during_exchange == d.interior_during_exchange;
   if (p == "render.compositing") return s.render_compositing == d.render_compositing;

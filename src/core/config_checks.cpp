@@ -315,6 +315,18 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
                         "(it is a form of the summed density; with sph.density = {} the walls "
                         "enter the continuity rate at rest); use sph.wall_density = \"rest\"",
                         schema::quoteString(c.density)));
+  // Shifting is applied in the WCSPH integration (kernels/shifting.cuh); PCISPH's loop moves
+  // the particles by its predictor, and a continuity density would need the shift's correction
+  // term (the summed density is recomputed from the shifted positions).
+  if (c.shifting == "fickian" && c.solver == "pcisph")
+    cx.fail("sph.shifting", "sph.shifting = \"fickian\" is a WCSPH option; use solver.method = "
+                            "\"wcsph\" or sph.shifting = \"none\"");
+  else if (c.shifting == "fickian" && c.density != "summation")
+    cx.fail("sph.shifting",
+            fmt::format("sph.shifting = \"fickian\" needs sph.density = \"summation\" (a "
+                        "density carried by the continuity equation would have to be corrected "
+                        "for each shift; with sph.density = {} use sph.shifting = \"none\")",
+                        schema::quoteString(c.density)));
   if (c.min_iterations > c.max_iterations)
     cx.fail("solver.min_iterations",
             fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",

@@ -47,6 +47,13 @@ double latticeKernelSum(KernelType kernel, double h, double dx) {
   return sum;
 }
 
+// W(r) of the scene's kernel (the anti-clumping weight's reference W(dx), shifting.cuh).
+double kernelValue(KernelType kernel, double h, double r) {
+  const float r2 = float(r * r);
+  return kernel == KernelType::kWendlandC2 ? WendlandC2::make(float(h)).W(r2)
+                                           : CubicSpline::make(float(h)).W(r2);
+}
+
 long long latticeCount(double lo, double hi, double dx) {
   return std::max(0LL, (long long)std::floor((hi - lo) / dx + 1e-9));
 }
@@ -272,6 +279,12 @@ Scene buildScene(const SceneConfig& cfg) {
   // Wall density in the fluid density sum (kernels/pair_terms.cuh, extrapolatedWallDensity).
   P.wall_density =
       cfg.wall_density == "extrapolated" ? WallDensity::kExtrapolated : WallDensity::kRest;
+  // Particle shifting (kernels/shifting.cuh): D = A h |v| dt, and the anti-clumping weight
+  // W_ij / W(dx) of Sun et al. 2017.
+  P.shifting = cfg.shifting == "fickian" ? Shifting::kFickian : Shifting::kNone;
+  P.shift_coefficient = float(cfg.shifting_coefficient * h);
+  P.shift_inv_w_dx = float(1.0 / kernelValue(kernel, h, dx));
+  P.shift_divergence = float(cfg.shifting_surface_divergence);
   // Collision boxes: the container's inner faces and each obstacle's faces (the boundary
   // particles sit half a spacing behind them).
   auto v3 = [](const Vec3d& a, double d) {

@@ -86,6 +86,10 @@ struct SceneConfig {
   double density_diffusion_coefficient = 0.1;  // sph.density_diffusion_coefficient (1): delta,
                                      // (0, 1]
   std::string wall_density = "rest";  // sph.wall_density: rest | extrapolated (pair_terms.cuh)
+  std::string shifting = "none";     // sph.shifting: none | fickian (kernels/shifting.cuh)
+  double shifting_coefficient = 4.0;  // sph.shifting_coefficient (1): A, (0, 20]
+  double shifting_surface_divergence = 2.5;  // sph.shifting_surface_divergence (1): div r
+                                     // below which a particle is on the free surface, [1.5, 3]
 
   std::string solver = "wcsph";      // solver.method: wcsph | pcisph
   double density_error = 0.01;       // solver.density_error (1): PCISPH target max compression

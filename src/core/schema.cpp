@@ -289,6 +289,29 @@ const std::vector<Key>& keys() {
        "the density of the water it is part of; kernels/pair_terms.cuh); extrapolated needs "
        "solver.method = \"wcsph\" and sph.density = \"summation\"",
        setS<&C::wall_density>, getS<&C::wall_density>},
+      {"sph",
+       "shifting",
+       T::Enum,
+       "",
+       false,
+       nullptr,
+       none,
+       {"none", "fickian"},
+       "particle shifting: none (the paper) or fickian (Lind et al. 2012: each step a fluid "
+       "particle inside the fluid also moves by -A h |v| dt grad C, C the kernel sum with Sun et "
+       "al. 2017's anti-clumping weight, down the concentration gradient into the voids; not at "
+       "the free surface, where the position divergence is below "
+       "sph.shifting_surface_divergence; kernels/shifting.cuh); fickian needs solver.method = "
+       "\"wcsph\" and sph.density = \"summation\"",
+       setS<&C::shifting>, getS<&C::shifting>},
+      {"sph", "shifting_coefficient", T::Number, "1", false, nullptr, openClosed(0, 20), kNone,
+       "A of the shift -A h |v| dt grad C (Lind et al. 2012 use 1 to 6)",
+       setD<&C::shifting_coefficient>, getD<&C::shifting_coefficient>},
+      {"sph", "shifting_surface_divergence", T::Number, "1", false, nullptr, closed(1.5, 3), kNone,
+       "position divergence div r = -sum_j V_j r_ij . grad W_ij below which a fluid particle is "
+       "on the free surface and does not shift (3 in a full support; on the rest lattice at "
+       "h = 1.2 spacing 2.95 inside, 2.05 in the top layer)",
+       setD<&C::shifting_surface_divergence>, getD<&C::shifting_surface_divergence>},
       // solver
       {"solver",
        "method",

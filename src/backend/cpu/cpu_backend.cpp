@@ -17,6 +17,7 @@
 #include "halo_select.cuh"
 #include "pair_terms.cuh"
 #include "pcisph.cuh"
+#include "shifting.cuh"
 
 namespace sph {
 
@@ -347,11 +348,17 @@ class CpuBackend final : public Backend {
     Timer t(this, "forces+integrate");
     const std::size_t n = m_s.size();
     uint32_t first_bad = std::numeric_limits<uint32_t>::max();
+    // The shift of the last WCSPH force pass (PCISPH never shifts: config_checks).
+    const bool shift = m_phys.shifting == Shifting::kFickian && m_shx.size() == n;
 #pragma omp parallel for schedule(static) reduction(min : first_bad)
     for (std::size_t i = 0; i < n; ++i) {
       if (m_s.kind[i] != kFluid) continue;
       Vec3 x{m_s.x[i], m_s.y[i], m_s.z[i]}, v{m_s.vx[i], m_s.vy[i], m_s.vz[i]};
-      integrateParticle(m_phys.walls, dt, Vec3{m_ax[i], m_ay[i], m_az[i]}, x, v);
+      if (shift)
+        integrateShiftedParticle(m_phys, dt, Vec3{m_ax[i], m_ay[i], m_az[i]},
+                                 Vec3{m_shx[i], m_shy[i], m_shz[i]}, x, v);
+      else
+        integrateParticle(m_phys.walls, dt, Vec3{m_ax[i], m_ay[i], m_az[i]}, x, v);
       m_s.x[i] = x.x, m_s.y[i] = x.y, m_s.z[i] = x.z;
       m_s.vx[i] = v.x, m_s.vy[i] = v.y, m_s.vz[i] = v.z;
       if (guardFlags(i) != 0) first_bad = std::min(first_bad, uint32_t(i));
@@ -665,15 +672,19 @@ class CpuBackend final : public Backend {
   template <ForcePass kPass>
   StepStatus forces() {
     const bool visc = kPass != ForcePass::kPcisphPressure && viscosityOn(m_phys);
-    if (m_phys.kernel == KernelType::kWendlandC2) {
-      const auto k = WendlandC2::make(m_phys.h);
-      return visc ? forcesImpl<kPass, true>(k) : forcesImpl<kPass, false>(k);
-    }
-    const auto k = CubicSpline::make(m_phys.h);
-    return visc ? forcesImpl<kPass, true>(k) : forcesImpl<kPass, false>(k);
+    if (m_phys.kernel == KernelType::kWendlandC2) return forcesOf<kPass>(WendlandC2::make(m_phys.h), visc);
+    return forcesOf<kPass>(CubicSpline::make(m_phys.h), visc);
+  }
+  template <ForcePass kPass, class K>
+  StepStatus forcesOf(const K& k, bool visc) {
+    if (kPass == ForcePass::kWcsph && m_phys.shifting == Shifting::kFickian)
+      return visc ? forcesImpl<kPass, true, true>(k) : forcesImpl<kPass, false, true>(k);
+    return visc ? forcesImpl<kPass, true, false>(k) : forcesImpl<kPass, false, false>(k);
   }
 
-  template <ForcePass kPass, bool kVisc, class K>
+  // kShift: sph.shifting = "fickian" (shifting.cuh): the concentration gradient summed beside
+  // the accelerations, kept for integrate.
+  template <ForcePass kPass, bool kVisc, bool kShift, class K>
   StepStatus forcesImpl(const K& k) {
     constexpr bool kPressure = kPass != ForcePass::kNonPressure;
     constexpr bool kPcisph = kPass != ForcePass::kWcsph;
@@ -681,6 +692,9 @@ class CpuBackend final : public Backend {
     const auto& B = m_blocks;
     const int np = int(B.piece_start.size());
     float vmax2 = 0.0f, amax2 = 0.0f;
+    if (kShift) {
+      for (auto* v : {&m_shx, &m_shy, &m_shz}) v->assign(m_s.size(), 0.0f);
+    }
 #pragma omp parallel for schedule(dynamic, 16) reduction(max : vmax2, amax2)
     for (int pc = 0; pc < np; ++pc) {
       uint32_t rb[27], re[27];
@@ -699,11 +713,18 @@ class CpuBackend final : public Backend {
         self.p = m_s.p[i];
         Vec3 a = kPass == ForcePass::kPcisphPressure ? Vec3{m_axn[i], m_ayn[i], m_azn[i]}
                                                      : m_phys.gravity;
+        ShiftSums shift;
         if (kPressure || kVisc) {
           for (int t = 0; t < 27; ++t)
             for (uint32_t j = rb[t]; j < re[t]; ++j) {
               const bool bnd = baseKind(m_s.kind[j]) != kFluid;
               const Vec3 xj{m_s.x[j], m_s.y[j], m_s.z[j]};
+              if (kShift) {
+                const Vec3 r = self.x - xj;
+                const float r2 = norm2(r);
+                if (r2 < m_phys.support2)
+                  shiftingTerm(k, m_phys, shift, r, r2, k.gradFactor(r2), m_s.mass[j]);
+              }
               const Vec3 vj = bnd ? Vec3{0, 0, 0} : Vec3{m_s.vx[j], m_s.vy[j], m_s.vz[j]};
               // PCISPH: walls carry the rest density; its pressure pass uses rho0 throughout.
               const float inv_rho_j = kPass == ForcePass::kPcisphPressure ? inv_rho0
@@ -717,6 +738,10 @@ class CpuBackend final : public Backend {
         m_ax[i] = a.x;
         m_ay[i] = a.y;
         m_az[i] = a.z;
+        if (kShift) {
+          const Vec3 gc = shiftGradient(m_phys, shift);
+          m_shx[i] = gc.x, m_shy[i] = gc.y, m_shz[i] = gc.z;
+        }
         if (kPass == ForcePass::kNonPressure) m_axn[i] = a.x, m_ayn[i] = a.y, m_azn[i] = a.z;
         vmax2 = std::max(vmax2, norm2(self.v));
         amax2 = std::max(amax2, norm2(a));
@@ -794,6 +819,7 @@ class CpuBackend final : public Backend {
   std::vector<float> m_xp, m_yp, m_zp;      // predicted positions x* (walls: their own)
   std::vector<float> m_axn, m_ayn, m_azn;   // non-pressure accelerations of the step
   std::vector<float> m_rho_prev;            // continuity: densities before the fluid pass
+  std::vector<float> m_shx, m_shy, m_shz;   // shifting: grad C of the last force pass
   std::vector<uint32_t> m_keys;
   BlockList m_blocks;
   // Distribution stages: splitters, keys and live flags before the sort, migrant, candidate,

@@ -222,7 +222,7 @@ StepStatus CudaBackend::computeForces() {
   beginStage("forces+integrate");
   CUDA_CHECK(cudaMemsetAsync(&m_scalars->vmax2, 0, 2 * sizeof(uint32_t), m_stream));
   launchForces(particles(m_cur), acceleration(), neighbours(), uint32_t(m_num_pieces),
-               pairThreads(), m_phys, m_scalars, m_stream, tpp());
+               pairThreads(), m_phys, m_scalars, m_stream, tpp(), shiftBuffer());
   debugSync();
   const DeviceScalars sc = readScalars();
   endStage();
@@ -282,8 +282,9 @@ StepStatus CudaBackend::integrate(float dt) {
   beginStage("forces+integrate");
   CUDA_CHECK(cudaMemsetAsync(&m_scalars->status, 0, sizeof(uint32_t), m_stream));
   CUDA_CHECK(cudaMemsetAsync(&m_scalars->first_bad, 0xFF, sizeof(uint32_t), m_stream));
+  // The shift of the last WCSPH force pass (PCISPH never shifts: config_checks).
   launchIntegrate(particles(m_cur), acceleration(), uint32_t(m_n), dt, m_phys, m_scalars,
-                  m_stream);
+                  m_stream, m_shift_valid ? m_shift : nullptr);
   debugSync();
   const DeviceScalars sc = readScalars();
   endStage();
@@ -397,6 +398,19 @@ void CudaBackend::ensurePredictor() {
   m_xstar = alloc<float4>(want);
   m_anp = alloc<float4>(want);
   CUDA_CHECK(cudaMemsetAsync(m_anp, 0, want * sizeof(float4), m_stream));
+}
+
+float4* CudaBackend::shiftBuffer() {
+  m_shift_valid = false;
+  if (m_phys.shifting != Shifting::kFickian) return nullptr;
+  if (m_shift_cap < m_n || !m_shift) {
+    syncStream();
+    release(m_shift, m_shift_cap * sizeof(float4));
+    m_shift_cap = std::max<std::size_t>(m_cap, 1);
+    m_shift = alloc<float4>(m_shift_cap);
+  }
+  m_shift_valid = true;
+  return m_shift;
 }
 
 void CudaBackend::ensureTemp(std::size_t bytes) {

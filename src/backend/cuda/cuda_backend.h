@@ -214,6 +214,10 @@ class CudaBackend final : public Backend {
 
   // PCISPH arrays at the particle capacity, allocated only while the predictor is enabled.
   void ensurePredictor();
+  // sph.shifting = "fickian": the buffer of the force pass's concentration gradients (float4
+  // per particle, allocated on first use, grown with the particles), which the next integrate
+  // reads; nullptr when shifting is off.
+  float4* shiftBuffer();
   void requirePredictor(const char* what) const {
     if (!m_predictor)
       throw std::logic_error(std::string("cuda backend: ") + what +
@@ -497,6 +501,9 @@ class CudaBackend final : public Backend {
   std::size_t m_pred_cap = 0;
   float4* m_xstar = nullptr;     // (x*, mass)
   float4* m_anp = nullptr;       // non-pressure accelerations
+  float4* m_shift = nullptr;     // shifting: grad C of the last force pass (shiftBuffer)
+  std::size_t m_shift_cap = 0;
+  bool m_shift_valid = false;    // the last force pass wrote m_shift for this state
   void* m_temp = nullptr;
   std::size_t m_temp_bytes = 0;
 
