@@ -15,6 +15,7 @@ add_executable(sph_unit_tests
   render/test_surface.cpp
   unit/test_probes.cpp
   unit/test_density_diffusion.cpp
+  unit/test_shifting.cpp
   unit/test_block_overflow.cpp
   unit/test_validate_checks.cpp ${CMAKE_SOURCE_DIR}/src/app/validate_checks.cpp
   unit/test_reliability.cpp ${CMAKE_SOURCE_DIR}/src/app/run_messages.cpp
@@ -34,7 +35,8 @@ add_executable(sph_validation_tests validation/test_hydrostatic.cpp validation/t
   validation/test_martin_moyce.cpp
   validation/test_density_diffusion.cpp
   validation/test_water_jet.cpp
-  validation/test_wall_density.cpp)
+  validation/test_wall_density.cpp
+  validation/test_shifting.cpp)
 target_link_libraries(sph_validation_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_validation_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS validation)

@@ -762,5 +762,28 @@ TEST(GpuBackend, ExtrapolatedWallDensityMatchesCpu) {
   EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
 }
 
+// sph.shifting = "fickian" (kernels/shifting.cuh): the concentration gradient summed in the force
+// pass and the shift in the integration, 200 steps of the dam break, GPU against CPU.
+TEST(GpuBackend, ShiftingMatchesCpu) {
+  SPH_NEED_GPU();
+  const std::string path = std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml";
+  SceneConfig cfg = loadScene(
+      path, {"particles.spacing=0.04", "output.interval=0", "container.max=[0.8, 0.6, 0.85]",
+             "domain.min=[-0.2, -0.2, -0.2]", "domain.max=[1.0, 0.8, 1.2]",
+             "sph.shifting=\"fickian\""});
+  Scene base = buildScene(cfg);
+  computeBoundaryMasses(base.particles, base.phys, cfg.rest_density);
+  ASSERT_EQ(base.phys.shifting, Shifting::kFickian);
+  const SideBySide r = runSideBySide(base, 200);
+  ASSERT_EQ(r.cpu.size(), r.gpu.size());
+  const double dx = r.dx, drho = r.drho, moved = r.moved;
+  std::printf("    shifting, 200 steps (t = %.4f s): max |dx| CPU vs GPU = %.3g m, max |drho| = "
+              "%.3g kg/m^3, max fall = %.3g m\n",
+              r.time, dx, drho, moved);
+  EXPECT_LE(dx, 1e-3 * r.extent);
+  EXPECT_LE(drho, 0.002 * cfg.rest_density);
+  EXPECT_GT(moved, 10 * dx) << "the column must have moved far more than the backends differ";
+}
+
 }  // namespace
 }  // namespace sph

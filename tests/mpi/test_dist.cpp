@@ -430,6 +430,12 @@ TEST(DamBreak, ExtrapolatedWallDensityBitwiseEqualToOneRank) {
   expectBitwiseEqualToOneRank(coarseDamBreak({"sph.wall_density=\"extrapolated\""}), 100, false);
 }
 
+TEST(DamBreak, ShiftingBitwiseEqualToOneRank) {
+  // sph.shifting = "fickian" sums over the neighbours' positions and masses in the force pass
+  // (kernels/shifting.cuh), which every ghost record carries, and keeps nothing past the step.
+  expectBitwiseEqualToOneRank(coarseDamBreak({"sph.shifting=\"fickian\""}), 100, false);
+}
+
 TEST(DamBreak, PcisphBitwiseEqualToOneRank) {
   // A ghost refresh of x* and of rho/p per pressure iteration, and the global error decides.
   expectBitwiseEqualToOneRank(coarseDamBreak({"solver.method=\"pcisph\""}), 40, false);
