@@ -8,6 +8,7 @@
 
 #include "core/config.h"
 #include "core/schema.h"
+#include "core/scene.h"
 
 namespace {
 
@@ -262,6 +263,35 @@ TEST(Config, WallDensity) {
   EXPECT_CONTAINS(m, "WCSPH option");
   m = errorOf(kMinimal, {"sph.wall_density=extrapolated", "sph.density=continuity"});
   EXPECT_CONTAINS(m, "sph.wall_density");
+  EXPECT_CONTAINS(m, "needs sph.density = \"summation\"");
+}
+
+// sph.shifting (kernels/shifting.cuh): "none" by default, and nothing of it reaches the physics
+// then; bad values, ranges and the solvers it does not serve are errors naming the key.
+TEST(Config, Shifting) {
+  const SceneConfig d = parseScene(kMinimal, "x.toml", {});
+  EXPECT_EQ(d.shifting, "none");
+  EXPECT_EQ(sph::buildScene(d).phys.shifting, sph::Shifting::kNone);
+  const SceneConfig c = parseScene(kMinimal, "x.toml",
+                                   {"sph.shifting=fickian", "sph.shifting_coefficient=2",
+                                    "sph.shifting_surface_divergence=2.7"});
+  EXPECT_EQ(c.shifting, "fickian");
+  const sph::Scene sc = sph::buildScene(c);
+  EXPECT_EQ(sc.phys.shifting, sph::Shifting::kFickian);
+  EXPECT_FLOAT_EQ(sc.phys.shift_coefficient, float(2.0 * c.h_factor * c.spacing));
+  EXPECT_FLOAT_EQ(sc.phys.shift_divergence, 2.7f);
+  std::string m = errorOf(kMinimal + "[sph]\nshifting = \"lind\"\n");
+  EXPECT_CONTAINS(m, "sph.shifting");
+  EXPECT_CONTAINS(m, "none, fickian");
+  m = errorOf(kMinimal, {"sph.shifting=fickian", "sph.shifting_coefficient=0"});
+  EXPECT_CONTAINS(m, "sph.shifting_coefficient");
+  m = errorOf(kMinimal, {"sph.shifting=fickian", "sph.shifting_surface_divergence=3.5"});
+  EXPECT_CONTAINS(m, "sph.shifting_surface_divergence");
+  m = errorOf(kMinimal, {"sph.shifting=fickian", "solver.method=pcisph"});
+  EXPECT_CONTAINS(m, "sph.shifting");
+  EXPECT_CONTAINS(m, "WCSPH option");
+  m = errorOf(kMinimal, {"sph.shifting=fickian", "sph.density=continuity"});
+  EXPECT_CONTAINS(m, "sph.shifting");
   EXPECT_CONTAINS(m, "needs sph.density = \"summation\"");
 }
 

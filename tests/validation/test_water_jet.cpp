@@ -25,7 +25,8 @@ namespace {
 constexpr double kG = 9.81;
 
 // A vertical jet (9 lattice points, 1 m/s) from 0.15 m into a 0.1 x 0.1 m basin (walls only:
-// the jet brings all the water), for 0.9 s; then the pool settles. Eight wave-probe gauges
+// the jet brings all the water), for 0.9 s; then the pool settles. With sph.shifting = "fickian"
+// (kernels/shifting.cuh): without it the pool stands 8-13% high while filling. Eight wave-probe gauges
 // (the fraction method) stand 3 to 3.5 cm from the jet's axis, 2 to 2.5 cm from the walls.
 constexpr int kGauges = 8;
 std::string basinScene() {
@@ -54,6 +55,8 @@ volume_flow_rate = 0.0009
 stop = 0.9
 [time]
 end = 1.3
+[sph]
+shifting = "fickian"
 [output]
 interval = 0
 )";
@@ -137,16 +140,20 @@ TEST(WaterJet, EmittedMassAndBasinLevel) {
                 h_meas, 100 * (h_meas - h) / h);
     if (sim.time() >= 0.6 && flowing) {
       // Filling, the pool more than 4 spacings deep. Issue 16 asks for Q t / A within 2% once
-      // the jet has landed (t >= t_land); at this resolution it is not met. Gauges and particle
-      // heights agree that the pool stands 8-13% high while the jet plunges: the clamped
-      // pressure (no tension) lets the stirred pool dilate (its mean summation density is
-      // 930-965 kg/m^3 against 994 once settled, and 2-4% of the wetted volume is open voids)
-      // and nothing but gravity closes it; the excess collapses within 0.1 s of the jet's end.
-      // dx = 0.005 runs 5-11% high; the continuity density, with or without diffusion, 60-115%
-      // by the particle heights (README "Water jet and open scenes").
-      EXPECT_LT(rel, 0.15) << "t = " << sim.time() << ": level " << h_meas << " m, model " << h;
+      // the jet has landed (t >= t_land); at this resolution it is not met. Without shifting,
+      // gauges and particle heights agree that the pool stands 8-13% high while the jet
+      // plunges: the clamped pressure (no tension) lets the stirred pool dilate (its mean
+      // summation density is 930-965 kg/m^3 against 994 once settled, and 2-4% of the wetted
+      // volume is open voids) and nothing but gravity closes it; the excess collapses within
+      // 0.1 s of the jet's end. The shift fills the voids (mean pool density 976-988 kg/m^3)
+      // and the pool stands 2-5% high by the particle heights, 3-7% by the gauges (README
+      // "Particle shifting"); the rest is the jet's crater and mound, which are real, and the
+      // waves they send to the gauges. dx = 0.005 without shifting runs 5-11% high; the
+      // continuity density, with or without diffusion, 60-115% by the particle heights (README
+      // "Water jet and open scenes").
+      EXPECT_LT(rel, 0.08) << "t = " << sim.time() << ": level " << h_meas << " m, model " << h;
       if (sim.time() >= 0.7) {  // at 0.6 s the gauges still read a wave from the first impact
-        EXPECT_LT(std::abs(rel_gauge), 0.15)
+        EXPECT_LT(std::abs(rel_gauge), 0.08)
             << "t = " << sim.time() << ": gauges " << h_gauge << " m, model " << h;
       }
       filling_min = std::min(filling_min, std::min(rel, std::abs(rel_gauge)));
