@@ -34,6 +34,7 @@
 #include "backend/backend.h"
 #include "core/build_info.h"
 #include "core/config.h"
+#include "core/emitters.h"
 #include "core/log.h"
 #include "core/scene.h"
 
@@ -152,7 +153,8 @@ Suite loadSuite(const std::string& path) {
     if (!ct) suiteError(path, w + ": expected a table");
     checkKnown(path, *ct, w,
                {"name", "scene", "check", "data", "spacings", "end", "set", "series", "sensor",
-                "t_max", "average_from", "filter_T", "target", "density_target", "sensors_data"});
+                "t_max", "average_from", "filter_T", "target", "density_target", "sensors_data",
+                "land_margin", "settle", "min_depth", "solvers", "timeout"});
     CaseSpec c;
     c.name = str(path, *ct, w, "name", "", true);
     if (c.name.empty() || !std::all_of(c.name.begin(), c.name.end(), [](char ch) {
@@ -162,10 +164,12 @@ Suite loadSuite(const std::string& path) {
     c.scene = (dir / str(path, *ct, w, "scene", "", true)).lexically_normal().string();
     c.check.check = str(path, *ct, w, "check", "", true);
     if (c.check.check != "surge_front" && c.check.check != "hydrostatic" &&
-        c.check.check != "wall_pressure")
-      suiteError(path, fmt::format("{}.check: '{}' is not surge_front, hydrostatic or wall_pressure",
+        c.check.check != "wall_pressure" && c.check.check != "basin_level")
+      suiteError(path, fmt::format("{}.check: '{}' is not surge_front, hydrostatic, wall_pressure or "
+                                   "basin_level",
                                    w, c.check.check));
-    const std::string data = str(path, *ct, w, "data", "", c.check.check != "hydrostatic");
+    const bool needs_data = c.check.check == "surge_front" || c.check.check == "wall_pressure";
+    const std::string data = str(path, *ct, w, "data", "", needs_data);
     if (!data.empty()) {
       c.check.data = (dir / data).lexically_normal().string();
       if (!fs::exists(c.check.data))
@@ -200,6 +204,38 @@ Suite loadSuite(const std::string& path) {
                                    c.check.filter_T));
     c.check.target = num(path, *ct, w, "target", kNaN);
     c.check.density_target = num(path, *ct, w, "density_target", kNaN);
+    c.solvers = strList(path, *ct, w, "solvers", {});
+    if (ct->get("solvers") && c.solvers.empty())
+      suiteError(path, w + ".solvers: expected a non-empty list (or leave it out: the suite's)");
+    for (const auto& x : c.solvers)
+      if (!knownSolver(x))
+        suiteError(path, fmt::format("{}.solvers: '{}' is not {}", w, x, kSolverNames));
+    c.timeout = num(path, *ct, w, "timeout", 0);
+    if (c.timeout < 0) suiteError(path, fmt::format("{}.timeout = {:g}: expected >= 0 s", w, c.timeout));
+    const bool basin = c.check.check == "basin_level";
+    for (const char* k : {"land_margin", "settle", "min_depth"})
+      if (!basin && ct->get(k))
+        suiteError(path, fmt::format("{}.{}: only for check = \"basin_level\"", w, k));
+    c.check.land_margin = num(path, *ct, w, "land_margin", kNaN);
+    c.check.settle = num(path, *ct, w, "settle", kNaN);
+    c.check.min_depth = num(path, *ct, w, "min_depth", 4.0);
+    if (c.check.land_margin < 0 || c.check.settle < 0)  // nan (the default) passes
+      suiteError(path, fmt::format("{}.{} = {:g}: expected a time >= 0 (s)", w,
+                                   c.check.land_margin < 0 ? "land_margin" : "settle",
+                                   c.check.land_margin < 0 ? c.check.land_margin : c.check.settle));
+    if (!(c.check.min_depth >= 0))
+      suiteError(path, fmt::format("{}.min_depth = {:g}: expected >= 0 (spacings)", w, c.check.min_depth));
+    if (basin) {  // the scene must have what the check reads (its own spacing: the suite's vary)
+      std::string why;
+      try {
+        why = basinSceneProblem(loadScene(c.scene, c.sets));
+      } catch (const ConfigError& e) {
+        why = e.what();
+      }
+      if (!why.empty())
+        suiteError(path, fmt::format("{}: check = \"basin_level\" needs scene '{}': {}", w,
+                                     fs::path(c.scene).filename().string(), why));
+    }
     s.cases.push_back(std::move(c));
   }
   return s;
@@ -360,9 +396,10 @@ RunResult runOne(const Suite& suite, const CaseSpec& c, const std::string& solve
     logInfo(fmt::format("run {}: {} fluid / {} particles, dx = {:g} m", r.id, r.n_fluid, r.n_all, dx));
     const auto t0 = std::chrono::steady_clock::now();
     int code = 0;
-    const std::string st = spawnAndWait(argv, log, suite.timeout, &code);
+    const double timeout = c.timeout > 0 ? c.timeout : suite.timeout;
+    const std::string st = spawnAndWait(argv, log, timeout, &code);
     r.process_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (st != "ok") r.status = st == "timeout" ? fmt::format("timeout ({:g} s)", suite.timeout) : "failed (" + st + ")";
+    if (st != "ok") r.status = st == "timeout" ? fmt::format("timeout ({:g} s)", timeout) : "failed (" + st + ")";
     writeFile(outcome.string(), fmt::format("{}\n{:.3f}\n", r.status, r.process_wall));
   }
   // Whatever the run left in probes.csv is evaluated (a failed run's partial series too).
@@ -529,6 +566,32 @@ int runSuite(const ValidateArgs& a) {
       logError(fmt::format("--solvers: '{}' is not {}", x, kSolverNames));
       return 2;
     }
+  // A case with its own solvers runs those of them that --solvers names (none: left out).
+  if (!a.solvers.empty()) {
+    std::vector<CaseSpec> keep;
+    for (auto& c : suite.cases) {
+      if (c.solvers.empty()) {
+        keep.push_back(c);
+        continue;
+      }
+      std::vector<std::string> both;
+      for (const auto& x : a.solvers)
+        if (std::find(c.solvers.begin(), c.solvers.end(), x) != c.solvers.end()) both.push_back(x);
+      if (both.empty()) {
+        logInfo(fmt::format("case {} left out: it runs only {}, --solvers names none of them", c.name,
+                            fmt::join(c.solvers, ", ")));
+        continue;
+      }
+      c.solvers = both;
+      keep.push_back(c);
+    }
+    if (keep.empty()) {
+      logError(fmt::format("--solvers {}: no case of {} runs any of them", fmt::join(a.solvers, ","),
+                           a.suite));
+      return 2;
+    }
+    suite.cases = keep;
+  }
   if (!a.cases.empty()) {
     std::vector<CaseSpec> keep;
     for (const auto& name : a.cases) {
@@ -553,7 +616,7 @@ int runSuite(const ValidateArgs& a) {
   // full suite (case, solver, spacing), counted for the array's size.
   std::vector<std::tuple<std::size_t, std::string, double>> order;
   for (std::size_t ci = 0; ci < suite.cases.size(); ++ci)
-    for (const auto& s : suite.solvers)
+    for (const auto& s : suite.solversOf(suite.cases[ci]))
       for (double dx : suite.cases[ci].spacings) order.emplace_back(ci, s, dx);
   if (a.count_runs) {
     std::printf("%zu\n", order.size());
@@ -563,7 +626,7 @@ int runSuite(const ValidateArgs& a) {
   if (a.dry_run) {  // the runs and their sizes, nothing written
     int bad = 0, index = -1;
     for (const auto& c : suite.cases)
-      for (const auto& s : suite.solvers)
+      for (const auto& s : suite.solversOf(c))
         for (double dx : c.spacings) {
           ++index;
           std::vector<std::string> sets = c.sets;
@@ -573,8 +636,14 @@ int runSuite(const ValidateArgs& a) {
           try {
             const SceneConfig cfg = loadScene(c.scene, sets);
             const Scene sc = buildScene(cfg);
-            logInfo(fmt::format("[{}] {}__{}__{}: {} fluid, {} particles, t_end {} s, backend {}",
+            // Emitters: what they add by time.end (the fluid the run ends with, less outflow).
+            long long emitted = 0;
+            for (std::size_t k = 0; k < cfg.emitters.size(); ++k)
+              emitted += (long long)sc.nozzles[k].perLayer() *
+                         layersBy(cfg.emitters[k], sc.nozzles[k], cfg.end_time);
+            logInfo(fmt::format("[{}] {}__{}__{}: {} fluid, {} particles{}, t_end {} s, backend {}",
                                 index, c.name, s, spacingTag(dx), sc.n_fluid, sc.particles.size(),
+                                emitted ? fmt::format(" (+{} emitted by t_end)", emitted) : "",
                                 cfg.end_time, backend));
           } catch (const ConfigError& e) {
             logError(fmt::format("{}__{}__{}: {}", c.name, s, spacingTag(dx), e.what()));
@@ -619,7 +688,7 @@ int runSuite(const ValidateArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<RunResult> results;
   for (const auto& c : suite.cases)
-    for (const auto& s : suite.solvers)
+    for (const auto& s : suite.solversOf(c))
       for (double dx : c.spacings)
         results.push_back(runOne(suite, c, s, dx, backend, report, a.reanalyse));
   double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -670,7 +739,7 @@ int runSuite(const ValidateArgs& a) {
     Metric primary;
     for (const RunResult* r : ok)
       if (!r->check.metrics.empty()) primary = r->check.metrics.front();
-    for (const auto& s : suite.solvers) {
+    for (const auto& s : suite.solversOf(c)) {
       std::string text = "wall per simulated second [s/s],error [" + primary.unit + "],spacing [m],fluid particles\n";
       for (const RunResult* r : ok)
         if (r->solver == s && r->hasError())
@@ -680,7 +749,7 @@ int runSuite(const ValidateArgs& a) {
     }
     // Plots only where there is something to draw (gnuplot fails on an empty plot).
     std::vector<std::string> with_points;
-    for (const auto& s : suite.solvers)
+    for (const auto& s : suite.solversOf(c))
       for (const RunResult* r : ok)
         if (r->solver == s && r->hasError()) {
           with_points.push_back(s);
@@ -729,7 +798,7 @@ int runSuite(const ValidateArgs& a) {
   md += "\nTimes: *solver wall* is the run's stepping time from its probes.csv (probe sampling "
         "excluded); *wall s per simulated s* divides it by the simulated time reached. Errors are in "
         "summary.csv and metrics.csv; each run's probes.csv, scene.toml and log are under runs/.\n";
-  for (const auto& c : suite.cases) md += caseMarkdown(c, suite.solvers, results);
+  for (const auto& c : suite.cases) md += caseMarkdown(c, suite.solversOf(c), results);
   writeFile(report / "report.md", md);
   logInfo(fmt::format("report written to {}/report.md ({} runs, {} failed{})", report.string(),
                       results.size(), failed_runs,
@@ -769,8 +838,10 @@ std::function<int()> addValidateCommand(CLI::App& app) {
   cmd->footer(
       "Suite file: [suite] name, description, solvers, backend, timeout (s per run); one [[case]]\n"
       "per scene: name, scene (path relative to the suite), check = surge_front | hydrostatic |\n"
-      "wall_pressure, data (reference CSV), spacings (m), end (time.end, s), set (extra --set\n"
-      "overrides), series, sensor, sensors_data, t_max, average_from, filter_T, target, density_target (%).\n"
+      "wall_pressure | basin_level, data (reference CSV), spacings (m), end (time.end, s), set\n"
+      "(extra --set overrides), solvers (the case's own), timeout (s per run), series, sensor,\n"
+      "sensors_data, t_max, average_from, filter_T, land_margin, settle, min_depth, target,\n"
+      "density_target (%).\n"
       "Exit status: 0 all runs finished, 3 some run failed (the report says which), 2 bad input.");
   return [a]() {
     if (!a->plot_only.empty()) return plotOnly(*a);

@@ -17,6 +17,8 @@ struct CaseSpec {
   std::vector<double> spacings;
   double end = 0;  // time.end override (0 = the scene's)
   std::vector<std::string> sets;
+  std::vector<std::string> solvers;  // the case's own solvers (empty: the suite's)
+  double timeout = 0;                // per run (s), 0 = the suite's
 };
 
 struct Suite {
@@ -24,6 +26,10 @@ struct Suite {
   std::vector<std::string> solvers{"wcsph"};
   double timeout = 0;  // per run (s), 0 = none
   std::vector<CaseSpec> cases;
+  // The solvers a case runs: its own list when it has one, else the suite's.
+  const std::vector<std::string>& solversOf(const CaseSpec& c) const {
+    return c.solvers.empty() ? solvers : c.solvers;
+  }
 };
 
 struct RunResult {

@@ -3,6 +3,8 @@
 
 #include <fmt/format.h>
 
+#include "core/emitters.h"
+
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
@@ -252,7 +254,131 @@ CheckResult wallPressure(const CheckSpec& spec, const SceneConfig& scene, const 
   return r;
 }
 
+// Issue 16: the mean water level of a closed basin filled by a jet against the volume that has
+// arrived. The volume comes from the run's own counts: a particle of water at rest takes one
+// lattice cell dx^3 (core/emitters.h; the gauges read a resting lattice pool of N particles at
+// N dx^3 / A within a quarter spacing), so V_out = emitted dx^3 is exactly what the nozzle has
+// put into the run by the sample, without the up-to-one-layer rounding of Q t (n dx^3 / A,
+// 0.3 mm in the 0.5 m basin at 1 cm), and lost splashes are removed dx^3. (N m / rho0 would
+// carry the kernel sum's lattice error instead: 0.08% for the cubic spline, 1.7% Wendland C2.)
+// Still in the air is what left the nozzle within the last fall time to the surface,
+// V_air = Q |[t - t_fall(h), t] and [start, stop]|, solved with h by fixed-point iteration.
+CheckResult basinLevel(const CheckSpec& spec, const SceneConfig& scene, const CsvTable& probes) {
+  const std::string why = basinSceneProblem(scene);
+  if (!why.empty()) throw std::runtime_error("basin_level: " + why);
+  const Emitter& e = scene.emitters.front();
+  const double dx = scene.spacing, cell = dx * dx * dx, g = gravity(scene);
+  const NozzleLattice L = nozzleLattice(e, dx);
+  const double Q = L.volume_flow_rate;
+  // The vertical speed at the exit (down positive): the fall is ballistic from there.
+  const double U_down = L.speed * (-L.d[2]);
+  const double A = (scene.container.max[0] - scene.container.min[0]) *
+                   (scene.container.max[1] - scene.container.min[1]);
+  const double z_floor = scene.container.min[2], z_n = e.position[2];
+  const double t_land = e.start + fallTime(U_down, z_n - z_floor, g);
+  const double t_stop = e.stop > 0 ? e.stop : 1e300;
+  const int ct = need(probes, "t", "time");
+  std::vector<int> cg;
+  for (const auto& gauge : scene.gauges) cg.push_back(need(probes, gauge.name + "_h", "gauge"));
+  const int ce = probes.column("emitted"), cr = probes.column("removed");
+  // Volume that has left the nozzle by t when the run's count is not in the file: Q (t - start),
+  // up to stop.
+  auto flowed = [&](double t) { return Q * std::max(0.0, std::min(t, t_stop) - e.start); };
+  auto model = [&](double v_net, double t) {
+    double h = std::max(0.0, v_net / A);
+    for (int it = 0; it < 100; ++it) {
+      const double tf = fallTime(U_down, std::max(0.0, z_n - z_floor - h), g);
+      const double air = Q * std::max(0.0, std::min(t, t_stop) - std::max(t - tf, e.start));
+      const double next = std::max(0.0, (v_net - air) / A);
+      if (std::fabs(next - h) < 1e-12) return next;
+      h = next;
+    }
+    return h;
+  };
+  // Final level of the full fill (no removals): for the default settling time.
+  const double v_all = e.stop > 0 ? double(L.perLayer()) * double(layersBy(e, L, e.stop)) * cell : 0;
+  const double t_fall_end = fallTime(U_down, std::max(0.0, z_n - z_floor - v_all / A), g);
+  const double margin = std::isnan(spec.land_margin) ? 2 * (t_land - e.start) : spec.land_margin;
+  const double settle = std::isnan(spec.settle) ? t_fall_end + 0.2 : spec.settle;
+  const double fill_from = t_land + margin, settled_from = t_stop + settle;
+  const double min_h = spec.min_depth * dx;
+
+  CheckResult r;
+  r.curve_header = "t [s],h_model [m],h_gauges [m],error [%],phase";
+  double fill_max = 0, fill_sum = 0, set_max = 0, set_sum = 0, removed = 0;
+  int n_fill = 0, n_set = 0;
+  bool counts = ce >= 0;
+  for (std::size_t i = 0; i < probes.rows.size(); ++i) {
+    const double t = probes.number(i, ct);
+    if (!std::isfinite(t)) continue;
+    double hg = 0;
+    bool ok = true;
+    for (int c : cg) {
+      const double v = probes.number(i, c);
+      ok = ok && std::isfinite(v);
+      hg += v / double(cg.size());
+    }
+    const double em = ce >= 0 ? probes.number(i, ce) : kNaN;
+    const double rm = cr >= 0 ? probes.number(i, cr) : 0.0;
+    if (!ok || (ce >= 0 && !std::isfinite(em))) continue;
+    if (std::isfinite(rm)) removed = rm;
+    const double v_out = ce >= 0 ? em * cell : flowed(t);
+    const double h = model(v_out - (std::isfinite(rm) ? rm : 0.0) * cell, t);
+    const double err = h > 0 ? (hg - h) / h : kNaN;
+    // phase: 1 compared while filling, 2 compared after the jet, 0 not compared
+    int phase = 0;
+    if (t < t_stop && t >= fill_from && h >= min_h && std::isfinite(err)) phase = 1;
+    if (t >= settled_from && h >= min_h && std::isfinite(err)) phase = 2;
+    if (phase == 1) fill_max = std::max(fill_max, std::fabs(err)), fill_sum += err, ++n_fill;
+    if (phase == 2) set_max = std::max(set_max, std::fabs(err)), set_sum += err, ++n_set;
+    r.curve.push_back({t, h, hg, 100 * err, double(phase)});
+  }
+  std::vector<std::string> notes;
+  if (!counts) notes.push_back("probes.csv has no emitted count: V_out = Q (t - start) instead");
+  if (n_fill == 0)
+    notes.push_back(fmt::format("no sample while filling (t >= {:.3g} s, before {:.3g} s, level >= "
+                                "{:g} m)",
+                                fill_from, t_stop, min_h));
+  if (n_set == 0 && e.stop > 0)
+    notes.push_back(fmt::format("no sample after the jet (t >= {:.3g} s): the run ended before", settled_from));
+  for (const auto& n : notes) r.note += (r.note.empty() ? "" : "; ") + n;
+  const std::string fill_what = fmt::format("{:.3g} <= t < {:.3g} s", fill_from, t_stop);
+  const std::string set_what = fmt::format("t >= {:.3g} s", settled_from);
+  r.metrics.push_back(Metric{"level_fill_max",
+                             fmt::format("basin level max |h - h_model| / h_model filling, {}", fill_what),
+                             n_fill ? 100 * fill_max : kNaN, "%", spec.target});
+  r.metrics.push_back(Metric{"level_fill_mean", "basin level mean (h - h_model) / h_model filling",
+                             n_fill ? 100 * fill_sum / n_fill : kNaN, "%", kNaN});
+  r.metrics.push_back(Metric{"level_settled_max",
+                             fmt::format("basin level max |h - h_model| / h_model after the jet, {}", set_what),
+                             n_set ? 100 * set_max : kNaN, "%", spec.target});
+  r.metrics.push_back(Metric{"level_settled_mean", "basin level mean (h - h_model) / h_model after the jet",
+                             n_set ? 100 * set_sum / n_set : kNaN, "%", kNaN});
+  r.metrics.push_back(Metric{"level_samples", "samples compared (filling + after)",
+                             double(n_fill + n_set), "1", kNaN});
+  r.metrics.push_back(Metric{"t_land", "first layer on the floor t_land", t_land, "s", kNaN});
+  r.metrics.push_back(Metric{"removed", "fluid particles removed (outflow)", removed, "1", kNaN});
+  addDensity(spec, probes, r);
+  return r;
+}
+
 }  // namespace
+
+double fallTime(double U, double H, double g) {
+  return g > 0 ? (std::sqrt(U * U + 2 * g * std::max(0.0, H)) - U) / g : kNaN;
+}
+
+std::string basinSceneProblem(const SceneConfig& s) {
+  if (s.emitters.size() != 1)
+    return fmt::format("the scene must have exactly one [[emitter]] (it has {})", s.emitters.size());
+  if (!s.has_container) return "the scene has no [container] (its inner area is the basin's)";
+  if (s.gauges.empty()) return "the scene has no [[gauge]] (the level is their mean)";
+  if (s.gravity[0] != 0 || s.gravity[1] != 0 || !(s.gravity[2] < 0))
+    return "gravity must point along -z (the gauges measure heights in z)";
+  const Emitter& e = s.emitters.front();
+  if (e.position[2] <= s.container.min[2]) return "the nozzle is not above the container's floor";
+  return "";
+}
 
 int CsvTable::column(const std::string& name) const {
   for (std::size_t i = 0; i < header.size(); ++i)
@@ -302,6 +428,7 @@ CheckResult runCheck(const CheckSpec& spec, const SceneConfig& scene, const CsvT
   if (spec.check == "surge_front") return surgeFront(spec, scene, probes, reference);
   if (spec.check == "hydrostatic") return hydrostatic(spec, scene, probes);
   if (spec.check == "wall_pressure") return wallPressure(spec, scene, probes, reference);
+  if (spec.check == "basin_level") return basinLevel(spec, scene, probes);
   throw std::runtime_error(fmt::format("unknown check '{}'", spec.check));
 }
 

@@ -121,7 +121,50 @@ void writeReferencePoints(const CaseSpec& c, const CsvTable& ref, const fs::path
   if (!text.empty()) writeFile(out, text);
 }
 
+// basin_level: two panels, the level (gauges' mean, and the model dashed) and its relative error
+// at the samples compared (phase 1 filling, 2 after the jet) with the target band.
+static std::string basinPlot(const CaseSpec& c, const std::vector<const RunResult*>& runs) {
+  std::string gp = fmt::format(
+      "# gnuplot script written by sph validate; run from this folder: gnuplot {0}_quantity.gp\n"
+      "set terminal pngcairo size 960,960 enhanced font 'Sans,11'\nset output '{0}_quantity.png'\n"
+      "set datafile separator ','\nset datafile missing 'nan'\nset grid\nset key left top noenhanced\n"
+      "set multiplot layout 2,1\n"
+      "set title \"{0}: mean gauge level against (V_out - V_removed - V_air) / A\" noenhanced\n"
+      "set xlabel \"t [s]\"\nset ylabel \"h [m]\"\n",
+      c.name);
+  std::vector<std::string> items;
+  int k = 0;
+  for (const RunResult* r : runs) {
+    ++k;
+    items.push_back(fmt::format("'../curves/{}.csv' using 1:3 with lines lw 2 lc {} title '{} dx={:g} m "
+                                "gauges'",
+                                r->id, k, r->solver, r->spacing));
+    items.push_back(fmt::format("'../curves/{}.csv' using 1:2 with lines lw 1 dt 2 lc {} title 'model'",
+                                r->id, k));
+  }
+  gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
+  gp += fmt::format("set title \"{}: (h - h_model) / h_model at the samples compared\" noenhanced\n"
+                    "set ylabel \"error [%]\"\nset key right top\n",
+                    c.name);
+  items.clear();
+  k = 0;
+  for (const RunResult* r : runs) {
+    ++k;
+    items.push_back(fmt::format("'../curves/{}.csv' using 1:($5 > 0 ? $4 : 1/0) with points pt 7 ps 0.4 "
+                                "lc {} title '{} dx={:g} m'",
+                                r->id, k, r->solver, r->spacing));
+  }
+  if (!std::isnan(c.check.target))
+    for (double sgn : {1.0, -1.0})
+      items.push_back(fmt::format("{:g} with lines dt 2 lc rgb 'red' {}", sgn * c.check.target,
+                                  sgn > 0 ? fmt::format("title 'target +-{:g} %'", c.check.target)
+                                          : std::string("notitle")));
+  gp += "plot " + fmt::format("{}", fmt::join(items, ", \\\n     ")) + "\n";
+  return gp + "unset multiplot\n";
+}
+
 std::string quantityPlot(const CaseSpec& c, const std::vector<const RunResult*>& runs) {
+  if (c.check.check == "basin_level") return basinPlot(c, runs);
   std::string gp;
   std::vector<std::string> items;
   if (c.check.check == "surge_front") {
