@@ -7,6 +7,8 @@
 #   build/sph validate --plot-only tests/validation/report
 # Usage: bash jobs/validation_gpu.sh [--skip-build]   (env: CASES=a,b to run some cases only,
 #        SOLVERS=wcsph,pcisph to override the suite's solvers, PACK=1 to pack the report folder)
+# Issue 16's jet basin alone (4 WCSPH runs, an estimated 6-8 minutes on one H100):
+#   CASES=jet_basin,jet_basin_noshift PACK=1 bash jobs/validation_gpu.sh
 set -uo pipefail
 out=${OUT:-/tmp/sph-validation}
 mkdir -p "$out"

@@ -566,6 +566,22 @@ int runSuite(const ValidateArgs& a) {
       logError(fmt::format("--solvers: '{}' is not {}", x, kSolverNames));
       return 2;
     }
+  if (!a.cases.empty()) {
+    std::vector<CaseSpec> keep;
+    for (const auto& name : a.cases) {
+      auto it = std::find_if(suite.cases.begin(), suite.cases.end(),
+                             [&](const CaseSpec& c) { return c.name == name; });
+      if (it == suite.cases.end()) {
+        std::vector<std::string> names;
+        for (const auto& c : suite.cases) names.push_back(c.name);
+        logError(fmt::format("--cases: '{}' is not a case of {} (cases: {})", name, a.suite,
+                             fmt::join(names, ", ")));
+        return 2;
+      }
+      keep.push_back(*it);
+    }
+    suite.cases = keep;
+  }
   // A case with its own solvers runs those of them that --solvers names (none: left out).
   if (!a.solvers.empty()) {
     std::vector<CaseSpec> keep;
@@ -586,25 +602,9 @@ int runSuite(const ValidateArgs& a) {
       keep.push_back(c);
     }
     if (keep.empty()) {
-      logError(fmt::format("--solvers {}: no case of {} runs any of them", fmt::join(a.solvers, ","),
-                           a.suite));
+      logError(fmt::format("--solvers {}: no case{} of {} runs any of them",
+                           fmt::join(a.solvers, ","), a.cases.empty() ? "" : " chosen", a.suite));
       return 2;
-    }
-    suite.cases = keep;
-  }
-  if (!a.cases.empty()) {
-    std::vector<CaseSpec> keep;
-    for (const auto& name : a.cases) {
-      auto it = std::find_if(suite.cases.begin(), suite.cases.end(),
-                             [&](const CaseSpec& c) { return c.name == name; });
-      if (it == suite.cases.end()) {
-        std::vector<std::string> names;
-        for (const auto& c : suite.cases) names.push_back(c.name);
-        logError(fmt::format("--cases: '{}' is not a case of {} (cases: {})", name, a.suite,
-                             fmt::join(names, ", ")));
-        return 2;
-      }
-      keep.push_back(*it);
     }
     suite.cases = keep;
   }

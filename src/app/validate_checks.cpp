@@ -345,14 +345,14 @@ CheckResult basinLevel(const CheckSpec& spec, const SceneConfig& scene, const Cs
   const std::string fill_what = fmt::format("{:.3g} <= t < {:.3g} s", fill_from, t_stop);
   const std::string set_what = fmt::format("t >= {:.3g} s", settled_from);
   r.metrics.push_back(Metric{"level_fill_max",
-                             fmt::format("basin level max |h - h_model| / h_model filling, {}", fill_what),
+                             fmt::format("level max abs(h - h_model) / h_model filling, {}", fill_what),
                              n_fill ? 100 * fill_max : kNaN, "%", spec.target});
-  r.metrics.push_back(Metric{"level_fill_mean", "basin level mean (h - h_model) / h_model filling",
+  r.metrics.push_back(Metric{"level_fill_mean", "level mean (h - h_model) / h_model filling",
                              n_fill ? 100 * fill_sum / n_fill : kNaN, "%", kNaN});
   r.metrics.push_back(Metric{"level_settled_max",
-                             fmt::format("basin level max |h - h_model| / h_model after the jet, {}", set_what),
+                             fmt::format("level max abs(h - h_model) / h_model after the jet, {}", set_what),
                              n_set ? 100 * set_max : kNaN, "%", spec.target});
-  r.metrics.push_back(Metric{"level_settled_mean", "basin level mean (h - h_model) / h_model after the jet",
+  r.metrics.push_back(Metric{"level_settled_mean", "level mean (h - h_model) / h_model after the jet",
                              n_set ? 100 * set_sum / n_set : kNaN, "%", kNaN});
   r.metrics.push_back(Metric{"level_samples", "samples compared (filling + after)",
                              double(n_fill + n_set), "1", kNaN});

@@ -7,8 +7,10 @@
 #     their plausible range, the same values in summary.csv, metrics.csv and report.md;
 # (3) without gnuplot (--gnuplot pointing nowhere) no PNG is made and report.md says so;
 #     --plot-only then makes every PNG (when gnuplot is installed) and removes the note;
-# (4) bad input: a missing suite, an unknown suite key, a non-empty report folder -> exit 2;
-# (5) the GPU suite's runs (--dry-run): 13 per solver with the expected particle counts;
+# (4) bad input: a missing suite, an unknown suite key, a non-empty report folder, basin_level
+#     cases with a scene it cannot read or bad keys, --solvers naming none of a case's -> exit 2;
+# (5) the GPU suite's runs (--dry-run): 13 per solver with the expected particle counts, and the
+#     jet basin's 4 (WCSPH only) with their walls and emitted counts;
 # (6) --reanalyse evaluates the saved runs again without running them: the same summary and
 #     metrics, the failed run still failed, the machine section kept; without runs/ it exits 2.
 set -u
@@ -90,6 +92,36 @@ printf '[suite]\nname = "x"\nsolver = ["wcsph"]\n' > "$tmp/bad.toml"
 [ -e "$tmp/r3" ] && bad "a bad suite created its report folder"
 "$exe" validate "$suite" --out "$rep" > "$tmp/e.log" 2>&1; rc=$?
 [ $rc -eq 2 ] && grep -q "not empty" "$tmp/e.log" || bad "non-empty report folder: exit $rc"
+# basin_level cases: the scene must have what the check reads, and its keys are checked.
+cfg="$src/configs/validation"
+bad_case() {  # bad_case NAME EXPECTED-MESSAGE CASE-LINES...
+  local name=$1 want=$2
+  shift 2
+  printf '[suite]\nname = "x"\n\n[[case]]\nname = "c"\nspacings = [0.02]\n' > "$tmp/$name.toml"
+  printf '%s\n' "$@" >> "$tmp/$name.toml"
+  "$exe" validate "$tmp/$name.toml" --out "$tmp/r_$name" > "$tmp/e.log" 2>&1; rc=$?
+  [ $rc -eq 2 ] && grep -qF -- "$want" "$tmp/e.log" || bad "$name: exit $rc, wanted '$want': $(cat "$tmp/e.log")"
+}
+bad_case basin_no_emitter "check = \"basin_level\" needs scene 'hydrostatic_tank.toml': the scene must have exactly one [[emitter]] (it has 0)" \
+  "scene = \"$cfg/hydrostatic_tank.toml\"" 'check = "basin_level"'
+bad_case basin_depth "case[0].min_depth = -1: expected >= 0 (spacings)" \
+  "scene = \"$cfg/jet_basin.toml\"" 'check = "basin_level"' 'min_depth = -1'
+bad_case basin_settle "case[0].settle = -0.5: expected a time >= 0 (s)" \
+  "scene = \"$cfg/jet_basin.toml\"" 'check = "basin_level"' 'settle = -0.5'
+bad_case basin_key_elsewhere 'case[0].land_margin: only for check = "basin_level"' \
+  "scene = \"$cfg/hydrostatic_tank.toml\"" 'check = "hydrostatic"' 'land_margin = 0.2'
+bad_case basin_solver "case[0].solvers: 'sph' is not wcsph, pcisph" \
+  "scene = \"$cfg/jet_basin.toml\"" 'check = "basin_level"' 'solvers = ["sph"]'
+bad_case basin_check "case[0].check: 'basin' is not surge_front, hydrostatic, wall_pressure or basin_level" \
+  "scene = \"$cfg/jet_basin.toml\"" 'check = "basin"'
+bad_case basin_typo "unknown key 'case[0].settling'" \
+  "scene = \"$cfg/jet_basin.toml\"" 'check = "basin_level"' 'settling = 0.3'
+# A case's own solvers: --solvers keeps those it names, leaves the case out when it names none.
+"$exe" validate "$cfg/suite_gpu.toml" --dry-run --backend cpu --solvers pcisph --cases jet_basin \
+  > "$tmp/e.log" 2>&1; rc=$?
+[ $rc -eq 2 ] && grep -q "case jet_basin left out: it runs only wcsph" "$tmp/e.log" \
+  && grep -q "no case chosen of .* runs any of them" "$tmp/e.log" \
+  || bad "--solvers pcisph on a wcsph-only case: exit $rc $(cat "$tmp/e.log")"
 # (5) the GPU suite parses and its spacings fill the scenes exactly (--dry-run runs nothing)
 "$exe" validate "$src/configs/validation/suite_gpu.toml" --dry-run --solvers wcsph --backend cpu \
   > "$tmp/dry.log" 2>&1 || bad "suite_gpu --dry-run failed: $(cat "$tmp/dry.log")"
@@ -97,7 +129,13 @@ for want in "martin_moyce__wcsph__dx0.0025: 512000 fluid" "hydrostatic__wcsph__d
             "koshizuka_oka__wcsph__dx0.00243333: 216000 fluid" "lobovsky__wcsph__dx0.00333333: 243000 fluid"; do
   grep -q "$want" "$tmp/dry.log" || bad "suite_gpu --dry-run lacks '$want'"
 done
-[ "$(grep -c ' fluid, ' "$tmp/dry.log")" -eq 13 ] || bad "suite_gpu should list 13 runs per solver"
+for want in "jet_basin__wcsph__dx0.005: 0 fluid, 314616 particles (+500228 emitted by t_end)" \
+            "jet_basin_noshift__wcsph__dx0.01: 0 fluid, 82416 particles (+62560 emitted by t_end)"; do
+  grep -qF "$want" "$tmp/dry.log" || bad "suite_gpu --dry-run lacks '$want'"
+done
+[ "$(grep -c ' fluid, ' "$tmp/dry.log")" -eq 17 ] || bad "suite_gpu should list 17 runs with wcsph (13 + the jet basin's 4)"
+# The basin cases run WCSPH only: with the suite's three solvers, 13 x 3 + 4.
+[ "$("$exe" validate "$src/configs/validation/suite_gpu.toml" --count-runs)" = 43 ] || bad "suite_gpu should have 43 runs"
 # (6)
 cp "$rep/summary.csv" "$tmp/summary.before"; cp "$rep/metrics.csv" "$tmp/metrics.before"
 machine_before=$(grep -A3 "^## Machine" "$rep/report.md" | grep "host:")
