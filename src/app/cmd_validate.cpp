@@ -415,6 +415,12 @@ RunResult runOne(const Suite& suite, const CaseSpec& c, const std::string& solve
       r.sim_time = t.number(t.rows.size() - 1, ct);
       r.solver_wall = t.number(t.rows.size() - 1, cw);
       r.steps = static_cast<long long>(t.number(t.rows.size() - 1, cs));
+      // Open scenes (emitters, outflow): the counts at the end, from the "fluid [1]" column.
+      const double fluid_end = t.number(t.rows.size() - 1, t.column("fluid"));
+      if (std::isfinite(fluid_end) && fluid_end >= 0) {
+        r.n_all = r.n_all - r.n_fluid + std::size_t(fluid_end);
+        r.n_fluid = std::size_t(fluid_end);
+      }
     }
     const CsvTable ref = c.check.data.empty() ? CsvTable{} : readCsv(c.check.data);
     r.check = runCheck(c.check, cfg, t, ref);

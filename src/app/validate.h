@@ -35,7 +35,7 @@ struct Suite {
 struct RunResult {
   std::string id, case_name, solver;
   double spacing = 0;
-  std::size_t n_fluid = 0, n_all = 0;
+  std::size_t n_fluid = 0, n_all = 0;  // at the start; open scenes: at the end (probes.csv)
   std::string status = "ok";  // ok | failed (...) | scene error | timeout | check error
   long long steps = 0;
   double sim_time = 0, solver_wall = kNaN, process_wall = 0;
