@@ -121,8 +121,9 @@ void logCommunication(Simulation& sim, const Domain::Stats& s0,
                       sum[10] > 0 ? 100.0 * sum[11] / sum[10] : 0.0, sum[10],
                       sim.interiorDuringExchange()
                           ? "ran during the ghost records' exchange"
-                          : "ran after it (distribution.interior_during_exchange = false, "
-                            "continuity density, PCISPH or distribution.overlap = false)"));
+                          : "ran after it (distribution.interior_during_exchange = off, or auto "
+                            "on CPU ranks; continuity density, PCISPH or distribution.overlap = "
+                            "false)"));
 }
 
 int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {

@@ -181,6 +181,10 @@ class Backend {
   //     Whether packRefresh returns before its words are ready (then the sends wait for
   //     refreshPacked(); otherwise they can leave before the rest of the pass runs).
   virtual bool packsAsync() const { return false; }
+  //     Whether the passes run on a device while the calling thread goes on (CUDA: queued on a
+  //     stream), so that work queued before an MPI wait costs the host nothing; the CPU
+  //     backend's calling thread computes them itself.
+  virtual bool passesBesideHost() const { return false; }
   virtual void unpackRefresh(HaloField f, const uint32_t* in, std::size_t words) = 0;
   //     Called now and then by the calling thread while a pass runs (the CPU backend: OpenMP
   //     thread 0, every few pieces) or while the host waits for the device (CUDA: between polls

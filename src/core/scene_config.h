@@ -127,8 +127,9 @@ struct SceneConfig {
                                      // against a fluid one's, [0, 1]
   bool overlap_exchange = true;       // distribution.overlap: split the density passes around their
                                      // ghost refresh (src/dist/domain.h)
-  bool interior_during_exchange = false;  // distribution.interior_during_exchange: the interior
-                                          // pieces' fluid density during the ghost exchange
+  std::string interior_during_exchange = "auto";  // distribution.interior_during_exchange:
+                                                  // auto | on | off, the interior pieces' fluid
+                                                  // density during the ghost exchange
 
   // [render] (paper section 4): frames of the free surface through the headless EGL raycaster.
   long long render_interval = 0;     // render.interval (1): a PNG frame every k steps, 0 = off

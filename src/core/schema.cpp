@@ -408,11 +408,13 @@ const std::vector<Key>& keys() {
        "refresh while the rest of the pass runs; false runs the whole pass, then the refresh "
        "(results are bitwise the same)",
        setB<&C::overlap_exchange>, getB<&C::overlap_exchange>},
-      {"distribution", "interior_during_exchange", T::Bool, "", false, nullptr, none, kNone,
+      {"distribution", "interior_during_exchange", T::Enum, "", false, nullptr, none,
+       {"auto", "on", "off"},
        "MPI with overlap, WCSPH with the summed density: compute the fluid density of the pieces "
-       "no ghost reaches while the ghost records are exchanged (it then delays the pieces the "
-       "peers wait for: slower on CPU ranks; results are bitwise the same)",
-       setB<&C::interior_during_exchange>, getB<&C::interior_during_exchange>},
+       "no ghost reaches while the ghost records are exchanged; auto: on where the passes run "
+       "on a device beside the host (CUDA ranks), off on CPU ranks, where it delays the pieces "
+       "the peers wait for (results are bitwise the same either way)",
+       setS<&C::interior_during_exchange>, getS<&C::interior_during_exchange>},
       // checkpoint
       {"checkpoint", "interval_steps", T::Integer, "1", false, nullptr, closed(0, 1e9), kNone,
        "write a restart checkpoint every this many steps (0 = off)",

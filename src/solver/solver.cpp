@@ -157,10 +157,14 @@ void Simulation::prepareForces() {
   // the ghost records are exchanged (it reads positions and masses only, which the merge of the
   // ghosts then carries over). The continuity density reads the densities of before the pass
   // in the order of the step, and PCISPH predicts positions first: they keep the refresh split.
-  // Only where asked (distribution.interior_during_exchange): it delays the exporting pieces,
-  // which the peers wait for, behind the interior work (measured slower on CPU ranks).
+  // distribution.interior_during_exchange = auto: only where the backend's passes run beside
+  // the host (CUDA: the host tests the messages while the device computes; 2 ranks on one H100
+  // under MPS at 4M fluid: 12.68 ms per step against 13.18 without). On CPU ranks the calling
+  // thread computes the interior itself and the messages wait (0.88-0.94x the steps/s).
+  const std::string& mode = m_scene.cfg.interior_during_exchange;
+  const bool early = mode == "on" || (mode == "auto" && m_backend->passesBesideHost());
   std::function<void()> interior;
-  if (m_scene.cfg.interior_during_exchange && !m_pcisph &&
+  if (early && !m_pcisph &&
       m_scene.phys.density_rate == DensityRate::kSummation)
     interior = [this] { m_backend->computeFluidDensity(Pieces::kInterior); };
   if (d.open()) {

@@ -405,8 +405,8 @@ TEST(DamBreak, BitwiseEqualToOneRankThroughRebalances) {
 
 TEST(DamBreak, InteriorDuringExchangeBitwiseEqualToOneRank) {
   // The interior pieces' fluid density while the ghost records are exchanged (domain.h).
-  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=true"}), 60,
-                              false);
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=\"on\""}),
+                              60, false);
 }
 
 TEST(DamBreak, WithoutOverlapBitwiseEqualToOneRank) {
@@ -712,13 +712,14 @@ TEST(DeviceStages, InteriorDuringExchangeThenBorderEqualTheWholePass) {
 
 TEST(DeviceStages, CudaRanksBitwiseEqualToOneRank) {
   SPH_NEED_GPU();
+  // distribution.interior_during_exchange = auto: on for CUDA ranks (the default CUDA path).
   expectBitwiseEqualToOneRank(coarseDamBreak(), 100, true);
 }
 
-TEST(DeviceStages, CudaInteriorDuringExchangeRanksBitwiseEqualToOneRank) {
+TEST(DeviceStages, CudaWithoutInteriorDuringExchangeRanksBitwiseEqualToOneRank) {
   SPH_NEED_GPU();
-  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=true"}), 100,
-                              true);
+  expectBitwiseEqualToOneRank(coarseDamBreak({"distribution.interior_during_exchange=\"off\""}),
+                              100, true);
 }
 
 TEST(DeviceStages, CudaContinuityRanksBitwiseEqualToOneRank) {

@@ -276,6 +276,7 @@ class CudaBackend final : public Backend {
   ParticleRecord* recordInbox(std::size_t n) override;
   uint32_t* refreshInbox(std::size_t words) override;
   bool packsAsync() const override { return true; }
+  bool passesBesideHost() const override { return true; }
   std::size_t exportingPieces() const override { return m_dist.n_exp_pieces; }
   std::size_t interiorPieces() const override { return m_dist.n_interior_pieces; }
   std::size_t numPieces() const override { return std::size_t(m_num_pieces); }
