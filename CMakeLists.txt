@@ -157,7 +157,8 @@ endif()
 # backends: the CPU reference (OpenMP) and the CUDA backend
 add_library(sph_backend STATIC
   src/backend/cpu/cpu_backend.cpp
-  src/backend/cpu/cpu_neighbours.cpp)
+  src/backend/cpu/cpu_neighbours.cpp
+  src/backend/probe_query.cpp)
 target_link_libraries(sph_backend PUBLIC sph_core OpenMP::OpenMP_CXX PRIVATE sph_warnings)
 
 if(SPH_HAVE_CUDA)
@@ -169,10 +170,14 @@ if(SPH_HAVE_CUDA)
     kernels/pcisph.cu
     kernels/surface.cu
     kernels/distribution.cu
+    kernels/probes.cu
     src/backend/cuda/cuda_backend.cpp
     src/backend/cuda/cuda_distribution.cpp
+    src/backend/cuda/cuda_probes.cpp
     src/backend/cuda/cuda_device.cpp)
   set_target_properties(sph_backend_cuda PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+  # Probe samples must equal the host reference bit for bit (kernels/probes.cuh): no FMA.
+  set_source_files_properties(kernels/probes.cu PROPERTIES COMPILE_OPTIONS "-fmad=false")
   target_compile_options(sph_backend_cuda PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr -lineinfo>)
   target_link_libraries(sph_backend_cuda PUBLIC sph_core CUDA::cudart PRIVATE sph_warnings)

@@ -258,14 +258,15 @@ int runSceneImpl(const SceneConfig& cfg, const RunOptions& o) {
     }
     return f;
   };
-  // Probes: each rank evaluates its owned particles, rank 0 combines (probes.h).
+  // Probes: each rank evaluates its owned particles where they live (on the GPU: only the
+  // sample's sums and terms are copied), rank 0 combines (probes.h).
   auto sampleProbes = [&](bool last) {
     if (!probes.due(sim.stepCount(), last)) return;  // the same answer on every rank
     probes.setCounts((long long)sim.emittedCount(), (long long)sim.removedCount());
     if (size == 1)
-      probes.sample(sim.stepCount(), sim.time(), [&] { return sim.snapshot(); }, last);
+      probes.sample(sim.stepCount(), sim.time(), sim.backend(), last);
     else
-      probes.sampleDistributed(comm, sim.stepCount(), sim.time(), sim.snapshot(), last);
+      probes.sampleDistributed(comm, sim.stepCount(), sim.time(), sim.backend(), last);
   };
 
   const double interval = cfg.output_interval;

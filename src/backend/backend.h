@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "backend/probe_query.h"
 #include "core/particle_store.h"
 #include "params.cuh"
 #include "particle_record.cuh"
@@ -197,7 +198,8 @@ class Backend {
   //     polled waits; 0 for the CPU backend), for the exchange's latency model.
   virtual std::uint64_t hostSyncs() const { return 0; }
   // Host <-> device bytes moved (CUDA; 0 for the CPU backend) by part: "migrants", "ghosts",
-  // "refresh", "control" (counts and block lists), "state" (upload/download of everything).
+  // "refresh", "control" (counts and block lists), "state" (upload/download of everything),
+  // "probes" (sampleProbes: the query once, then per sample its words and terms).
   virtual std::map<std::string, std::uint64_t> transferBytes() const { return {}; }
 
   virtual StepStatus integrate(float dt) = 0;
@@ -221,6 +223,18 @@ class Backend {
   }
   // Accelerations = non-pressure + pressure (rest density, current p, start-of-step positions).
   virtual StepStatus pressureForces() { return unsupported("pressureForces"); }
+
+  // Probes (src/solver/probes.h): one sample's pieces from this rank's owned fluid particles
+  // (kind == kFluid exactly: ghosts and walls never count), evaluated where the particles live.
+  // The CUDA backend runs one kernel over its particles and copies back only the sums, the
+  // maxima and the point-probe terms (transferBytes()["probes"]); this default downloads the
+  // whole state and runs the host reference. Every backend returns the same partial bit for bit
+  // on the same particles (terms sorted by id; probe_query.h).
+  virtual ProbePartial sampleProbes(const ProbeQuery& q) {
+    ParticleStore s;
+    download(s);
+    return evaluateProbes(q, s);
+  }
 
   // Sorted indices of fluid particles on the free surface (paper 4.1).
   virtual std::vector<uint32_t> surfaceParticles() = 0;

@@ -18,15 +18,14 @@ namespace sph {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kFixed = 4294967296.0;  // 2^32: fixed-point scale of the deviation sum
-constexpr double kFractionFixed = 1099511627776.0;  // 2^40: of the gauges' fluid fractions
-constexpr std::size_t kMaxLevels = 1u << 16;         // levels per "fraction" gauge at most
+constexpr std::size_t kMaxLevels = 1u << 16;  // levels per "fraction" gauge at most
 
 int valuesOf(const std::string& quantity) { return quantity == "velocity" ? 3 : 1; }
 
-double kernelW(const PhysicsParams& P, float r2) {
-  if (P.kernel == KernelType::kWendlandC2) return WendlandC2::make(P.h).W(r2);
-  return CubicSpline::make(P.h).W(r2);
+uint32_t quantityOf(const std::string& quantity) {
+  if (quantity == "pressure") return kProbePressure;
+  if (quantity == "density") return kProbeDensity;
+  return kProbeVelocity;
 }
 
 std::string formatValue(double v) {
@@ -36,122 +35,76 @@ std::string formatValue(double v) {
 
 }  // namespace
 
-ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cfg), m_phys(phys) {
-  for (const auto& p : cfg.probes) {
-    m_point_first.push_back(m_points.size());
+ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cfg) {
+  ProbeParams& P = m_query.params;
+  P.kernel = phys.kernel;
+  if (phys.kernel == KernelType::kWendlandC2) {
+    const WendlandC2 w = WendlandC2::make(phys.h);
+    P.h = w.h, P.inv_h = w.inv_h, P.sigma = w.sigma;
+  } else {
+    const CubicSpline w = CubicSpline::make(phys.h);
+    P.h = w.h, P.inv_h = w.inv_h, P.sigma = w.sigma;
+  }
+  P.support2 = double(phys.support2);
+  P.h2 = double(phys.h) * double(phys.h);
+  P.rho0 = cfg.rest_density;
+  // A particle within 2h of a point lies within this of it along every axis (with room to spare).
+  const double reach = 1.01 * std::sqrt(P.support2);
+  for (std::size_t k = 0; k < cfg.probes.size(); ++k) {
+    const PointProbe& p = cfg.probes[k];
+    ProbeGroup g{};
+    g.first = uint32_t(m_query.points.size());
     // A sensor disc (validated to lie on a wall face) is sampled every half spacing.
     const int axis = p.diameter > 0 ? wallFaceAxis(cfg, p.position, 0.5 * cfg.spacing) : -1;
-    if (axis >= 0) {
-      for (const Vec3d& q : discPoints(p.position, axis, p.diameter, 0.5 * cfg.spacing))
-        m_points.push_back(q);
-    } else {
-      m_points.push_back(p.position);
+    std::vector<Vec3d> at{p.position};
+    if (axis >= 0) at = discPoints(p.position, axis, p.diameter, 0.5 * cfg.spacing);
+    for (int c = 0; c < 3; ++c) g.lo[c] = std::numeric_limits<double>::infinity(), g.hi[c] = -g.lo[c];
+    for (const Vec3d& q : at) {
+      m_query.points.push_back(ProbePoint{q[0], q[1], q[2], quantityOf(p.quantity), uint32_t(k)});
+      for (int c = 0; c < 3; ++c) g.lo[c] = std::min(g.lo[c], q[c] - reach), g.hi[c] = std::max(g.hi[c], q[c] + reach);
     }
+    g.count = uint32_t(m_query.points.size()) - g.first;
+    m_query.groups.push_back(g);
     if (p.quantity == "pressure") m_columns.push_back(p.name + "_p [Pa]");
     else if (p.quantity == "density") m_columns.push_back(p.name + "_rho [kg/m^3]");
     else
       for (const char* c : {"_vx [m/s]", "_vy [m/s]", "_vz [m/s]"}) m_columns.push_back(p.name + c);
   }
-  m_point_first.push_back(m_points.size());
   for (const auto& g : cfg.gauges) {
     m_columns.push_back(g.name + "_h [m]");
-    Levels lv;
+    ProbeGauge lv{g.x, g.y, 0.0, 1.0, 0, 0};
     if (g.method == "fraction") {
       lv.z_lo = std::max(g.z0, cfg.domain.min[2]);
       lv.dz = 0.25 * cfg.spacing;
       const double span = cfg.domain.max[2] - lv.z_lo;
       if (span >= 0) {
         if (span / lv.dz >= double(kMaxLevels - 1)) lv.dz = span / double(kMaxLevels - 1);
-        lv.count = std::size_t(std::floor(span / lv.dz)) + 1;
+        lv.count = uint32_t(std::floor(span / lv.dz)) + 1;
       }
-      lv.first = m_fraction_size;
-      m_fraction_size += lv.count;
+      lv.first = P.n_fraction;
+      P.n_fraction += lv.count;
     }
-    m_levels.push_back(lv);
+    m_query.gauges.push_back(lv);
   }
   if (cfg.surge_front) {
     m_columns.push_back("front [m]");
     const Vec3d& d = cfg.front_direction;
     const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    m_dir = {d[0] / n, d[1] / n, d[2] / n};
+    P.front = 1;
+    for (int c = 0; c < 3; ++c) P.front_o[c] = cfg.front_origin[c], P.front_dir[c] = d[c] / n;
+    P.front_max_height = cfg.front_max_height;
   }
   if (cfg.density_stats) {
+    P.density = 1;
     m_columns.push_back("rho_compression_max [1]");
     m_columns.push_back("rho_dev_mean [1]");
   }
+  P.n_groups = uint32_t(m_query.groups.size());
+  P.n_points = uint32_t(m_query.points.size());
+  P.n_gauges = uint32_t(m_query.gauges.size());
   m_counts = cfg.openScene() && !m_columns.empty();
   if (m_counts)
     for (const char* c : {"fluid [1]", "emitted [1]", "removed [1]"}) m_columns.push_back(c);
-}
-
-ProbePartial ProbeSet::evaluateLocal(const ParticleStore& s) const {
-  ProbePartial out;
-  out.terms.resize(m_points.size());
-  out.fraction.assign(m_fraction_size, 0);
-  const std::size_t n_max = m_cfg.gauges.size() + (m_cfg.surge_front ? 1 : 0) +
-                            (m_cfg.density_stats ? 1 : 0);
-  out.maxima.assign(n_max, -std::numeric_limits<double>::infinity());
-  const double support2 = double(m_phys.support2);
-  const double h2 = double(m_phys.h) * double(m_phys.h);
-  const double rho0 = m_cfg.rest_density;
-  const Vec3d& o = m_cfg.front_origin;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s.kind[i] != kFluid) continue;
-    ++out.fluid_all;
-    const double x = s.x[i], y = s.y[i], z = s.z[i];
-    const double vol = double(s.mass[i]) / double(s.rho[i]);
-    for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
-      const PointProbe& pr = m_cfg.probes[k];
-      for (std::size_t q = m_point_first[k]; q < m_point_first[k + 1]; ++q) {
-        const Vec3d& at = m_points[q];
-        const double dx = x - at[0], dy = y - at[1], dz = z - at[2];
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= support2) continue;
-        const double wv = kernelW(m_phys, float(r2)) * vol;
-        ProbePartial::Term t{s.id[i], wv, {0, 0, 0}};
-        if (pr.quantity == "pressure") t.q[0] = wv * s.p[i];
-        else if (pr.quantity == "density") t.q[0] = wv * s.rho[i];
-        else t.q[0] = wv * s.vx[i], t.q[1] = wv * s.vy[i], t.q[2] = wv * s.vz[i];
-        out.terms[q].push_back(t);
-      }
-    }
-    std::size_t m = 0;
-    for (std::size_t gi = 0; gi < m_cfg.gauges.size(); ++gi) {
-      const HeightGauge& g = m_cfg.gauges[gi];
-      const double dx = x - g.x, dy = y - g.y, rh2 = dx * dx + dy * dy;
-      const Levels& lv = m_levels[gi];
-      if (lv.count == 0) {
-        if (rh2 <= h2) out.maxima[m] = std::max(out.maxima[m], z);
-      } else if (rh2 < support2) {
-        // This particle's share of phi at the levels within its support.
-        const double reach = std::sqrt(support2 - rh2);
-        const double k_lo = std::max(0.0, std::ceil((z - reach - lv.z_lo) / lv.dz));
-        const double k_hi =
-            std::min(double(lv.count - 1), std::floor((z + reach - lv.z_lo) / lv.dz));
-        for (double kk = k_lo; kk <= k_hi; kk += 1.0) {
-          const double dz = lv.z_lo + kk * lv.dz - z, r2 = rh2 + dz * dz;
-          if (r2 >= support2) continue;
-          const double phi = kernelW(m_phys, float(r2)) * vol;
-          out.fraction[lv.first + std::size_t(kk)] +=
-              static_cast<long long>(std::llround(phi * kFractionFixed));
-        }
-      }
-      ++m;
-    }
-    if (m_cfg.surge_front) {
-      if (m_cfg.front_max_height <= 0 || z - o[2] < m_cfg.front_max_height)
-        out.maxima[m] = std::max(
-            out.maxima[m], m_dir[0] * (x - o[0]) + m_dir[1] * (y - o[1]) + m_dir[2] * (z - o[2]));
-      ++m;
-    }
-    if (m_cfg.density_stats) {
-      const double dev = (double(s.rho[i]) - rho0) / rho0;
-      out.maxima[m] = std::max(out.maxima[m], dev);
-      out.dev_sum_fixed += static_cast<long long>(std::llround(std::fabs(dev) * kFixed));
-      ++out.fluid_count;
-    }
-  }
-  return out;
 }
 
 std::vector<double> ProbeSet::finish(ProbePartial all) const {
@@ -162,9 +115,10 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
     // probe has one).
     const std::string& quantity = m_cfg.probes[k].quantity;
     double mean[3] = {0, 0, 0};
-    const std::size_t n_points = m_point_first[k + 1] - m_point_first[k];
-    for (std::size_t pt = m_point_first[k]; pt < m_point_first[k + 1]; ++pt) {
-      const bool first = pt == m_point_first[k];
+    const ProbeGroup& group = m_query.groups[k];
+    const std::size_t n_points = group.count;
+    for (std::size_t pt = group.first; pt < group.first + group.count; ++pt) {
+      const bool first = pt == group.first;
       auto& terms = all.terms[pt];
       std::sort(terms.begin(), terms.end(),
                 [](const ProbePartial::Term& a, const ProbePartial::Term& b) { return a.id < b.id; });
@@ -186,8 +140,8 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
   for (std::size_t gi = 0; gi < m_cfg.gauges.size(); ++gi) {
     const HeightGauge& g = m_cfg.gauges[gi];
     const double top = all.maxima[m++];
-    if (m_levels[gi].count > 0)
-      v.push_back(gaugeLevel(gi, all.fraction.data() + m_levels[gi].first));
+    if (m_query.gauges[gi].count > 0)
+      v.push_back(gaugeLevel(gi, all.fraction.data() + m_query.gauges[gi].first));
     else
       v.push_back(std::isfinite(top) ? std::max(0.0, top + half - g.z0) : 0.0);
   }
@@ -198,7 +152,7 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
   if (m_cfg.density_stats) {
     const double c = all.maxima[m++];
     v.push_back(std::isfinite(c) ? c : kNaN);
-    v.push_back(all.fluid_count > 0 ? double(all.dev_sum_fixed) / kFixed / double(all.fluid_count)
+    v.push_back(all.fluid_count > 0 ? double(all.dev_sum_fixed) / kDeviationScale / double(all.fluid_count)
                                     : kNaN);
   }
   if (m_counts) {
@@ -212,15 +166,15 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
 double ProbeSet::gaugeLevel(std::size_t g, const long long* phi) const {
   // Going up from the lowest level: the water starts where phi reaches 1/2, and its surface is
   // where phi next falls below 1/2 (linear between the two levels around the crossing).
-  const Levels& lv = m_levels[g];
-  const long long half = static_cast<long long>(0.5 * kFractionFixed);
+  const ProbeGauge& lv = m_query.gauges[g];
+  const long long half = static_cast<long long>(0.5 * kFractionScale);
   std::size_t k = 0;
   while (k < lv.count && phi[k] < half) ++k;
   if (k == lv.count) return 0.0;  // dry
   while (k + 1 < lv.count && phi[k + 1] >= half) ++k;
   double level = lv.z_lo + double(k) * lv.dz;
   if (k + 1 < lv.count) {
-    const double a = double(phi[k]) / kFractionFixed, b = double(phi[k + 1]) / kFractionFixed;
+    const double a = double(phi[k]) / kFractionScale, b = double(phi[k + 1]) / kFractionScale;
     level += lv.dz * (a - 0.5) / (a - b);
   }
   return std::max(0.0, level - m_cfg.gauges[g].z0);
@@ -331,27 +285,26 @@ void ProbeRecorder::writeRow(long long step, double time, double wall,
   }
 }
 
-void ProbeRecorder::sample(long long step, double time,
-                           const std::function<ParticleStore()>& snapshot, bool last) {
+void ProbeRecorder::sample(long long step, double time, Backend& backend, bool last) {
   if (!due(step, last)) return;
   m_last_step = step;
   const auto t0 = std::chrono::steady_clock::now();
   if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
   const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
-  ProbePartial part = m_set.evaluateLocal(snapshot());
+  ProbePartial part = m_set.evaluateLocal(backend);
   part.emitted = m_emitted, part.removed = m_removed;
   writeRow(step, time, wall, m_set.finish(std::move(part)));
   m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 void ProbeRecorder::sampleDistributed(MPI_Comm comm, long long step, double time,
-                                      const ParticleStore& owned, bool last) {
+                                      Backend& backend, bool last) {
   if (!due(step, last)) return;
   m_last_step = step;
   const auto t0 = std::chrono::steady_clock::now();
   if (!m_started) m_t0 = t0, m_started = true;  // stepping time starts at the first sample
   const double wall = std::chrono::duration<double>(t0 - m_t0).count() - m_probe_seconds;
-  ProbePartial all = m_set.reduce(comm, m_set.evaluateLocal(owned));
+  ProbePartial all = m_set.reduce(comm, m_set.evaluateLocal(backend));
   all.emitted = m_emitted, all.removed = m_removed;
   if (m_file.is_open()) writeRow(step, time, wall, m_set.finish(std::move(all)));
   m_probe_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

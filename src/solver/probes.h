@@ -1,5 +1,7 @@
-// Scene-defined probes sampled from a host particle snapshot into OUTDIR/probes.csv, one row per
-// sample (every probes.interval_steps steps), so that any run can be compared with measurements.
+// Scene-defined probes sampled into OUTDIR/probes.csv, one row per sample (every
+// probes.interval_steps steps), so that any run can be compared with measurements. A sample is
+// evaluated where the particles live (Backend::sampleProbes: on the GPU by one kernel over the
+// particles, copying back only the sums, maxima and point-probe terms, not the particles).
 //   [[probe]]  point value: Shepard-normalised SPH interpolation of the fluid particles within
 //              the support radius 2h, q(x) = sum_j q_j W_j V_j / sum_j W_j V_j, V_j = m_j / rho_j.
 //              Boundary particles never contribute, so a probe on a wall's inner face is a wall
@@ -20,9 +22,10 @@
 //   open scenes ([[emitter]] or domain.outflow = "remove"), when any of the above is sampled:
 //              "fluid [1]" (fluid particles in the run), "emitted [1]" and "removed [1]" (particles
 //              emitted and fluid removed since step 0).
-// Results do not depend on the particle order or on how particles are spread over MPI ranks:
+// Results do not depend on the backend, the particle order or how particles are spread over
+// MPI ranks:
 // the point sums run over contributions sorted by particle id, maxima are exact, and the mean
-// deviation and the gauges' fluid fractions are summed in fixed point.
+// deviation and the gauges' fluid fractions are summed in fixed point (kernels/probes.cuh).
 #pragma once
 
 #include <mpi.h>
@@ -34,31 +37,13 @@
 #include <string>
 #include <vector>
 
+#include "backend/backend.h"
+#include "backend/probe_query.h"
 #include "core/particle_store.h"
 #include "core/scene_config.h"
 #include "params.cuh"
 
 namespace sph {
-
-// One sample's raw pieces from some of the particles (one rank's, or all of them).
-struct ProbePartial {
-  // Per sample point of the point probes (one per probe, several for a sensor disc): (id, W V,
-  // W V q...) rows; q is p, rho or (vx, vy, vz).
-  struct Term {
-    uint32_t id;
-    double w, q[3];
-  };
-  std::vector<std::vector<Term>> terms;
-  std::vector<double> maxima;  // gauges, then the front, then the max compression
-  // The "fraction" gauges' phi at their levels, one after the other, in 2^-40 fixed point.
-  std::vector<long long> fraction;
-  // Sum of |rho - rho0| / rho0 over the fluid in 2^-32 fixed point (exact, so in any order)
-  // and the number of fluid particles.
-  long long dev_sum_fixed = 0, fluid_count = 0;
-  // Open scenes: every fluid particle (whatever the density columns), and the run's counters
-  // (the same on every rank; set by the recorder).
-  long long fluid_all = 0, emitted = 0, removed = 0;
-};
 
 class ProbeSet {
  public:
@@ -68,7 +53,12 @@ class ProbeSet {
   // Column names with units, e.g. "P1_p [Pa]", "front [m]".
   const std::vector<std::string>& columns() const { return m_columns; }
 
-  ProbePartial evaluateLocal(const ParticleStore& s) const;
+  // What a sample asks of the particles (Backend::sampleProbes).
+  const ProbeQuery& query() const { return m_query; }
+  // The pieces of the fluid particles of s (the host reference), or of the owned fluid
+  // particles on a backend (where they live); the same bits either way.
+  ProbePartial evaluateLocal(const ParticleStore& s) const { return evaluateProbes(m_query, s); }
+  ProbePartial evaluateLocal(Backend& b) const { return b.sampleProbes(m_query); }
   // Values in column order from the (merged) pieces.
   std::vector<double> finish(ProbePartial all) const;
   // Collective: rank 0 gets every rank's pieces (terms gathered, maxima reduced); others
@@ -76,24 +66,17 @@ class ProbeSet {
   ProbePartial reduce(MPI_Comm comm, const ProbePartial& local) const;
 
   std::vector<double> evaluate(const ParticleStore& s) const { return finish(evaluateLocal(s)); }
+  std::vector<double> evaluate(Backend& b) const { return finish(evaluateLocal(b)); }
 
  private:
-  // A "fraction" gauge's levels: z_k = z_lo + k dz, k < count, at fraction[first + k].
-  struct Levels {
-    double z_lo = 0, dz = 1;
-    std::size_t count = 0, first = 0;
-  };
   double gaugeLevel(std::size_t g, const long long* phi) const;
 
   SceneConfig m_cfg;
-  PhysicsParams m_phys;
-  Vec3d m_dir{1, 0, 0};
   bool m_counts = false;  // open scene: the fluid / emitted / removed columns
   std::vector<std::string> m_columns;
-  std::vector<Vec3d> m_points;             // sample points of the point probes
-  std::vector<std::size_t> m_point_first;  // probe k: points [first[k], first[k + 1])
-  std::vector<Levels> m_levels;            // per gauge (count 0 for "highest")
-  std::size_t m_fraction_size = 0;
+  // Sample points per probe (ProbeGroup), the gauges' levels ("fraction": z_k = z_lo + k dz,
+  // k < count, at fraction[first + k]; count 0 for "highest").
+  ProbeQuery m_query;
 };
 
 // Writes probes.csv: a header naming each column with its unit, then
@@ -116,10 +99,11 @@ class ProbeRecorder {
   bool due(long long step, bool last = false) const {
     return active() && step != m_last_step && (last || step % m_interval == 0);
   }
-  void sample(long long step, double time, const std::function<ParticleStore()>& snapshot,
-              bool last = false);
-  // Distributed: every rank calls it with its owned particles (collective when due).
-  void sampleDistributed(MPI_Comm comm, long long step, double time, const ParticleStore& owned,
+  // One rank: the sample from the particles on `backend` (Backend::sampleProbes).
+  void sample(long long step, double time, Backend& backend, bool last = false);
+  // Distributed: every rank calls it with its backend, whose owned particles it evaluates
+  // (collective when due).
+  void sampleDistributed(MPI_Comm comm, long long step, double time, Backend& backend,
                          bool last = false);
   void flush();
   // The run's emitted and removed counts for the next sample (open scenes).

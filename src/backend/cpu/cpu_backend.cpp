@@ -47,6 +47,8 @@ class CpuBackend final : public Backend {
   }
   void download(ParticleStore& s) override { s = m_s; }
   std::size_t size() const override { return m_s.size(); }
+  // The host reference on the particles in place (no copy); ghosts are not kFluid.
+  ProbePartial sampleProbes(const ProbeQuery& q) override { return evaluateProbes(q, m_s); }
 
   void buildNeighbours() override {
     Timer t(this, "keys+sort");

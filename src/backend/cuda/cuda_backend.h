@@ -23,6 +23,8 @@
 // the pinned staging buffers, and every such copy is counted by part (transferBytes()).
 // PCISPH (setPredictorEnabled) adds two float4 arrays, 32 B per particle: the predicted
 // positions (x*, mass) and the non-pressure accelerations of the step.
+// Probe samples (sampleProbes, cuda_probes.cpp) run one kernel over the particles and copy back
+// only their words and point-probe terms (counted as transferBytes()["probes"]).
 #pragma once
 
 #include <cuda_runtime.h>
@@ -175,6 +177,7 @@ class CudaBackend final : public Backend {
   StepStatus integrate(float dt) override;
   std::vector<uint32_t> surfaceParticles() override;
   bool deviceSurface(DeviceSurface& v) override;
+  ProbePartial sampleProbes(const ProbeQuery& q) override;  // cuda_probes.cpp
   BlockList blockList() override;
   NeighbourStats neighbourStats() override;
   std::size_t memoryBytes() const override { return m_alloc_bytes; }
@@ -375,6 +378,20 @@ class CudaBackend final : public Backend {
 
   uint32_t* refreshBase(HaloField f);
 
+  // Probe samples (cuda_probes.cpp): the query's arrays (uploaded when the query changes), the
+  // kernel's output words and its point-probe rows (grown when a sample has more terms).
+  struct ProbeBuffers {
+    ProbeQuery query;  // as last uploaded
+    bool uploaded = false;
+    ProbeGroup* groups = nullptr;
+    ProbePoint* points = nullptr;
+    ProbeGauge* gauges = nullptr;
+    unsigned long long* words = nullptr;
+    ProbeRow* rows = nullptr;
+    std::size_t groups_cap = 0, points_cap = 0, gauges_cap = 0, words_cap = 0, rows_cap = 0;
+  };
+  void uploadProbeQuery(const ProbeQuery& q);
+
   int threads() const { return m_opt.max_block_particles; }
   // Density, wall pressure and forces give each particle tpp threads: a piece holds about
   // (R / spacing)^3 particles (~14 at h = 1.2 dx), so one thread per particle leaves most lanes
@@ -483,11 +500,12 @@ class CudaBackend final : public Backend {
   float4* m_vel[2] = {nullptr, nullptr};
   float2* m_rhop[2] = {nullptr, nullptr};
   // Pinned host staging: 0-2 pos, vel, rho/p (upload/download), 3 records out, 4 records in,
-  // 5 refresh words out, 6 block lists, 7 refresh words in.
-  static constexpr int kStageSlots = 8;
+  // 5 refresh words out, 6 block lists, 7 refresh words in, 8-9 probe words and rows.
+  static constexpr int kStageSlots = 10;
   void* m_stage[kStageSlots] = {};
   std::size_t m_stage_bytes[kStageSlots] = {};
   DistBuffers m_dist;
+  ProbeBuffers m_probe;
   std::map<std::string, std::uint64_t> m_xfer;
   uint32_t* m_id[2] = {nullptr, nullptr};
   uint32_t* m_keys[2] = {nullptr, nullptr};
