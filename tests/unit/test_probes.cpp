@@ -1,10 +1,13 @@
 // Probes (solver/probes.h): point interpolation, gauges, surge front, density statistics, order
-// independence, and the scene keys' checks.
+// independence, the scene keys' checks, and the host side of the backend path (ProbeRows: rows
+// in any order give the reference terms, the device's ordered maxima, the CPU backend in place).
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -12,6 +15,7 @@
 #include "core/scene.h"
 #include "core/wall_sensor.h"
 #include "solver/probes.h"
+#include "solver/solver.h"
 
 using namespace sph;
 
@@ -380,4 +384,152 @@ TEST(Probes, SceneKeysAreChecked) {
   EXPECT_EQ(back.gauges[0].z0, 0.5);
   EXPECT_EQ(back.gauges[0].method, "highest");
   EXPECT_TRUE(back.surge_front);
+}
+
+// ---- the backend path (Backend::sampleProbes, backend/probe_query.h) ---------------------------
+
+namespace {
+
+// Random densities, pressures and velocities on the cube, jittered positions: a state in which
+// every probe kind reads something (seeded).
+void randomise(ParticleStore& s, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.rho[i] = 1000.0f * (1 + 0.01f * u(rng));
+    s.p[i] = 1e4f * (1 + u(rng));
+    s.vx[i] = u(rng), s.vy[i] = u(rng), s.vz[i] = u(rng);
+    s.x[i] += 1e-3f * u(rng);
+    s.z[i] += 1e-3f * u(rng);
+  }
+}
+
+const char* kEveryKind = R"(
+[probes]
+surge_front = true
+density = true
+[[probe]]
+name = "p"
+position = [0.031, 0.047, 0.052]
+[[probe]]
+name = "u"
+position = [0.071, 0.022, 0.013]
+quantity = "velocity"
+[[probe]]
+name = "r"
+position = [0.1, 0.05, 0.05]
+quantity = "density"
+[[gauge]]
+name = "g"
+x = 0.052
+y = 0.047
+[[gauge]]
+name = "top"
+x = 0.05
+y = 0.05
+method = "highest"
+)";
+
+void expectSameTerms(const ProbePartial& a, const ProbePartial& b) {
+  ASSERT_EQ(a.terms.size(), b.terms.size());
+  for (std::size_t k = 0; k < a.terms.size(); ++k) {
+    ASSERT_EQ(a.terms[k].size(), b.terms[k].size()) << "point " << k;
+    for (std::size_t t = 0; t < a.terms[k].size(); ++t)
+      EXPECT_EQ(std::memcmp(&a.terms[k][t], &b.terms[k][t], sizeof(ProbePartial::Term)), 0)
+          << "point " << k << " term " << t;
+  }
+}
+
+}  // namespace
+
+TEST(ProbeRows, RowsInAnyOrderGiveTheReferenceTerms) {
+  // A kernel appends (point, id, w, q) rows in whatever order its threads run: spread over the
+  // points and sorted by id they are the host reference's terms, bit for bit.
+  Scene sc = sceneWith(kEveryKind);
+  randomise(sc.particles, 3);
+  const ProbeSet set(sc.cfg, sc.phys);
+  const ProbePartial ref = evaluateProbes(set.query(), sc.particles);
+  std::vector<ProbeRow> rows;
+  for (std::size_t k = 0; k < ref.terms.size(); ++k) {
+    EXPECT_FALSE(ref.terms[k].empty()) << "point " << k << " reads nothing";
+    for (std::size_t t = 0; t < ref.terms[k].size(); ++t) {
+      const auto& term = ref.terms[k][t];
+      if (t > 0) {
+        EXPECT_LT(ref.terms[k][t - 1].id, term.id) << "the reference is sorted by id";
+      }
+      rows.push_back(ProbeRow{uint32_t(k), term.id, term.w, {term.q[0], term.q[1], term.q[2]}});
+    }
+  }
+  std::shuffle(rows.begin(), rows.end(), std::mt19937(11));
+  ProbePartial got = emptyPartial(set.query());
+  addProbeRows(got, rows.data(), rows.size());
+  expectSameTerms(ref, got);
+  ProbePartial none = emptyPartial(set.query());
+  addProbeRows(none, nullptr, 0);
+  for (const auto& t : none.terms) EXPECT_TRUE(t.empty());
+}
+
+TEST(ProbeRows, BoxesHoldEveryContributingParticle) {
+  // The CUDA kernel skips a probe whose box (its points grown by 1.01 x 2h) does not hold the
+  // particle; the reference tests every point, so a box too small would drop terms.
+  Scene sc = sceneWith(kEveryKind);
+  randomise(sc.particles, 5);
+  const ProbeSet set(sc.cfg, sc.phys);
+  const ProbeQuery& q = set.query();
+  const ProbePartial ref = evaluateProbes(q, sc.particles);
+  std::vector<std::size_t> at_id(sc.particles.size());
+  for (std::size_t i = 0; i < sc.particles.size(); ++i) at_id[sc.particles.id[i]] = i;
+  ASSERT_EQ(q.groups.size(), sc.cfg.probes.size());
+  for (const ProbeGroup& g : q.groups)
+    for (uint32_t k = g.first; k < g.first + g.count; ++k)
+      for (const auto& t : ref.terms[k]) {
+        const std::size_t i = at_id[t.id];
+        const double p[3] = {sc.particles.x[i], sc.particles.y[i], sc.particles.z[i]};
+        for (int c = 0; c < 3; ++c) {
+          EXPECT_GE(p[c], g.lo[c]);
+          EXPECT_LE(p[c], g.hi[c]);
+        }
+      }
+}
+
+TEST(ProbeRows, OrderedBitsOrderLikeTheValues) {
+  // The device's maxima: atomicMax on 64-bit words that order like the doubles, 0 = none.
+  const double inf = std::numeric_limits<double>::infinity();
+  const double tiny = std::numeric_limits<double>::denorm_min();
+  const std::vector<double> v = {-inf, -1e300, -1.0, -tiny, 0.0, tiny, 1e-300, 1.0, 1.5, 1e300, inf};
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    EXPECT_GT(orderedBits(v[k]), 0u);
+    if (k > 0) {
+      EXPECT_LT(orderedBits(v[k - 1]), orderedBits(v[k])) << v[k - 1] << " < " << v[k];
+    }
+    const double back = fromOrderedBits(orderedBits(v[k]));
+    EXPECT_EQ(std::memcmp(&back, &v[k], sizeof back), 0) << v[k];
+  }
+  EXPECT_EQ(orderedBits(-0.0), orderedBits(0.0));
+  EXPECT_FALSE(std::signbit(fromOrderedBits(orderedBits(-0.0))));
+  EXPECT_EQ(orderedBits(std::numeric_limits<double>::quiet_NaN()), 0u) << "NaN is no maximum";
+  EXPECT_EQ(fromOrderedBits(0), -inf);
+}
+
+TEST(ProbeRows, BackendSampleEqualsTheSnapshot) {
+  // The CPU backend evaluates its particles in place; a few steps of the cube falling give the
+  // same partial and values as the host reference on a snapshot (and a second sample the same).
+  Scene sc = sceneWith(kEveryKind);
+  setRest(sc);
+  const ProbeSet set(sc.cfg, sc.phys);
+  Simulation sim(std::move(sc), makeCpuBackend(BackendOptions{}));
+  sim.initialise();
+  for (int i = 0; i < 3; ++i) sim.step();
+  const ProbePartial a = set.evaluateLocal(sim.backend());
+  const ProbePartial b = set.evaluateLocal(sim.snapshot());
+  expectSameTerms(a, b);
+  EXPECT_EQ(a.maxima, b.maxima);
+  EXPECT_EQ(a.fraction, b.fraction);
+  EXPECT_EQ(a.dev_sum_fixed, b.dev_sum_fixed);
+  EXPECT_EQ(a.fluid_count, b.fluid_count);
+  EXPECT_EQ(a.fluid_all, b.fluid_all);
+  const auto va = set.finish(a), vb = set.evaluate(sim.backend());
+  ASSERT_EQ(va.size(), vb.size());
+  for (std::size_t k = 0; k < va.size(); ++k)
+    EXPECT_EQ(std::memcmp(&va[k], &vb[k], sizeof va[k]), 0) << set.columns()[k];
 }
