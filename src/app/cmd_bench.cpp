@@ -4,6 +4,10 @@
 // The fluid column is square, n_x = n_y, n_z / n_x = 28 / 24 like the paper's columns
 // (24x24x28 = 16,128 ... 60x60x71 = 255,600), in the tank of configs/dam_break.toml; the
 // spacing is set so that the column keeps the scene's footprint width.
+// Probes (issue 18): after the timed steps, the cost of one probe sample (solver/probes.h) of
+// the scene's probes, or of a built-in set like configs/validation/lobovsky.toml's placed on the
+// tank (addBenchProbes), through the backend (Backend::sampleProbes: on the GPU only the sample's
+// words and terms are copied) and, for comparison, through a full snapshot; beside the step.
 #include <omp.h>
 
 #include <fmt/format.h>
@@ -11,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <new>
@@ -22,6 +27,7 @@
 #include "app/run_setup.h"
 #include "core/config.h"
 #include "core/log.h"
+#include "solver/probes.h"
 #include "solver/solver.h"
 #ifdef SPH_HAVE_EGL
 #include "render/frame_renderer.h"
@@ -55,6 +61,7 @@ struct BenchArgs {
   std::string field_sizes = "64,128,256";
   int frames = 10;
   int width = 1920, height = 1080;
+  std::string probes = "auto";  // auto | none
 };
 
 long long parseSize(std::string s) {
@@ -139,6 +146,53 @@ SceneConfig sizedScene(const SceneConfig& base, long long target, long long& nx,
   return c;
 }
 
+// The probes timed when the scene has none: Lobovsky et al.'s set (configs/validation/
+// lobovsky.toml) placed on the tank: wall pressure probes on the far wall's inner face at 1, 5,
+// 10 and 27 % of the column height H (Lobovsky's 3, 15, 30 and 80 mm of 300 mm), a sensor disc
+// of 4 spacings on the near wall at H / 4, a velocity probe on the floor mid-tank, "fraction"
+// gauges near the far wall and through the column, a "highest" one through the column, the
+// surge front below H / 10 and the density statistics. Only the samples read them.
+void addBenchProbes(SceneConfig& c) {
+  const BoxRegion tank = c.has_container ? c.container : c.domain;
+  const BoxRegion& f = c.fluids.at(0).box;
+  const double h = f.max[2] - f.min[2], y = 0.5 * (f.min[1] + f.max[1]), z0 = tank.min[2];
+  const double x_mid = 0.5 * (f.min[0] + f.max[0]);
+  auto probe = [&](const std::string& name, Vec3d at, const char* quantity, double diameter) {
+    PointProbe p;
+    p.name = name;
+    p.position = at;
+    p.quantity = quantity;
+    p.diameter = diameter;
+    c.probes.push_back(p);
+  };
+  const double heights[] = {0.01, 0.05, 0.1, 0.267};
+  for (int k = 0; k < 4; ++k)
+    probe(fmt::format("sensor{}", k + 1), {tank.max[0], y, z0 + heights[k] * h}, "pressure", 0);
+  probe("disc", {tank.min[0], y, z0 + 0.25 * h}, "pressure", 4 * c.spacing);
+  probe("u_floor", {0.5 * (tank.min[0] + tank.max[0]), y, z0 + 0.033 * h}, "velocity", 0);
+  auto gauge = [&](const std::string& name, double x, const char* method) {
+    HeightGauge g;
+    g.name = name;
+    g.x = x;
+    g.y = y;
+    g.z0 = z0;
+    g.method = method;
+    c.gauges.push_back(g);
+  };
+  gauge("H_wall", tank.max[0] - 0.0373 * (tank.max[0] - tank.min[0]), "fraction");
+  gauge("H_column", x_mid, "fraction");
+  gauge("top_column", x_mid, "highest");
+  c.surge_front = true;
+  c.front_origin = tank.min;
+  c.front_direction = {1, 0, 0};
+  c.front_max_height = 0.1 * h;
+  c.density_stats = true;
+}
+
+bool hasProbes(const SceneConfig& c) {
+  return !c.probes.empty() || !c.gauges.empty() || c.surge_front || c.density_stats;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -181,6 +235,13 @@ struct Record {
   double mean_neighbours = 0, mean_candidates = 0;
   std::size_t memory = 0, pieces = 0;
   PcisphStats pcisph;  // iterations over the timed steps (PCISPH only)
+  // Probes: "scene", "built-in" or "none"; per sample ms through the backend and through a
+  // snapshot, bytes copied (the backend's "probes" transfers), terms, and whether both paths
+  // gave the same bits.
+  std::string probe_set = "none";
+  std::size_t probe_columns = 0, probe_points = 0, probe_terms = 0;
+  double probe_ms = 0, probe_snapshot_ms = 0, probe_bytes = 0;
+  bool probe_match = false;
 
   std::size_t particles() const { return fluid + boundary; }
   double stepsPerS() const { return step_ms > 0 ? 1e3 / step_ms : 0; }
@@ -212,7 +273,10 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"bytes_per_particle\": {}, \"solver\": \"{}\", \"density\": \"{}\", "
       "\"density_diffusion\": \"{}\", \"viscosity_alpha\": {}, "
       "\"pcisph_mean_iterations\": {}, \"pcisph_max_iterations\": {}, "
-      "\"pcisph_max_density_error\": {}, \"pcisph_cap_hits\": {}}}",
+      "\"pcisph_max_density_error\": {}, \"pcisph_cap_hits\": {}, "
+      "\"probe_set\": \"{}\", \"probe_columns\": {}, \"probe_points\": {}, \"probe_terms\": {}, "
+      "\"probe_ms\": {}, \"probe_snapshot_ms\": {}, \"probe_bytes_per_sample\": {}, "
+      "\"snapshot_bytes\": {}, \"probe_match\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
       a.block, a.tpp, a.geometry, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
       a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
@@ -223,7 +287,9 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       jsonNumber(double(r.memory) / n), base.solver, base.density, base.density_diffusion,
       jsonNumber(base.viscosity_alpha),
       jsonNumber(r.pcisph.meanIterations()), r.pcisph.max_iterations_used,
-      jsonNumber(r.pcisph.max_density_error), r.pcisph.cap_hits);
+      jsonNumber(r.pcisph.max_density_error), r.pcisph.cap_hits, r.probe_set, r.probe_columns,
+      r.probe_points, r.probe_terms, jsonNumber(r.probe_ms), jsonNumber(r.probe_snapshot_ms),
+      jsonNumber(r.probe_bytes), 44 * r.particles(), r.probe_match ? "true" : "false");
 }
 
 void writeJson(const std::string& path, const std::vector<std::string>& records) {
@@ -239,6 +305,44 @@ void writeJson(const std::string& path, const std::vector<std::string>& records)
 bool isOutOfMemory(const std::string& what) {
   return what.find("out of memory") != std::string::npos ||
          what.find("cudaErrorMemoryAllocation") != std::string::npos;
+}
+
+// One probe sample per timed step through the backend (after one untimed: the query's upload),
+// then a few through a snapshot (download + the host reference), wall clock each, medians.
+void timeProbes(Record& r, const SceneConfig& cfg, Simulation& sim, const BenchArgs& a) {
+  using Clock = std::chrono::steady_clock;
+  Backend& b = sim.backend();
+  const ProbeSet set(cfg, sim.scene().phys);
+  r.probe_columns = set.columns().size();
+  r.probe_points = set.query().points.size();
+  const ProbePartial first = set.evaluateLocal(b);
+  for (const auto& t : first.terms) r.probe_terms += t.size();
+  auto probeBytes = [&] {
+    const auto x = b.transferBytes();
+    const auto it = x.find("probes");
+    return it == x.end() ? 0.0 : double(it->second);
+  };
+  const double bytes0 = probeBytes();
+  std::vector<double> dev, snap;
+  std::vector<double> v_dev, v_snap;
+  for (int s = 0; s < a.steps; ++s) {
+    const auto t0 = Clock::now();
+    v_dev = set.evaluate(b);
+    dev.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  r.probe_bytes = (probeBytes() - bytes0) / a.steps;
+  for (int s = 0; s < std::min(a.steps, 3); ++s) {
+    const auto t0 = Clock::now();
+    ParticleStore all;
+    b.download(all);
+    v_snap = set.evaluate(all);
+    snap.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  r.probe_ms = median(dev);
+  r.probe_snapshot_ms = median(snap);
+  r.probe_match = v_dev.size() == v_snap.size() &&
+                  (v_dev.empty() ||
+                   std::memcmp(v_dev.data(), v_snap.data(), v_dev.size() * sizeof(double)) == 0);
 }
 
 void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::string& which) {
@@ -287,6 +391,7 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   for (const auto& kv : stage) r.stage_ms[kv.first] = median(kv.second);
   r.step_ms = median(step_ms);
   r.surface_wall_ms = median(surf_ms);
+  if (r.probe_set != "none") timeProbes(r, cfg, sim, a);
   // Neighbour statistics and B' of the last neighbour structure (rebuilt for the current state).
   b.buildNeighbours();
   const NeighbourStats ns = b.neighbourStats();
@@ -419,6 +524,12 @@ std::function<int()> addBenchCommand(CLI::App& app) {
   cmd->add_option("--frames", a->frames, "--render: timed frames per field resolution")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
+  cmd->add_option("--probes", a->probes,
+                  "auto: time one probe sample of the scene's probes (a built-in set like "
+                  "configs/validation/lobovsky.toml's when it has none) through the backend and "
+                  "through a snapshot; none: no probe timing")
+      ->check(CLI::IsMember({"auto", "none"}))
+      ->capture_default_str();
   cmd->add_option("--width", a->width, "--render: frame width")->check(CLI::Range(16, 8192));
   cmd->add_option("--height", a->height, "--render: frame height")->check(CLI::Range(16, 8192));
 
@@ -459,6 +570,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
                base.density_diffusion == "none" ? "" : " + " + base.density_diffusion + " diffusion",
                base.kernel, base.h_factor, base.viscosity_alpha, a->block, a->tpp, a->warmup,
                a->steps, a->repeats);
+    fmt::print("probes: {}\n", a->probes == "none" ? "not timed (--probes none)"
+                                 : hasProbes(base) ? "the scene's"
+                                                   : "built-in (Lobovsky's set on the tank: addBenchProbes)");
     const bool pcisph = base.solver == "pcisph";
     if (pcisph)
       fmt::print("PCISPH: density error target {}%, iterations {}..{}; the pcisph column is the "
@@ -466,9 +580,10 @@ std::function<int()> addBenchCommand(CLI::App& app) {
                  "pressure passes are in density)\n",
                  100.0 * base.density_error, base.min_iterations, base.max_iterations);
     fmt::print("{:>10} {:>10} {:>9} | {:>9} {:>7} {:>8} {:>9} {:>8} | {:>8} {:>8} {:>9} | "
-               "{:>5} {:>6} {:>8} | {:>5}{}\n",
+               "{:>5} {:>6} {:>8} | {:>5} | {:>8} {:>8}{}\n",
                "particles", "fluid", "boundary", "keys+sort", "blocks", "density", "forces+int",
                "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "Ginter/s", "B/p",
+               "probe ms", "snap ms",
                pcisph ? fmt::format(" | {:>8} {:>6} {:>7}", "pcisph", "iters", "err %") : "");
     std::vector<std::string> json;
     int failures = 0;
@@ -477,6 +592,10 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       r.target = target;
       SceneConfig cfg = sizedScene(base, target, r.nx, r.nz, a->geometry, a->scene_path);
       r.spacing = cfg.spacing;
+      if (a->probes == "auto") {
+        r.probe_set = hasProbes(cfg) ? "scene" : "built-in";
+        if (!hasProbes(cfg)) addBenchProbes(cfg);
+      }
       try {
         runSize(r, cfg, *a, which);
       } catch (const std::bad_alloc&) {
@@ -493,13 +612,17 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       }
       if (r.status == "ok") {
         auto ms = [&](const char* s) { return r.stage_ms.count(s) ? r.stage_ms.at(s) : 0.0; };
+        const bool probed = r.probe_set != "none";
         fmt::print("{:>10} {:>10} {:>9} | {:>9.3f} {:>7.3f} {:>8.3f} {:>9.3f} {:>8.3f} | "
-                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f}{}\n",
+                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f} | "
+                   "{:>8} {:>8}{}\n",
                    r.particles(), r.fluid, r.boundary, ms("keys+sort"), ms("blocks"),
                    ms("density"), ms("forces+integrate"), ms("surface"), r.step_ms,
                    r.stepsPerS(), r.particleStepsPerS() * 1e-6, r.mean_neighbours,
                    r.mean_candidates, r.interactionsPerS() * 1e-9,
                    double(r.memory) / double(std::max<std::size_t>(r.particles(), 1)),
+                   probed ? fmt::format("{:.3f}", r.probe_ms) : "-",
+                   probed ? fmt::format("{:.3f}", r.probe_snapshot_ms) : "-",
                    pcisph ? fmt::format(" | {:>8.3f} {:>6.2f} {:>7.3f}",
                                         ms("pcisph predict") + ms("pcisph density") +
                                             ms("pcisph forces"),
@@ -516,7 +639,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     fmt::print("stage columns: GPU ms per step from CUDA events (CPU: wall clock); step ms: wall "
                "clock of one physics step (keys+sort .. forces+integrate, without surface); "
                "Mpsteps/s: all particles x steps/s; Ginter/s: fluid particles x steps/s x mean "
-               "neighbours\n");
+               "neighbours; probe ms: wall clock of one probe sample through the backend (the "
+               "GPU copies only the sample's words and terms), snap ms: the same sample through "
+               "a full snapshot (download + host evaluation)\n");
     return failures ? 1 : 0;
   };
 }
