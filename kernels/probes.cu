@@ -123,9 +123,9 @@ __global__ void __launch_bounds__(kProbeThreads)
 }  // namespace
 
 void launchProbeSample(const DeviceParticles& d, uint32_t n, const ProbeParams& P,
-                       const ProbeGroup* groups, const ProbePoint* points,
-                       const ProbeGauge* gauges, unsigned long long* words, ProbeRow* rows,
-                       uint32_t row_cap, cudaStream_t stream) {
+                       const ProbeGroup* groups, const ProbePoint* points, const ProbeGauge* gauges,
+                       unsigned long long* words, ProbeRow* rows, uint32_t row_cap,
+                       cudaStream_t stream) {
   if (n == 0) return;
   const uint32_t blocks = (n + kProbeThreads - 1) / kProbeThreads;
   probeSampleKernel<<<blocks, kProbeThreads, 0, stream>>>(d, n, P, groups, points, gauges, words,

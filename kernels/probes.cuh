@@ -60,7 +60,7 @@ struct ProbeParams {
   double h2;              // h^2: the "highest" gauges' horizontal reach
   double rho0;            // rest density
   uint32_t n_groups, n_points, n_gauges, n_fraction;
-  uint32_t front, density;  // probes.surge_front, probes.density (0 / 1)
+  uint32_t front, density;          // probes.surge_front, probes.density (0 / 1)
   double front_o[3], front_dir[3];  // origin, unit direction
   double front_max_height;          // <= 0: no limit
 };
@@ -92,9 +92,12 @@ SPH_HD bool probeWeight(const ProbeParams& P, const ProbePoint& at, double x, do
 SPH_HD void probeValues(uint32_t quantity, double wv, float p, float rho, float vx, float vy,
                         float vz, double q[3]) {
   q[0] = q[1] = q[2] = 0.0;
-  if (quantity == kProbePressure) q[0] = wv * p;
-  else if (quantity == kProbeDensity) q[0] = wv * rho;
-  else q[0] = wv * vx, q[1] = wv * vy, q[2] = wv * vz;
+  if (quantity == kProbePressure)
+    q[0] = wv * p;
+  else if (quantity == kProbeDensity)
+    q[0] = wv * rho;
+  else
+    q[0] = wv * vx, q[1] = wv * vy, q[2] = wv * vz;
 }
 
 // A "fraction" gauge's levels [k_lo, k_hi] within reach of a particle at height z and
@@ -156,6 +159,12 @@ SPH_HD double fromOrderedBits(uint64_t w) {
 // The CUDA kernel's output words: the maxima (ordered bits), the fraction sums (two's
 // complement), then these four.
 SPH_HD uint32_t probeWordSum(const ProbeParams& P) { return probeMaxima(P) + P.n_fraction; }
-enum ProbeWordTail : uint32_t { kWordDevSum = 0, kWordFluidCount, kWordFluidAll, kWordRows, kWordTail };
+enum ProbeWordTail : uint32_t {
+  kWordDevSum = 0,
+  kWordFluidCount,
+  kWordFluidAll,
+  kWordRows,
+  kWordTail
+};
 
 }  // namespace sph

@@ -21,8 +21,8 @@ namespace sph {
 // terms; the first row_cap of them are written to rows (in no fixed order: the host sorts them
 // by id). More terms than row_cap: run again with more rows.
 void launchProbeSample(const DeviceParticles& d, uint32_t n, const ProbeParams& P,
-                       const ProbeGroup* groups, const ProbePoint* points,
-                       const ProbeGauge* gauges, unsigned long long* words, ProbeRow* rows,
-                       uint32_t row_cap, cudaStream_t stream);
+                       const ProbeGroup* groups, const ProbePoint* points, const ProbeGauge* gauges,
+                       unsigned long long* words, ProbeRow* rows, uint32_t row_cap,
+                       cudaStream_t stream);
 
 }  // namespace sph

@@ -61,7 +61,8 @@ ProbePartial evaluateProbes(const ProbeQuery& q, const ParticleStore& s) {
 void addProbeRows(ProbePartial& out, const ProbeRow* rows, std::size_t n) {
   for (std::size_t r = 0; r < n; ++r)
     out.terms.at(rows[r].point)
-        .push_back(ProbePartial::Term{rows[r].id, rows[r].w, {rows[r].q[0], rows[r].q[1], rows[r].q[2]}});
+        .push_back(
+            ProbePartial::Term{rows[r].id, rows[r].w, {rows[r].q[0], rows[r].q[1], rows[r].q[2]}});
   sortProbeTerms(out);
 }
 

@@ -58,10 +58,11 @@ ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cf
     const int axis = p.diameter > 0 ? wallFaceAxis(cfg, p.position, 0.5 * cfg.spacing) : -1;
     std::vector<Vec3d> at{p.position};
     if (axis >= 0) at = discPoints(p.position, axis, p.diameter, 0.5 * cfg.spacing);
-    for (int c = 0; c < 3; ++c) g.lo[c] = std::numeric_limits<double>::infinity(), g.hi[c] = -g.lo[c];
+    for (int c = 0; c < 3; ++c) g.lo[c] = at[0][c] - reach, g.hi[c] = at[0][c] + reach;
     for (const Vec3d& q : at) {
       m_query.points.push_back(ProbePoint{q[0], q[1], q[2], quantityOf(p.quantity), uint32_t(k)});
-      for (int c = 0; c < 3; ++c) g.lo[c] = std::min(g.lo[c], q[c] - reach), g.hi[c] = std::max(g.hi[c], q[c] + reach);
+      for (int c = 0; c < 3; ++c)
+        g.lo[c] = std::min(g.lo[c], q[c] - reach), g.hi[c] = std::max(g.hi[c], q[c] + reach);
     }
     g.count = uint32_t(m_query.points.size()) - g.first;
     m_query.groups.push_back(g);
@@ -108,6 +109,7 @@ ProbeSet::ProbeSet(const SceneConfig& cfg, const PhysicsParams& phys) : m_cfg(cf
 }
 
 std::vector<double> ProbeSet::finish(ProbePartial all) const {
+  sortProbeTerms(all);  // merged from the ranks: each point's terms summed in id order
   std::vector<double> v;
   v.reserve(m_columns.size());
   for (std::size_t k = 0; k < m_cfg.probes.size(); ++k) {
@@ -119,9 +121,7 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
     const std::size_t n_points = group.count;
     for (std::size_t pt = group.first; pt < group.first + group.count; ++pt) {
       const bool first = pt == group.first;
-      auto& terms = all.terms[pt];
-      std::sort(terms.begin(), terms.end(),
-                [](const ProbePartial::Term& a, const ProbePartial::Term& b) { return a.id < b.id; });
+      const auto& terms = all.terms[pt];
       double w = 0, q[3] = {0, 0, 0};
       for (const auto& t : terms) {
         w += t.w;
@@ -152,8 +152,9 @@ std::vector<double> ProbeSet::finish(ProbePartial all) const {
   if (m_cfg.density_stats) {
     const double c = all.maxima[m++];
     v.push_back(std::isfinite(c) ? c : kNaN);
-    v.push_back(all.fluid_count > 0 ? double(all.dev_sum_fixed) / kDeviationScale / double(all.fluid_count)
-                                    : kNaN);
+    v.push_back(all.fluid_count > 0
+                    ? double(all.dev_sum_fixed) / kDeviationScale / double(all.fluid_count)
+                    : kNaN);
   }
   if (m_counts) {
     v.push_back(double(all.fluid_all));

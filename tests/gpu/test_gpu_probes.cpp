@@ -13,10 +13,9 @@
 #include "backend/backend.h"
 #include "core/config.h"
 #include "core/scene.h"
+#include "need_gpu.h"
 #include "solver/probes.h"
 #include "solver/solver.h"
-
-#include "need_gpu.h"
 
 namespace sph {
 namespace {
@@ -35,19 +34,41 @@ std::unique_ptr<Backend> gpu() {
 // and density probes in the water, "fraction" and "highest" gauges (wet and dry), the surge front
 // below a height and the density statistics.
 SceneConfig probedDamBreak(std::vector<std::string> extra = {}) {
-  std::vector<std::string> sets = {
-      "particles.spacing=0.04", "output.interval=0", "container.max=[0.8, 0.6, 0.85]",
-      "domain.min=[-0.2, -0.2, -0.2]", "domain.max=[1.0, 0.8, 1.2]",
-      "probes.surge_front=true", "probes.density=true", "probes.front_max_height=0.2",
-      "probe[0].name=\"down\"", "probe[0].position=[0.8, 0.3, 0.02]",
-      "probe[1].name=\"up\"", "probe[1].position=[0.0, 0.3, 0.1]",
-      "probe[2].name=\"disc\"", "probe[2].position=[0.0, 0.3, 0.3]", "probe[2].diameter=0.16",
-      "probe[3].name=\"u\"", "probe[3].position=[0.3, 0.3, 0.2]", "probe[3].quantity=\"velocity\"",
-      "probe[4].name=\"r\"", "probe[4].position=[0.2, 0.3, 0.4]", "probe[4].quantity=\"density\"",
-      "gauge[0].name=\"wave\"", "gauge[0].x=0.2", "gauge[0].y=0.3",
-      "gauge[1].name=\"top\"", "gauge[1].x=0.2", "gauge[1].y=0.3", "gauge[1].method=\"highest\"",
-      "gauge[2].name=\"far\"", "gauge[2].x=0.7", "gauge[2].y=0.3",
-      "gauge[3].name=\"fartop\"", "gauge[3].x=0.7", "gauge[3].y=0.3", "gauge[3].method=\"highest\""};
+  std::vector<std::string> sets = {"particles.spacing=0.04",
+                                   "output.interval=0",
+                                   "container.max=[0.8, 0.6, 0.85]",
+                                   "domain.min=[-0.2, -0.2, -0.2]",
+                                   "domain.max=[1.0, 0.8, 1.2]",
+                                   "probes.surge_front=true",
+                                   "probes.density=true",
+                                   "probes.front_max_height=0.2",
+                                   "probe[0].name=\"down\"",
+                                   "probe[0].position=[0.8, 0.3, 0.02]",
+                                   "probe[1].name=\"up\"",
+                                   "probe[1].position=[0.0, 0.3, 0.1]",
+                                   "probe[2].name=\"disc\"",
+                                   "probe[2].position=[0.0, 0.3, 0.3]",
+                                   "probe[2].diameter=0.16",
+                                   "probe[3].name=\"u\"",
+                                   "probe[3].position=[0.3, 0.3, 0.2]",
+                                   "probe[3].quantity=\"velocity\"",
+                                   "probe[4].name=\"r\"",
+                                   "probe[4].position=[0.2, 0.3, 0.4]",
+                                   "probe[4].quantity=\"density\"",
+                                   "gauge[0].name=\"wave\"",
+                                   "gauge[0].x=0.2",
+                                   "gauge[0].y=0.3",
+                                   "gauge[1].name=\"top\"",
+                                   "gauge[1].x=0.2",
+                                   "gauge[1].y=0.3",
+                                   "gauge[1].method=\"highest\"",
+                                   "gauge[2].name=\"far\"",
+                                   "gauge[2].x=0.7",
+                                   "gauge[2].y=0.3",
+                                   "gauge[3].name=\"fartop\"",
+                                   "gauge[3].x=0.7",
+                                   "gauge[3].y=0.3",
+                                   "gauge[3].method=\"highest\""};
   sets.insert(sets.end(), extra.begin(), extra.end());
   return loadScene(std::string(SPH_SOURCE_DIR) + "/configs/dam_break.toml", sets);
 }
@@ -119,8 +140,8 @@ TEST(GpuProbes, SampleEqualsHostReferenceOnDamBreak) {
   const std::uint64_t copied = b.transferBytes()["probes"] - before.at("probes");
   EXPECT_EQ(copied, 8 * words + sizeof(ProbeRow) * terms);
   const std::uint64_t state = 44ull * snap.size();
-  std::printf("    per sample: %zu words + %zu terms = %llu bytes (a snapshot: %llu bytes)\n", words,
-              terms, (unsigned long long)copied, (unsigned long long)state);
+  std::printf("    per sample: %zu words + %zu terms = %llu bytes (a snapshot: %llu bytes)\n",
+              words, terms, (unsigned long long)copied, (unsigned long long)state);
   EXPECT_LT(copied * 10, state);
 }
 
@@ -130,12 +151,12 @@ TEST(GpuProbes, ManyBulkPointsGrowTheRowsAndStayExact) {
   SPH_NEED_GPU();
   std::vector<std::string> extra;
   for (int k = 0; k < 25; ++k)
-    extra.insert(extra.end(),
-                 {"probe[" + std::to_string(5 + k) + "].name=\"b" + std::to_string(k) + "\"",
-                  "probe[" + std::to_string(5 + k) + "].position=[" +
-                      std::to_string(0.1 + 0.05 * (k % 5)) + ", " +
-                      std::to_string(0.2 + 0.05 * (k / 5)) + ", 0.3]",
-                  "probe[" + std::to_string(5 + k) + "].quantity=\"velocity\""});
+    extra.insert(
+        extra.end(),
+        {"probe[" + std::to_string(5 + k) + "].name=\"b" + std::to_string(k) + "\"",
+         "probe[" + std::to_string(5 + k) + "].position=[" + std::to_string(0.1 + 0.05 * (k % 5)) +
+             ", " + std::to_string(0.2 + 0.05 * (k / 5)) + ", 0.3]",
+         "probe[" + std::to_string(5 + k) + "].quantity=\"velocity\""});
   const SceneConfig cfg = probedDamBreak(extra);
   Scene scene = buildScene(cfg);
   const ProbeSet set(cfg, scene.phys);
@@ -161,7 +182,8 @@ TEST(GpuProbes, NoParticlesGiveTheEmptyPartial) {
   auto b = gpu();
   b->setParams(scene.phys, scene.surf);
   b->upload(ParticleStore{});
-  ASSERT_NO_FATAL_FAILURE(expectSamePartial(set.evaluateLocal(*b), set.evaluateLocal(ParticleStore{}), false));
+  ASSERT_NO_FATAL_FAILURE(
+      expectSamePartial(set.evaluateLocal(*b), set.evaluateLocal(ParticleStore{}), false));
 }
 
 }  // namespace

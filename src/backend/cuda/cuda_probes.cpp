@@ -14,7 +14,8 @@ namespace {
 
 template <class T>
 bool sameBytes(const std::vector<T>& a, const std::vector<T>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
 }
 
 bool sameQuery(const ProbeQuery& a, const ProbeQuery& b) {
@@ -70,8 +71,8 @@ ProbePartial CudaBackend::sampleProbes(const ProbeQuery& q) {
   }
   ProbeRow* h_rows = staging<ProbeRow>(9, rows);
   if (rows > 0) {
-    CUDA_CHECK(cudaMemcpyAsync(h_rows, b.rows, rows * sizeof(ProbeRow), cudaMemcpyDeviceToHost,
-                               m_stream));
+    CUDA_CHECK(
+        cudaMemcpyAsync(h_rows, b.rows, rows * sizeof(ProbeRow), cudaMemcpyDeviceToHost, m_stream));
     syncStream();
     m_xfer["probes"] += rows * sizeof(ProbeRow);
   }
