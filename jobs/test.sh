@@ -19,7 +19,7 @@ rc=0
 FUZZ_SECONDS=${FUZZ_SECONDS:-15} bash jobs/fuzz.sh "$build/sph" || rc=1
 phase fuzz
 # ASan + UBSan over the unit, cli and mpi tests (jobs/sanitize.sh ci: its own -O1 build of those
-# targets, ~7 min on 2 cores); SPH_SANITIZE=0 skips it.
+# targets, ~13 min on 2 cores); SPH_SANITIZE=0 skips it.
 if [ "${SPH_SANITIZE:-1}" != 0 ]; then
   bash jobs/sanitize.sh ci || rc=1
   phase sanitize

@@ -434,9 +434,14 @@ void expectSameTerms(const ProbePartial& a, const ProbePartial& b) {
   ASSERT_EQ(a.terms.size(), b.terms.size());
   for (std::size_t k = 0; k < a.terms.size(); ++k) {
     ASSERT_EQ(a.terms[k].size(), b.terms[k].size()) << "point " << k;
-    for (std::size_t t = 0; t < a.terms[k].size(); ++t)
-      EXPECT_EQ(std::memcmp(&a.terms[k][t], &b.terms[k][t], sizeof(ProbePartial::Term)), 0)
-          << "point " << k << " term " << t;
+    for (std::size_t t = 0; t < a.terms[k].size(); ++t) {
+      // Field by field, each value's bits: the 4 padding bytes after the id are indeterminate
+      // (a whole-struct memcmp failed under the -O1 sanitizer build).
+      const ProbePartial::Term &x = a.terms[k][t], &y = b.terms[k][t];
+      EXPECT_EQ(x.id, y.id) << "point " << k << " term " << t;
+      EXPECT_EQ(std::memcmp(&x.w, &y.w, sizeof x.w), 0) << "point " << k << " term " << t;
+      EXPECT_EQ(std::memcmp(x.q, y.q, sizeof x.q), 0) << "point " << k << " term " << t;
+    }
   }
 }
 
