@@ -492,8 +492,12 @@ std::function<int()> addBenchCommand(CLI::App& app) {
   cmd->add_option("--steps", a->steps, "timed steps per repeat")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  cmd->add_option("--warmup", a->warmup, "untimed steps before timing")
-      ->check(CLI::Range(0, 100000))
+  // At least one: the first step after initialise() reuses its sort and density pass (only
+  // forces and integration run), so timing it would report a partial step.
+  cmd->add_option("--warmup", a->warmup,
+                  "untimed steps before timing (at least 1: the first step reuses the set-up's "
+                  "sort and density)")
+      ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--repeats", a->repeats, "repeats; the median is reported")
       ->check(CLI::Range(1, 1000))

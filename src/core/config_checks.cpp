@@ -38,6 +38,23 @@ void checkBox(const Context& cx, const std::string& prefix, const BoxRegion& b) 
 
 // [catalyst]: at least one script, each a file that can be read (a missing script would
 // otherwise be found by ParaView only after the run has started, on every rank).
+// Options that exist only for WCSPH with the summation density (sph.wall_density =
+// "extrapolated", sph.shifting = "fickian"): the error names the key, its value, why the other
+// solver or density cannot take it, and the value that turns it off.
+void requireWcsphSummation(const Context& cx, const SceneConfig& c, const char* key,
+                           const std::string& value, const char* off, const char* why_pcisph,
+                           const char* why_continuity) {
+  if (c.solver == "pcisph")
+    cx.fail(key, fmt::format("{} = {} is a WCSPH option ({}); use solver.method = \"wcsph\" or "
+                             "{} = \"{}\"",
+                             key, schema::quoteString(value), why_pcisph, key, off));
+  else if (c.density != "summation")
+    cx.fail(key, fmt::format("{} = {} needs sph.density = \"summation\" ({}); with "
+                             "sph.density = {} use {} = \"{}\"",
+                             key, schema::quoteString(value), why_continuity,
+                             schema::quoteString(c.density), key, off));
+}
+
 void checkCatalyst(const Context& cx, const SceneConfig& c) {
   if (c.catalyst_scripts.empty())
     cx.fail("catalyst.scripts", "the list is empty: name at least one Catalyst Python script "
@@ -305,28 +322,19 @@ void crossChecks(const Context& cx, const SceneConfig& c) {
   // The extrapolated wall density is a form of the summation density of WCSPH
   // (kernels/pair_terms.cuh, extrapolatedWallDensity); PCISPH's predicted density and the
   // continuity rate count the walls at rest.
-  if (c.wall_density == "extrapolated" && c.solver == "pcisph")
-    cx.fail("sph.wall_density", "sph.wall_density = \"extrapolated\" is a WCSPH option: PCISPH "
-                                "keeps its walls at the rest density; use solver.method = "
-                                "\"wcsph\" or sph.wall_density = \"rest\"");
-  else if (c.wall_density == "extrapolated" && c.density != "summation")
-    cx.fail("sph.wall_density",
-            fmt::format("sph.wall_density = \"extrapolated\" needs sph.density = \"summation\" "
-                        "(it is a form of the summed density; with sph.density = {} the walls "
-                        "enter the continuity rate at rest); use sph.wall_density = \"rest\"",
-                        schema::quoteString(c.density)));
+  if (c.wall_density == "extrapolated")
+    requireWcsphSummation(cx, c, "sph.wall_density", c.wall_density, "rest",
+                          "PCISPH keeps its walls at the rest density",
+                          "it is a form of the summed density; with a continuity density the "
+                          "walls enter the rate at rest");
   // Shifting is applied in the WCSPH integration (kernels/shifting.cuh); PCISPH's loop moves
   // the particles by its predictor, and a continuity density would need the shift's correction
   // term (the summed density is recomputed from the shifted positions).
-  if (c.shifting == "fickian" && c.solver == "pcisph")
-    cx.fail("sph.shifting", "sph.shifting = \"fickian\" is a WCSPH option; use solver.method = "
-                            "\"wcsph\" or sph.shifting = \"none\"");
-  else if (c.shifting == "fickian" && c.density != "summation")
-    cx.fail("sph.shifting",
-            fmt::format("sph.shifting = \"fickian\" needs sph.density = \"summation\" (a "
-                        "density carried by the continuity equation would have to be corrected "
-                        "for each shift; with sph.density = {} use sph.shifting = \"none\")",
-                        schema::quoteString(c.density)));
+  if (c.shifting == "fickian")
+    requireWcsphSummation(cx, c, "sph.shifting", c.shifting, "none",
+                          "PCISPH moves its particles by its own predictor",
+                          "a density carried by the continuity equation would have to be "
+                          "corrected for each shift");
   if (c.min_iterations > c.max_iterations)
     cx.fail("solver.min_iterations",
             fmt::format("solver.min_iterations = {} exceeds solver.max_iterations = {}",

@@ -153,13 +153,14 @@ expect2 exit_bare_sph "Subcommands"
 expect2 exit_unknown_subcommand "subcommand" frobnicate
 expect2 exit_bench_bad_sizes "--sizes" bench --backend cpu --sizes abc
 expect2 exit_bench_bad_steps "--steps" bench --backend cpu --steps 0
+expect2 exit_bench_bad_warmup "--warmup" bench --backend cpu --warmup 0
 expect2 exit_bench_bad_scene "time.ned" bench --backend cpu --sizes 1000 --set time.ned=1
 expect2 exit_bench_bad_geometry "--geometry" bench --backend cpu --geometry sphere
 expect2 exit_bench_emitter_scene "has no [[fluid]] block" bench --backend cpu --sizes 1000 \
   --scene "$src/configs/water_jet.toml"
 # bench --scene keeps the scene's geometry and scales its spacing to the count asked for.
 if "$exe" bench --backend cpu --scene "$src/configs/validation/hydrostatic_tank.toml" --sizes 2000 \
-     --steps 1 --warmup 0 --repeats 1 --json "$tmp/bench.json" >"$tmp/bench.txt" 2>&1 &&
+     --steps 1 --warmup 1 --repeats 1 --json "$tmp/bench.json" >"$tmp/bench.txt" 2>&1 &&
    python3 - "$tmp/bench.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))[0]
