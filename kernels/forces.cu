@@ -1,9 +1,9 @@
 // Stages 5-6 (paper 3.3, Figure 4): pressure + viscosity + gravity, then time integration.
 #include "cuda_check.cuh"
 #include "forces.cuh"
-#include "neighbour_staging.cuh"
 #include "pair_terms.cuh"
 #include "shifting.cuh"
+#include "traversal.cuh"
 
 namespace sph {
 
@@ -13,105 +13,117 @@ namespace {
 // kShift: sph.shifting = "fickian" (shifting.cuh): the concentration gradient summed beside,
 // shift[i] = (shiftGradient, 0) for integrateKernel.
 template <class Kernel, bool kVisc, bool kShift>
+struct Forces : PairEvaluator {
+  // Staged per neighbour, computed once per staged particle: (x, y, z, m), (v, kind),
+  // (1/rho, p).
+  using Slots = StagedSlots<float4, float2>;
+  static constexpr bool kMaskPass = true;  // the pair term is dear: see forEachInRange
+  const float4* __restrict__ positions;
+  const float4* __restrict__ vel;
+  const float2* __restrict__ rhop;
+  float4* __restrict__ acc;
+  float4* __restrict__ shift;
+  const PhysicsParams& P;
+  const Kernel& k;
+  DeviceScalars* __restrict__ scalars;
+  uint32_t* s_max2;  // block maxima of |v|^2 and |a|^2 (shared)
+  float4* s_vel = Slots::template array<0>();
+  float2* s_rp = Slots::template array<1>();
+  float4 vi4 = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+  ForceSelf self;
+  Vec3 a{0.0f, 0.0f, 0.0f};
+  ShiftSums sh;
+
+  __device__ Forces(const float4* pos, const float4* v, const float2* rp, float4* ac, float4* sf,
+                    const PhysicsParams& p, const Kernel& kk, DeviceScalars* sc, uint32_t* max2)
+      : positions(pos), vel(v), rhop(rp), acc(ac), shift(sf), P(p), k(kk), scalars(sc),
+        s_max2(max2) {}
+  __device__ __forceinline__ bool isSelf(const PieceThread& t) {
+    if (t.active) vi4 = vel[t.i];
+    return t.active && kindOf(vi4) == kFluid;
+  }
+  __device__ __forceinline__ void noSelf(const PieceThread& t) {  // walls only: no acceleration
+    if (t.active && t.sub == 0) acc[t.i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (kShift && t.active && t.sub == 0) shift[t.i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+  }
+  __device__ __forceinline__ void begin() {
+    if (threadIdx.x == 0) s_max2[0] = s_max2[1] = 0u;
+  }
+  __device__ __forceinline__ void loadSelf(const PieceThread& t, float4 xi) {
+    if (t.active) {
+      const float2 q = rhop[t.i];
+      self.x = Vec3{xi.x, xi.y, xi.z};
+      self.v = Vec3{vi4.x, vi4.y, vi4.z};
+      self.rho = q.x;
+      self.inv_rho = 1.0f / q.x;
+      self.p = q.y;
+    } else {
+      self = ForceSelf{Vec3{0, 0, 0}, Vec3{0, 0, 0}, 1.0f, 1.0f, 0.0f};
+    }
+  }
+  __device__ __forceinline__ void stage(int slot, uint32_t j) {
+    s_vel[slot] = vel[j];
+    const float2 q = rhop[j];
+    s_rp[slot] = make_float2(1.0f / q.x, q.y);
+  }
+  __device__ __forceinline__ float support2() const { return P.support2; }
+  __device__ __forceinline__ void pair(const StagedPair& p) {
+    const float4 pj = p.xj;
+    const float4 vj = s_vel[p.s];
+    const float2 q = s_rp[p.s];
+    // Boundary neighbours enter with their wall pressure and density (Adami et al. 2012,
+    // from launchWallPressure) and zero velocity.
+    const bool bnd = baseKind(kindOf(vj)) != kFluid;
+    const Vec3 v_j = bnd ? Vec3{0.0f, 0.0f, 0.0f} : Vec3{vj.x, vj.y, vj.z};
+    const float inv_rho_j = q.x;
+    const float p_j = q.y;
+    a += pairAccelerationT<Kernel, true, kVisc>(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j, pj.w,
+                                                inv_rho_j, p_j);
+    if (kShift) {
+      // In range (forEachInRange tested the same rounded distance).
+      const float r2 = p.r2();
+      shiftingTerm(k, P, sh, p.r(), r2, k.gradFactor(r2), pj.w);
+    }
+  }
+  __device__ __forceinline__ void reduce(int tpp) {
+    a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
+    if (kShift) {
+      sh.grad_c = Vec3{groupSum(sh.grad_c.x, tpp), groupSum(sh.grad_c.y, tpp),
+                       groupSum(sh.grad_c.z, tpp)};
+      sh.div_r = groupSum(sh.div_r, tpp);
+    }
+  }
+  __device__ __forceinline__ void finish(const PieceThread& t, bool fluid) {
+    if (t.active && t.sub == 0) {
+      acc[t.i] = fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+      if (kShift) {
+        const Vec3 gc = fluid ? shiftGradient(P, sh) : Vec3{0.0f, 0.0f, 0.0f};
+        shift[t.i] = make_float4(gc.x, gc.y, gc.z, 0.0f);
+      }
+      if (fluid) {
+        // Block maxima in shared memory, then one global atomic per block (deterministic: max).
+        // NaN is skipped (as std::max in the CPU reduction skips it); +inf is kept.
+        const float v2 = norm2(self.v), a2 = norm2(a);
+        if (v2 >= 0.0f) atomicMax(&s_max2[0], __float_as_uint(v2));
+        if (a2 >= 0.0f) atomicMax(&s_max2[1], __float_as_uint(a2));
+      }
+    }
+    __syncthreads();
+    if (threadIdx.x == 0) {
+      if (s_max2[0]) atomicMax(&scalars->vmax2, s_max2[0]);
+      if (s_max2[1]) atomicMax(&scalars->amax2, s_max2[1]);
+    }
+  }
+};
+
+template <class Kernel, bool kVisc, bool kShift>
 __global__ void forcesKernel(const float4* __restrict__ pos, const float4* __restrict__ vel,
                              const float2* __restrict__ rhop, float4* __restrict__ acc,
                              float4* __restrict__ shift, DeviceNeighbours nb, PhysicsParams P,
                              Kernel k, DeviceScalars* __restrict__ scalars, int tpp) {
-  // Staged per neighbour, computed once per staged particle: (x, y, z, m), (v, kind),
-  // (1/rho, p).
-  extern __shared__ float4 smem[];
-  float4* s_pos = smem;
-  float4* s_vel = smem + blockDim.x;
-  float2* s_rp = reinterpret_cast<float2*>(smem + 2 * blockDim.x);
-  __shared__ StagedRanges r;
-  __shared__ uint32_t s_vmax2, s_amax2;
-  const uint32_t piece = blockIdx.x;
-  const uint32_t count = nb.piece_count[piece];
-  const uint32_t slot_i = threadIdx.x / tpp;  // tpp threads per particle
-  const int sub = int(threadIdx.x % tpp);
-  const uint32_t i = nb.piece_start[piece] + slot_i;
-  const bool active = slot_i < count;
-  float4 vi4 = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-  if (active) vi4 = vel[i];
-  const bool fluid = active && kindOf(vi4) == kFluid;
-  if (!__syncthreads_or(fluid)) {  // walls only: no acceleration
-    if (active && sub == 0) acc[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    if (kShift && active && sub == 0) shift[i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    return;
-  }
-  if (threadIdx.x == 0) s_vmax2 = s_amax2 = 0u;
-  loadStagedRanges(nb, piece, r);  // (synchronises)
-
-  ForceSelf self;
-  if (active) {
-    const float4 xi = pos[i];
-    const float2 q = rhop[i];
-    self.x = Vec3{xi.x, xi.y, xi.z};
-    self.v = Vec3{vi4.x, vi4.y, vi4.z};
-    self.rho = q.x;
-    self.inv_rho = 1.0f / q.x;
-    self.p = q.y;
-  } else {
-    self = ForceSelf{Vec3{0, 0, 0}, Vec3{0, 0, 0}, 1.0f, 1.0f, 0.0f};
-  }
-  Vec3 a{0.0f, 0.0f, 0.0f};
-  ShiftSums sh;
-  forEachStaged(
-      r,
-      [&](int slot, uint32_t j) {
-        s_pos[slot] = pos[j];
-        s_vel[slot] = vel[j];
-        const float2 q = rhop[j];
-        s_rp[slot] = make_float2(1.0f / q.x, q.y);
-      },
-      [&](int m) {
-        if (!fluid) return;
-        forEachInRange(s_pos, m, sub, tpp, self.x.x, self.x.y, self.x.z, P.support2, [&](int s) {
-          const float4 pj = s_pos[s];
-          const float4 vj = s_vel[s];
-          const float2 q = s_rp[s];
-          // Boundary neighbours enter with their wall pressure and density (Adami et al. 2012,
-          // from launchWallPressure) and zero velocity.
-          const bool bnd = baseKind(kindOf(vj)) != kFluid;
-          const Vec3 v_j = bnd ? Vec3{0.0f, 0.0f, 0.0f} : Vec3{vj.x, vj.y, vj.z};
-          const float inv_rho_j = q.x;
-          const float p_j = q.y;
-          a += pairAccelerationT<Kernel, true, kVisc>(k, P, self, Vec3{pj.x, pj.y, pj.z}, v_j,
-                                                      pj.w, inv_rho_j, p_j);
-          if (kShift) {
-            const Vec3 rv{__fsub_rn(self.x.x, pj.x), __fsub_rn(self.x.y, pj.y),
-                          __fsub_rn(self.x.z, pj.z)};
-            // In range (forEachInRange tested the same rounded distance).
-            const float r2 = distance2Rn(self.x.x, self.x.y, self.x.z, pj.x, pj.y, pj.z);
-            shiftingTerm(k, P, sh, rv, r2, k.gradFactor(r2), pj.w);
-          }
-        });
-      });
-  a = P.gravity + Vec3{groupSum(a.x, tpp), groupSum(a.y, tpp), groupSum(a.z, tpp)};
-  if (kShift) {
-    sh.grad_c = Vec3{groupSum(sh.grad_c.x, tpp), groupSum(sh.grad_c.y, tpp),
-                     groupSum(sh.grad_c.z, tpp)};
-    sh.div_r = groupSum(sh.div_r, tpp);
-  }
-  if (active && sub == 0) {
-    acc[i] = fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    if (kShift) {
-      const Vec3 gc = fluid ? shiftGradient(P, sh) : Vec3{0.0f, 0.0f, 0.0f};
-      shift[i] = make_float4(gc.x, gc.y, gc.z, 0.0f);
-    }
-    if (fluid) {
-      // Block maxima in shared memory, then one global atomic per block (deterministic: max).
-      // NaN is skipped (as std::max in the CPU reduction skips it); +inf is kept.
-      const float v2 = norm2(self.v), a2 = norm2(a);
-      if (v2 >= 0.0f) atomicMax(&s_vmax2, __float_as_uint(v2));
-      if (a2 >= 0.0f) atomicMax(&s_amax2, __float_as_uint(a2));
-    }
-  }
-  __syncthreads();
-  if (threadIdx.x == 0) {
-    if (s_vmax2) atomicMax(&scalars->vmax2, s_vmax2);
-    if (s_amax2) atomicMax(&scalars->amax2, s_amax2);
-  }
+  __shared__ uint32_t s_max2[2];
+  Forces<Kernel, kVisc, kShift> ev(pos, vel, rhop, acc, shift, P, k, scalars, s_max2);
+  traversePiece(nb, ev, tpp);
 }
 
 
@@ -147,13 +159,14 @@ void launchForcesS(const DeviceParticles& d, float4* acc, float4* shift,
                    const DeviceNeighbours& nb, uint32_t num_pieces, int threads,
                    const PhysicsParams& phys, Kernel k, DeviceScalars* scalars,
                    cudaStream_t stream, int tpp) {
-  const std::size_t smem = std::size_t(threads) * (2 * sizeof(float4) + sizeof(float2));
   if (viscosityOn(phys))
-    forcesKernel<Kernel, true, kShift><<<num_pieces, threads, smem, stream>>>(
-        d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
+    forcesKernel<Kernel, true, kShift>
+        <<<num_pieces, threads, stagedBytes<Forces<Kernel, true, kShift>>(threads), stream>>>(
+            d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
   else
-    forcesKernel<Kernel, false, kShift><<<num_pieces, threads, smem, stream>>>(
-        d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
+    forcesKernel<Kernel, false, kShift>
+        <<<num_pieces, threads, stagedBytes<Forces<Kernel, false, kShift>>(threads), stream>>>(
+            d.pos, d.vel, d.rhop, acc, shift, nb, phys, k, scalars, tpp);
   CUDA_CHECK_LAUNCH();
 }
 
