@@ -25,8 +25,7 @@ struct Forces : PairEvaluator {
   float4* __restrict__ shift;
   const PhysicsParams& P;
   const Kernel& k;
-  DeviceScalars* __restrict__ scalars;
-  uint32_t* s_max2;  // block maxima of |v|^2 and |a|^2 (shared)
+  MotionMaxima maxima;  // block maxima of |v|^2 and |a|^2 (forces.cuh)
   float4* s_vel = Slots::template array<0>();
   float2* s_rp = Slots::template array<1>();
   float4 vi4 = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
@@ -36,8 +35,7 @@ struct Forces : PairEvaluator {
 
   __device__ Forces(const float4* pos, const float4* v, const float2* rp, float4* ac, float4* sf,
                     const PhysicsParams& p, const Kernel& kk, DeviceScalars* sc, uint32_t* max2)
-      : positions(pos), vel(v), rhop(rp), acc(ac), shift(sf), P(p), k(kk), scalars(sc),
-        s_max2(max2) {}
+      : positions(pos), vel(v), rhop(rp), acc(ac), shift(sf), P(p), k(kk), maxima{max2, sc} {}
   __device__ __forceinline__ bool isSelf(const PieceThread& t) {
     if (t.active) vi4 = vel[t.i];
     return t.active && kindOf(vi4) == kFluid;
@@ -47,7 +45,7 @@ struct Forces : PairEvaluator {
     if (kShift && t.active && t.sub == 0) shift[t.i] = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
   }
   __device__ __forceinline__ void begin() {
-    if (threadIdx.x == 0) s_max2[0] = s_max2[1] = 0u;
+    maxima.reset();
   }
   __device__ __forceinline__ void loadSelf(const PieceThread& t, float4 xi) {
     if (t.active) {
@@ -100,19 +98,9 @@ struct Forces : PairEvaluator {
         const Vec3 gc = fluid ? shiftGradient(P, sh) : Vec3{0.0f, 0.0f, 0.0f};
         shift[t.i] = make_float4(gc.x, gc.y, gc.z, 0.0f);
       }
-      if (fluid) {
-        // Block maxima in shared memory, then one global atomic per block (deterministic: max).
-        // NaN is skipped (as std::max in the CPU reduction skips it); +inf is kept.
-        const float v2 = norm2(self.v), a2 = norm2(a);
-        if (v2 >= 0.0f) atomicMax(&s_max2[0], __float_as_uint(v2));
-        if (a2 >= 0.0f) atomicMax(&s_max2[1], __float_as_uint(a2));
-      }
+      if (fluid) maxima.add(norm2(self.v), norm2(a));
     }
-    __syncthreads();
-    if (threadIdx.x == 0) {
-      if (s_max2[0]) atomicMax(&scalars->vmax2, s_max2[0]);
-      if (s_max2[1]) atomicMax(&scalars->amax2, s_max2[1]);
-    }
+    maxima.flush();
   }
 };
 

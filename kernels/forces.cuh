@@ -28,6 +28,32 @@ struct DeviceScalars {
   uint32_t pad2;
 };
 
+#if defined(__CUDACC__)
+// The block maxima of |v|^2 and |a|^2 of a force pass (WCSPH and PCISPH): in shared memory, then
+// one global atomic per block; deterministic, since a maximum does not depend on the order. NaN
+// is skipped (as std::max in the CPU reduction skips it), +inf is kept. `s` is a 2-word array in
+// shared memory: reset() before the block's barrier, add() per fluid particle, flush() by every
+// thread (it synchronises).
+struct MotionMaxima {
+  uint32_t* s;
+  DeviceScalars* scalars;
+  __device__ __forceinline__ void reset() {
+    if (threadIdx.x == 0) s[0] = s[1] = 0u;
+  }
+  __device__ __forceinline__ void add(float v2, float a2) {
+    if (v2 >= 0.0f) atomicMax(&s[0], __float_as_uint(v2));
+    if (a2 >= 0.0f) atomicMax(&s[1], __float_as_uint(a2));
+  }
+  __device__ __forceinline__ void flush() {
+    __syncthreads();
+    if (threadIdx.x == 0) {
+      if (s[0]) atomicMax(&scalars->vmax2, s[0]);
+      if (s[1]) atomicMax(&scalars->amax2, s[1]);
+    }
+  }
+};
+#endif
+
 // acc[i] = acceleration of fluid particle i (0 for boundary); atomically raises
 // scalars->vmax2 / amax2 (reset them before). shift (sph.shifting = "fickian", else nullptr):
 // shift[i] = (the concentration gradient i shifts down, 0) of shifting.cuh, 0 for walls and at

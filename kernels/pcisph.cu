@@ -22,8 +22,7 @@ struct PcisphForces : PairEvaluator {
   float4* __restrict__ anp;
   const PhysicsParams& P;
   const Kernel& k;
-  DeviceScalars* __restrict__ scalars;
-  uint32_t* s_max2;  // block maxima of |v|^2 and |a|^2 (shared)
+  MotionMaxima maxima;  // block maxima of |v|^2 and |a|^2 (forces.cuh)
   float4* s_vel = Slots::template array<0>();
   float2* s_rp = Slots::template array<1>();
   float inv_rho0;
@@ -35,8 +34,8 @@ struct PcisphForces : PairEvaluator {
   __device__ PcisphForces(const float4* pos, const float4* v, const float2* rp, float4* ac,
                           float4* np, const PhysicsParams& p, const Kernel& kk, DeviceScalars* sc,
                           uint32_t* max2)
-      : positions(pos), vel(v), rhop(rp), acc(ac), anp(np), P(p), k(kk), scalars(sc),
-        s_max2(max2), inv_rho0(p.eos.inv_rho0), base(p.gravity) {}
+      : positions(pos), vel(v), rhop(rp), acc(ac), anp(np), P(p), k(kk), maxima{max2, sc},
+        inv_rho0(p.eos.inv_rho0), base(p.gravity) {}
   __device__ __forceinline__ bool isSelf(const PieceThread& t) {
     if (t.active) vi4 = vel[t.i];
     return t.active && kindOf(vi4) == kFluid;
@@ -49,7 +48,7 @@ struct PcisphForces : PairEvaluator {
     }
   }
   __device__ __forceinline__ void begin() {
-    if (threadIdx.x == 0) s_max2[0] = s_max2[1] = 0u;
+    maxima.reset();
   }
   __device__ __forceinline__ void loadSelf(const PieceThread& t, float4 xi) {
     if (t.active) {
@@ -91,17 +90,9 @@ struct PcisphForces : PairEvaluator {
           fluid ? make_float4(a.x, a.y, a.z, 0.0f) : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
       acc[t.i] = out;
       if (!kPressure) anp[t.i] = out;
-      if (fluid) {
-        const float v2 = norm2(self.v), a2 = norm2(a);
-        if (v2 >= 0.0f) atomicMax(&s_max2[0], __float_as_uint(v2));
-        if (a2 >= 0.0f) atomicMax(&s_max2[1], __float_as_uint(a2));
-      }
+      if (fluid) maxima.add(norm2(self.v), norm2(a));
     }
-    __syncthreads();
-    if (threadIdx.x == 0) {
-      if (s_max2[0]) atomicMax(&scalars->vmax2, s_max2[0]);
-      if (s_max2[1]) atomicMax(&scalars->amax2, s_max2[1]);
-    }
+    maxima.flush();
   }
 };
 
