@@ -38,7 +38,9 @@ for res in 1920x1080 3840x2160; do
     --json "$out/bench_render_$res.json" >"$out/bench_render_$res.log" 2>&1
   stamp "render $res rc=$?"; row "$out/bench_render_$res.log"
 done
-cat "$out"/bench_render_*.json >"$out/bench_render.json" 2>/dev/null && rm -f "$out"/bench_render_*.json
+# One JSON array of both resolutions' records (each bench run writes an array of its own).
+python3 -c 'import json, sys; print(json.dumps([r for f in sys.argv[1:] for r in json.load(open(f))], indent=1))' \
+  "$out"/bench_render_*.json >"$out/bench_render.json" && rm -f "$out"/bench_render_*.json
 if [ "${SKIP_PROFILE:-0}" != 1 ]; then
   ncu=$(command -v ncu || ls /usr/local/cuda/bin/ncu 2>/dev/null | head -1)
   if [ -n "$ncu" ]; then

@@ -36,8 +36,6 @@ void checkBox(const Context& cx, const std::string& prefix, const BoxRegion& b) 
   }
 }
 
-// [catalyst]: at least one script, each a file that can be read (a missing script would
-// otherwise be found by ParaView only after the run has started, on every rank).
 // Options that exist only for WCSPH with the summation density (sph.wall_density =
 // "extrapolated", sph.shifting = "fickian"): the error names the key, its value, why the other
 // solver or density cannot take it, and the value that turns it off.
@@ -55,6 +53,8 @@ void requireWcsphSummation(const Context& cx, const SceneConfig& c, const char* 
                              schema::quoteString(c.density), key, off));
 }
 
+// [catalyst]: at least one script, each a file that can be read (a missing script would
+// otherwise be found by ParaView only after the run has started, on every rank).
 void checkCatalyst(const Context& cx, const SceneConfig& c) {
   if (c.catalyst_scripts.empty())
     cx.fail("catalyst.scripts", "the list is empty: name at least one Catalyst Python script "
