@@ -20,6 +20,7 @@ struct DeviceNeighbours {
   const uint32_t* piece_block;
   int num_blocks;
   int block_shift;
+  int prune;  // 1: the pair passes skip candidates out of reach of the piece's box (traversal.cuh)
 };
 
 // CUB temporary storage for the block passes over n particles.

@@ -24,6 +24,7 @@ struct DeviceScalars {
   int pad;
   unsigned long long neighbours;  // neighbour statistics (integer sums: order-independent)
   unsigned long long candidates;
+  unsigned long long staged;     // candidates the traversal staged (after pruning)
   uint32_t rho_err;    // PCISPH: bits of the max relative compression over fluid
   uint32_t pad2;
 };

@@ -2,9 +2,9 @@
 // block per piece of B', one thread per particle of the piece (paper 3.2-3.3, Figure 4).
 // The 27 neighbour blocks (neighbourRange order) are read as one concatenation of particle
 // ranges; ranges that touch in memory are merged, which keeps the order t = 0..26 / sorted j
-// but saves partial rounds. Each round every thread stages one particle into shared memory,
-// __syncthreads, then every thread walks the staged particles in order, so each thread's sums
-// run in exactly the CPU backend's order. traversal.cuh puts these together into the one
+// but saves partial rounds. Each round every thread takes one candidate, those within reach of
+// the piece are packed into shared memory in order, __syncthreads, then every thread walks the
+// staged particles in order, so each thread's sums run in exactly the CPU backend's order. traversal.cuh puts these together into the one
 // traversal that every pair pass runs.
 #pragma once
 
@@ -23,6 +23,8 @@ struct StagedRanges {
   uint32_t off[28];    // prefix of range lengths: range c holds virtual [off[c], off[c+1])
   int count;           // merged ranges
   uint32_t tb[27], te[27];  // raw neighbourRange output
+  uint32_t staged;     // candidates kept by forEachStaged's filter so far (thread 0 counts)
+  uint32_t warp_kept[32];  // the current round's per-warp ballots of kept (blockDim.x > 32)
 };
 
 __device__ __forceinline__ uint32_t kindOf(float4 vel) { return __float_as_uint(vel.w); }
@@ -51,29 +53,116 @@ __device__ __forceinline__ void loadStagedRanges(const DeviceNeighbours& nb, uin
     }
     r.off[c] = total;
     r.count = c;
+    r.staged = 0;
   }
   __syncthreads();
 }
 
 __device__ __forceinline__ uint32_t stagedTotal(const StagedRanges& r) { return r.off[r.count]; }
 
-// Rounds of blockDim.x staged particles: load(slot, j) stages particle j into slot `slot`
-// (called by at most one thread per slot), then use(m) lets every thread read slots 0..m-1.
-// Every thread of the block must call it (it contains __syncthreads).
-template <class Load, class Use>
-__device__ __forceinline__ void forEachStaged(const StagedRanges& r, Load&& load, Use&& use) {
+// Rounds of blockDim.x candidates (the 27 blocks' particles in order): keep(j) says whether
+// candidate j is staged, load(slot, j) stages it (one thread per slot), then use(m) lets every
+// thread walk its lane's slots sub, sub + tpp, ... < m. Without a filter the candidate of round
+// index v sits in slot v, as it always did, so lane sub sums the candidates v = sub (mod tpp)
+// in order. The filter must not move a candidate to another lane (each lane's partial sum would
+// round differently), so the kept candidates are packed within their lane's class: the k-th
+// kept candidate of class c goes to slot tpp k + c, and each lane's m covers its own class. Each
+// lane then sums, in order, exactly what it summed before less the dropped candidates, so a
+// filter that drops only particles no pair term takes leaves every sum bitwise what it was. The
+// slots of a class with fewer kept candidates than another are left unwritten and never read.
+// blockDim.x is a multiple of tpp (a power of two <= 32). kCount: r.staged counts the kept
+// candidates (the neighbour statistics; it costs registers elsewhere). Every thread of the block
+// must call it (it contains __syncthreads).
+template <bool kCount, class Keep, class Load, class Use>
+__device__ __forceinline__ void forEachStaged(StagedRanges& r, int tpp, Keep&& keep, Load&& load,
+                                              Use&& use) {
   const uint32_t total = stagedTotal(r);
+  const int lane = int(threadIdx.x & 31u), warp = int(threadIdx.x >> 5);
+  const int warps = int((blockDim.x + 31u) >> 5);
+  const int cls = lane % tpp;  // = threadIdx.x % tpp: the lane class of this thread's candidates
+  uint32_t class_mask = 0u;    // the lanes of a warp in this class
+  for (int l = cls; l < 32; l += tpp) class_mask |= 1u << l;
+  const uint32_t below = class_mask & ((1u << lane) - 1u);
   int cur = 0;  // this thread's range cursor: its virtual index only grows
   for (uint32_t base = 0; base < total; base += blockDim.x) {
     const uint32_t v = base + threadIdx.x;
+    uint32_t j = 0;
+    bool k = false;
     if (v < total) {
       while (v >= r.off[cur + 1]) ++cur;
-      load(int(threadIdx.x), r.begin[cur] + (v - r.off[cur]));
+      j = r.begin[cur] + (v - r.off[cur]);
+      k = keep(j);
+    }
+    const uint32_t ballot = __ballot_sync(__activemask(), k);
+    int rank = __popc(ballot & below), kept = __popc(ballot & class_mask);
+    if (warps > 1) {  // the same class in the warps before this one, and the class's total
+      if (lane == 0) r.warp_kept[warp] = ballot;
+      __syncthreads();
+      rank = 0;
+      kept = 0;
+      for (int w = 0; w < warps; ++w) {
+        const int n = __popc(r.warp_kept[w] & class_mask);
+        if (w < warp) rank += n;
+        kept += n;
+      }
+      rank += __popc(ballot & below);
+    }
+    if (k) load(tpp * rank + cls, j);
+    if (kCount && threadIdx.x == 0) {  // the round's kept candidates
+      uint32_t all = 0;
+      for (int w = 0; w < warps; ++w) all += __popc(warps > 1 ? r.warp_kept[w] : ballot);
+      r.staged += all;
     }
     __syncthreads();
-    use(int(min(uint32_t(blockDim.x), total - base)));
+    use(tpp * kept);
     __syncthreads();
   }
+}
+
+// The box of the particles whose sums a pass computes (its "self" particles of a piece), and
+// the filter of forEachStaged: a candidate farther than R from the box cannot be within R of
+// any of them. The test has a relative margin of 1e-5 on R^2 over the pair terms' rounded
+// distance (distance2Rn errs by a few ulp), so no pair a pass would take is dropped. A NaN
+// candidate is kept (its pairs fail the support tests as before); a non-finite self position
+// (a NaN run, caught by the guards) turns the filter off for its piece, as does prune == 0.
+struct PieceBox {
+  float lo[3], hi[3];
+  float reach2;  // R^2 with the margin; +inf: keep everything
+
+  __device__ __forceinline__ bool reaches(float4 p) const {
+    const float dx = fmaxf(fmaxf(lo[0] - p.x, p.x - hi[0]), 0.0f);
+    const float dy = fmaxf(fmaxf(lo[1] - p.y, p.y - hi[1]), 0.0f);
+    const float dz = fmaxf(fmaxf(lo[2] - p.z, p.z - hi[2]), 0.0f);
+    return !(dx * dx + dy * dy + dz * dz > reach2);
+  }
+};
+
+// Every thread calls it (it synchronises); `in` says whether x is one of the box's particles.
+// box is in shared memory; scratch holds 6 floats per warp.
+__device__ __forceinline__ void buildPieceBox(bool in, float4 x, bool prune, float support2,
+                                              PieceBox& box, float* scratch) {
+  const bool finite = !in || (isfinite(x.x) && isfinite(x.y) && isfinite(x.z));
+  const bool off = !prune || __syncthreads_or(!finite);
+  float v[6] = {in ? x.x : INFINITY,  in ? x.y : INFINITY,  in ? x.z : INFINITY,
+                in ? -x.x : INFINITY, in ? -x.y : INFINITY, in ? -x.z : INFINITY};
+  const unsigned mask = __activemask();
+  for (int o = 16; o > 0; o >>= 1)
+    for (int a = 0; a < 6; ++a) v[a] = fminf(v[a], __shfl_xor_sync(mask, v[a], o));
+  const int lane = int(threadIdx.x & 31u), warp = int(threadIdx.x >> 5);
+  const int warps = int((blockDim.x + 31u) >> 5);
+  if (lane == 0)
+    for (int a = 0; a < 6; ++a) scratch[6 * warp + a] = v[a];
+  __syncthreads();
+  if (threadIdx.x == 0) {
+    for (int w = 1; w < warps; ++w)
+      for (int a = 0; a < 6; ++a) v[a] = fminf(v[a], scratch[6 * w + a]);
+    for (int a = 0; a < 3; ++a) {
+      box.lo[a] = off ? -INFINITY : v[a];
+      box.hi[a] = off ? INFINITY : -v[a + 3];
+    }
+    box.reach2 = off ? INFINITY : support2 * (1.0f + 1.0e-5f);
+  }
+  __syncthreads();
 }
 
 // Squared distance with the CPU backend's rounding (no FMA contraction), so that the

@@ -73,14 +73,16 @@ __global__ void surfaceKernel(const float4* __restrict__ pos, const float4* __re
   traversePiece(nb, ev, 1);
 }
 
-// Neighbours within R (self excluded) and candidates, one thread per particle.
+// Neighbours within R (self excluded), candidates (the 27 blocks' particles) and the candidates
+// staged after the piece's filter, one thread per particle.
 struct NeighbourStats : PairEvaluator {
   using Slots = StagedSlots<uint32_t>;  // j
+  static constexpr bool kCountStaged = true;
   const float4* __restrict__ positions;
   const float4* __restrict__ vel;
   const PhysicsParams& P;
   DeviceScalars* __restrict__ scalars;
-  unsigned long long* s_sum;  // the block's neighbours and candidates (shared)
+  unsigned long long* s_sum;  // the block's neighbours, candidates and staged (shared)
   uint32_t* s_idx = Slots::array<0>();
   uint32_t i = 0;
   uint32_t neighbours = 0;
@@ -92,7 +94,7 @@ struct NeighbourStats : PairEvaluator {
     return t.active && kindOf(vel[t.i]) == kFluid;
   }
   __device__ __forceinline__ void begin() {
-    if (threadIdx.x == 0) s_sum[0] = s_sum[1] = 0ull;
+    if (threadIdx.x == 0) s_sum[0] = s_sum[1] = s_sum[2] = 0ull;
   }
   __device__ __forceinline__ void loadSelf(const PieceThread& t, float4) { i = t.i; }
   __device__ __forceinline__ void stage(int slot, uint32_t j) { s_idx[slot] = j; }
@@ -104,11 +106,13 @@ struct NeighbourStats : PairEvaluator {
     if (fluid) {
       atomicAdd(&s_sum[0], (unsigned long long)neighbours);
       atomicAdd(&s_sum[1], (unsigned long long)stagedTotal(*t.ranges));
+      atomicAdd(&s_sum[2], (unsigned long long)t.ranges->staged);
     }
     __syncthreads();
     if (threadIdx.x == 0) {
       atomicAdd(&scalars->neighbours, s_sum[0]);
       atomicAdd(&scalars->candidates, s_sum[1]);
+      atomicAdd(&scalars->staged, s_sum[2]);
     }
   }
 };
@@ -116,7 +120,7 @@ struct NeighbourStats : PairEvaluator {
 __global__ void neighbourStatsKernel(const float4* __restrict__ pos,
                                      const float4* __restrict__ vel, DeviceNeighbours nb,
                                      PhysicsParams P, DeviceScalars* __restrict__ scalars) {
-  __shared__ unsigned long long s_sum[2];
+  __shared__ unsigned long long s_sum[3];
   NeighbourStats ev(pos, vel, P, scalars, s_sum);
   traversePiece(nb, ev, 1);
 }

@@ -14,6 +14,7 @@
 //   kMaskPass                         walk the slots with forEachInRange, else one by one
 //                                     (the mask pays for a dear pair term only: see there)
 //   kPairs                            false: no neighbour walk at all
+//   kCountStaged                      StagedRanges::staged counts the staged candidates
 //   positions                         (x, y, z, m) of the self particles and the neighbours
 //   bool isSelf(t)                    whether t.i is a "self" particle of the pass (fluid, wall)
 //   void noSelf(t)                    the piece holds none: what is written then, before return
@@ -27,7 +28,8 @@
 //   float support2()                  kMaskPass only: the radius^2 of the mask
 //   void reduce(tpp)                  groupSum of the lane sums (all lanes call it)
 //   void finish(t, self)              the writes; every thread calls it (may __syncthreads)
-// PairEvaluator gives the defaults of kMaskPass, kPairs, noSelf, begin and candidate. The hooks
+// PairEvaluator gives the defaults of kMaskPass, kPairs, kCountStaged, noSelf, begin and
+// candidate. The hooks
 // are __forceinline__: pass and traversal then compile as one function whatever the inliner
 // thinks of a long pair term, as the hand-written kernels did (the same FMA contractions).
 #pragma once
@@ -120,6 +122,7 @@ struct StagedPair {
 struct PairEvaluator {
   static constexpr bool kMaskPass = false;
   static constexpr bool kPairs = true;
+  static constexpr bool kCountStaged = false;
   __device__ __forceinline__ void noSelf(const PieceThread&) {}
   __device__ __forceinline__ void begin() {}
   __device__ __forceinline__ bool candidate(int) const { return true; }
@@ -146,17 +149,23 @@ __device__ __forceinline__ void traversePiece(const DeviceNeighbours& nb, Eval& 
   if (t.active) xi = ev.positions[t.i];
   ev.loadSelf(t, xi);
   if constexpr (Eval::kPairs) {
+    // Only the candidates within R of the self particles' box are staged, each in its lane's
+    // class (neighbour_staging.cuh: the sums are bitwise those of staging all 27 blocks, in
+    // fewer slots). Every pass's pair terms take r^2 < P.support2 at most.
+    __shared__ PieceBox box;
+    __shared__ float box_scratch[6 * 32];
+    buildPieceBox(self, xi, nb.prune != 0, ev.P.support2, box, box_scratch);
     float4* s_pos = stagedMemory();
     const auto visit = [&](int s) {
       if (ev.candidate(s)) ev.pair(StagedPair{s, xi, s_pos[s]});
     };
-    forEachStaged(
-        r,
+    forEachStaged<Eval::kCountStaged>(
+        r, tpp, [&](uint32_t j) { return box.reaches(ev.positions[j]); },
         [&](int slot, uint32_t j) {
-          s_pos[slot] = ev.positions[j];
-          ev.stage(slot, j);
+          s_pos[slot] = ev.positions[j];  // read again: kept across the ballot, it costs 8-16
+          ev.stage(slot, j);              // registers in the pair walk
         },
-        [&](int m) {
+        [&](int m) {  // m: this lane's slot bound
           if (!self) return;
           // Ascending slots per lane either way, so each lane's sums run in the CPU's order.
           if constexpr (Eval::kMaskPass)

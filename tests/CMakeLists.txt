@@ -46,7 +46,8 @@ gtest_discover_tests(sph_validation_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS
 
 # GPU tests: skip without a GPU, fail when SPH_REQUIRE_GPU=1 and none is found.
 add_executable(sph_gpu_tests gpu/test_gpu_backend.cpp gpu/test_gpu_pcisph.cpp
-  gpu/test_gpu_reliability.cpp gpu/test_gpu_jet.cpp gpu/test_gpu_probes.cpp)
+  gpu/test_gpu_reliability.cpp gpu/test_gpu_jet.cpp gpu/test_gpu_probes.cpp
+  gpu/test_gpu_pruning.cpp)
 target_link_libraries(sph_gpu_tests PRIVATE sph_solver GTest::gtest_main sph_warnings)
 target_compile_definitions(sph_gpu_tests PRIVATE SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(sph_gpu_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS gpu)

@@ -54,6 +54,7 @@ struct BenchArgs {
   double h_factor = 0;
   int block = 16;
   int tpp = 2;
+  std::string prune = "on";  // CUDA: stage only the candidates within R of the piece's box
   std::string json;
   std::string solver;      // solver.method override
   double viscosity = -1;   // physics.viscosity_alpha override (< 0: the scene's)
@@ -232,7 +233,7 @@ struct Record {
   double spacing = 0;
   std::map<std::string, double> stage_ms;
   double step_ms = 0, surface_wall_ms = 0;
-  double mean_neighbours = 0, mean_candidates = 0;
+  double mean_neighbours = 0, mean_candidates = 0, mean_staged = 0;
   std::size_t memory = 0, pieces = 0;
   PcisphStats pcisph;  // iterations over the timed steps (PCISPH only)
   // Probes: "scene", "built-in" or "none"; per sample ms through the backend and through a
@@ -263,12 +264,13 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
   const double n = double(std::max<std::size_t>(r.particles(), 1));
   return fmt::format(
       "  {{\"target\": {}, \"status\": \"{}\", \"backend\": \"{}\", \"card\": \"{}\", "
-      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"tpp\": {}, \"geometry\": \"{}\", \"column\": [{}, {}, {}], "
+      "\"kernel\": \"{}\", \"h_factor\": {}, \"block_N\": {}, \"tpp\": {}, \"prune\": \"{}\", \"geometry\": \"{}\", \"column\": [{}, {}, {}], "
       "\"spacing_m\": {}, \"particles\": {}, \"fluid\": {}, \"boundary\": {}, "
       "\"steps\": {}, \"warmup\": {}, \"repeats\": {}, \"ms\": {{{}}}, \"step_ms\": {}, "
       "\"surface_wall_ms\": {}, \"steps_per_s\": {}, \"particle_steps_per_s\": {}, "
       "\"fluid_particle_steps_per_s\": {}, "
-      "\"mean_neighbours\": {}, \"mean_candidates\": {}, \"interactions_per_s\": {}, "
+      "\"mean_neighbours\": {}, \"mean_candidates\": {}, \"mean_staged\": {}, "
+      "\"interactions_per_s\": {}, "
       "\"pieces\": {}, \"mean_particles_per_piece\": {}, \"memory_bytes\": {}, "
       "\"bytes_per_particle\": {}, \"solver\": \"{}\", \"density\": \"{}\", "
       "\"density_diffusion\": \"{}\", \"viscosity_alpha\": {}, "
@@ -278,10 +280,10 @@ std::string toJson(const Record& r, const BenchArgs& a, const std::string& backe
       "\"probe_ms\": {}, \"probe_snapshot_ms\": {}, \"probe_bytes_per_sample\": {}, "
       "\"snapshot_bytes\": {}, \"probe_match\": {}}}",
       r.target, jsonEscape(r.status), backend, jsonEscape(card), kernel, jsonNumber(h_factor),
-      a.block, a.tpp, a.geometry, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
+      a.block, a.tpp, a.prune, a.geometry, r.nx, r.nx, r.nz, jsonNumber(r.spacing), r.particles(), r.fluid, r.boundary,
       a.steps, a.warmup, a.repeats, ms, jsonNumber(r.step_ms), jsonNumber(r.surface_wall_ms),
       jsonNumber(r.stepsPerS()), jsonNumber(r.particleStepsPerS()), jsonNumber(r.fluidStepsPerS()),
-      jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates),
+      jsonNumber(r.mean_neighbours), jsonNumber(r.mean_candidates), jsonNumber(r.mean_staged),
       jsonNumber(r.interactionsPerS()), r.pieces,
       jsonNumber(r.pieces ? double(r.particles()) / double(r.pieces) : 0.0), r.memory,
       jsonNumber(double(r.memory) / n), base.solver, base.density, base.density_diffusion,
@@ -349,7 +351,7 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   Scene scene = buildScene(cfg);
   r.fluid = scene.n_fluid;
   r.boundary = scene.n_boundary;
-  auto backend = selectBackend(which, a.block, false, true, a.tpp);
+  auto backend = selectBackend(which, a.block, false, true, a.tpp, a.prune == "on");
   Simulation sim(std::move(scene), std::move(backend), a.block);
   sim.initialise();
   Backend& b = sim.backend();
@@ -397,6 +399,7 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
   const NeighbourStats ns = b.neighbourStats();
   r.mean_neighbours = ns.mean_neighbours;
   r.mean_candidates = ns.mean_candidates;
+  r.mean_staged = ns.mean_staged;
   r.pieces = b.blockList().piece_start.size();
   r.memory = b.memoryBytes();
 }
@@ -424,7 +427,7 @@ int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vecto
     try {
       Scene scene = buildScene(cfg);
       const std::size_t n_fluid = scene.n_fluid;
-      auto backend = selectBackend(which, a.block, false, false, a.tpp);
+      auto backend = selectBackend(which, a.block, false, false, a.tpp, a.prune == "on");
       Simulation sim(std::move(scene), std::move(backend), a.block);
       sim.initialise();
       for (int s = 0; s < a.warmup; ++s) sim.step();
@@ -509,6 +512,11 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       ->check(CLI::Range(0.5, 3.0));
   cmd->add_option("--tpp", a->tpp, "CUDA threads per particle in the pair passes (1, 2, 4, 8)")
       ->check(CLI::IsMember({1, 2, 4, 8}));
+  cmd->add_option("--prune", a->prune,
+                  "CUDA: stage only the candidates within R of each piece's box (on), or every "
+                  "particle of the 27 blocks as the paper does (off); the same sums either way")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   cmd->add_option("--block", a->block, "N: particles per piece (CUDA block = N x tpp threads)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
@@ -568,11 +576,11 @@ std::function<int()> addBenchCommand(CLI::App& app) {
 
     fmt::print("sph bench: {} backend on {}\n", which, card);
     fmt::print("scene {} ({}, geometry {}), solver {}, density {}{}, kernel {}, h = {} x "
-               "spacing, viscosity alpha {}, N = {}, tpp = {}, {} warm-up + {} timed steps x {} "
+               "spacing, viscosity alpha {}, N = {}, tpp = {}, pruning {}, {} warm-up + {} timed steps x {} "
                "repeats (median)\n",
                path, base.name, a->geometry, base.solver, base.density,
                base.density_diffusion == "none" ? "" : " + " + base.density_diffusion + " diffusion",
-               base.kernel, base.h_factor, base.viscosity_alpha, a->block, a->tpp, a->warmup,
+               base.kernel, base.h_factor, base.viscosity_alpha, a->block, a->tpp, a->prune, a->warmup,
                a->steps, a->repeats);
     fmt::print("probes: {}\n", a->probes == "none" ? "not timed (--probes none)"
                                  : hasProbes(base) ? "the scene's"
@@ -584,9 +592,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
                  "pressure passes are in density)\n",
                  100.0 * base.density_error, base.min_iterations, base.max_iterations);
     fmt::print("{:>10} {:>10} {:>9} | {:>9} {:>7} {:>8} {:>9} {:>8} | {:>8} {:>8} {:>9} | "
-               "{:>5} {:>6} {:>8} | {:>5} | {:>8} {:>8}{}\n",
+               "{:>5} {:>6} {:>6} {:>8} | {:>5} | {:>8} {:>8}{}\n",
                "particles", "fluid", "boundary", "keys+sort", "blocks", "density", "forces+int",
-               "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "Ginter/s", "B/p",
+               "surface", "step ms", "steps/s", "Mpsteps/s", "nbrs", "cands", "staged", "Ginter/s", "B/p",
                "probe ms", "snap ms",
                pcisph ? fmt::format(" | {:>8} {:>6} {:>7}", "pcisph", "iters", "err %") : "");
     std::vector<std::string> json;
@@ -618,12 +626,12 @@ std::function<int()> addBenchCommand(CLI::App& app) {
         auto ms = [&](const char* s) { return r.stage_ms.count(s) ? r.stage_ms.at(s) : 0.0; };
         const bool probed = r.probe_set != "none";
         fmt::print("{:>10} {:>10} {:>9} | {:>9.3f} {:>7.3f} {:>8.3f} {:>9.3f} {:>8.3f} | "
-                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>8.2f} | {:>5.1f} | "
+                   "{:>8.3f} {:>8.1f} {:>9.1f} | {:>5.1f} {:>6.1f} {:>6.1f} {:>8.2f} | {:>5.1f} | "
                    "{:>8} {:>8}{}\n",
                    r.particles(), r.fluid, r.boundary, ms("keys+sort"), ms("blocks"),
                    ms("density"), ms("forces+integrate"), ms("surface"), r.step_ms,
                    r.stepsPerS(), r.particleStepsPerS() * 1e-6, r.mean_neighbours,
-                   r.mean_candidates, r.interactionsPerS() * 1e-9,
+                   r.mean_candidates, r.mean_staged, r.interactionsPerS() * 1e-9,
                    double(r.memory) / double(std::max<std::size_t>(r.particles(), 1)),
                    probed ? fmt::format("{:.3f}", r.probe_ms) : "-",
                    probed ? fmt::format("{:.3f}", r.probe_snapshot_ms) : "-",
@@ -642,8 +650,10 @@ std::function<int()> addBenchCommand(CLI::App& app) {
     }
     fmt::print("stage columns: GPU ms per step from CUDA events (CPU: wall clock); step ms: wall "
                "clock of one physics step (keys+sort .. forces+integrate, without surface); "
-               "Mpsteps/s: all particles x steps/s; Ginter/s: fluid particles x steps/s x mean "
-               "neighbours; probe ms: wall clock of one probe sample through the backend (the "
+               "Mpsteps/s: all particles x steps/s; nbrs: fluid neighbours within R; cands: "
+               "the 27 blocks' particles per fluid particle; staged: those a pair pass tests "
+               "(CUDA: within R of the piece's box, --prune); Ginter/s: fluid particles x "
+               "steps/s x mean neighbours; probe ms: wall clock of one probe sample through the backend (the "
                "GPU copies only the sample's words and terms), snap ms: the same sample through "
                "a full snapshot (download + host evaluation)\n");
     return failures ? 1 : 0;

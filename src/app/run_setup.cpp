@@ -12,9 +12,10 @@ namespace sph::app {
 
 std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_particles,
                                        bool gpu_debug, bool stage_timing,
-                                       int threads_per_particle) {
+                                       int threads_per_particle, bool prune_candidates) {
   BackendOptions opt;
   opt.threads_per_particle = threads_per_particle;
+  opt.prune_candidates = prune_candidates;
   opt.max_block_particles = max_block_particles;
   opt.gpu_debug = gpu_debug;
   opt.stage_timing = stage_timing;

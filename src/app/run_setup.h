@@ -12,10 +12,11 @@
 namespace sph::app {
 
 // "auto": CUDA when a device is usable, else CPU (the reason is logged). "cuda" without a usable
-// device is an error (ConfigError naming --backend).
+// device is an error (ConfigError naming --backend). prune_candidates: BackendOptions'.
 std::unique_ptr<Backend> selectBackend(const std::string& which, int max_block_particles,
                                        bool gpu_debug, bool stage_timing = false,
-                                       int threads_per_particle = 2);
+                                       int threads_per_particle = 2,
+                                       bool prune_candidates = true);
 
 // Output folder preparation and atomic text files (cmd_run.cpp), shared with the MPI driver.
 void prepareOutputDir(const std::string& dir, bool overwrite);

@@ -58,12 +58,18 @@ struct StepStatus {
 
 struct NeighbourStats {
   double mean_neighbours = 0;   // fluid particles: neighbours within R (self excluded)
-  double mean_candidates = 0;   // particles examined in the 27 blocks
+  double mean_candidates = 0;   // particles in the 27 blocks (the paper's candidates)
+  double mean_staged = 0;       // of those, the ones a pair pass tests (CUDA: within R of the
+                                // piece's box, BackendOptions::prune_candidates; CPU: all)
 };
 
 struct BackendOptions {
   int max_block_particles = 64;  // N
   int threads_per_particle = 2;  // CUDA: threads sharing one particle's sums (1, 2, 4, 8)
+  // CUDA: the pair passes stage only the candidates within R of their piece's box (the 27
+  // blocks' others cannot be a neighbour of any particle of the piece); false stages every
+  // particle of the 27 blocks, as the paper does. The sums are bitwise the same either way.
+  bool prune_candidates = true;
   bool gpu_debug = false;        // synchronise and check after every launch
   bool stage_timing = false;     // accumulate per-stage times (bench)
   int device = 0;

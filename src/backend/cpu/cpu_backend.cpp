@@ -431,6 +431,7 @@ class CpuBackend final : public Backend {
     if (nf > 0) {
       st.mean_neighbours = nsum / nf;
       st.mean_candidates = csum / nf;
+      st.mean_staged = st.mean_candidates;  // every candidate is tested
     }
     return st;
   }

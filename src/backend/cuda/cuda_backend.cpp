@@ -345,7 +345,7 @@ BlockList CudaBackend::blockList() {
 NeighbourStats CudaBackend::neighbourStats() {
   NeighbourStats st;
   if (!m_blocks_valid || m_num_pieces == 0 || m_n_fluid == 0) return st;
-  CUDA_CHECK(cudaMemsetAsync(&m_scalars->neighbours, 0, 2 * sizeof(unsigned long long),
+  CUDA_CHECK(cudaMemsetAsync(&m_scalars->neighbours, 0, 3 * sizeof(unsigned long long),
                              m_stream));
   launchNeighbourStats(particles(m_cur), neighbours(), uint32_t(m_num_pieces), threads(), m_phys,
                        m_scalars, m_stream);
@@ -353,6 +353,7 @@ NeighbourStats CudaBackend::neighbourStats() {
   const DeviceScalars sc = readScalars();
   st.mean_neighbours = double(sc.neighbours) / double(m_n_fluid);
   st.mean_candidates = double(sc.candidates) / double(m_n_fluid);
+  st.mean_staged = double(sc.staged) / double(m_n_fluid);
   return st;
 }
 

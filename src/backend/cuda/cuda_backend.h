@@ -252,7 +252,8 @@ class CudaBackend final : public Backend {
   float4* acceleration() const { return m_vel[1 - m_cur]; }
   DeviceNeighbours neighbours() const {
     return DeviceNeighbours{blockKeys(), blockStart(), pieceStart(), pieceCount(),
-                            pieceBlock(), m_num_blocks, m_phys.grid.block_shift};
+                            pieceBlock(), m_num_blocks, m_phys.grid.block_shift,
+                            m_opt.prune_candidates ? 1 : 0};
   }
   // ---- distribution stages (backend.h; the order is src/dist/domain.h's) --------------------
  public:
