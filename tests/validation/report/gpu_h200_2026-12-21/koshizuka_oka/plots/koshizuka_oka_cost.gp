@@ -1,0 +1,20 @@
+# gnuplot script written by sph validate; run from this folder: gnuplot koshizuka_oka_cost.gp
+set terminal pngcairo size 960,640 enhanced font 'Sans,11'
+set output 'koshizuka_oka_cost.png'
+set datafile separator ','
+set datafile missing 'nan'
+set title "koshizuka_oka: surge front RMS error, T <= 3.1 against cost" noenhanced
+set xlabel "wall-clock seconds per simulated second"
+set ylabel "surge front RMS error, T <= 3.1 [%]"
+set grid
+set key left top noenhanced
+set logscale xy
+set key right top
+set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05
+plot '../errors/koshizuka_oka__wcsph.csv' using 1:2 with linespoints lw 2 pt 7 ps 1.5 title 'wcsph', \
+     '../errors/koshizuka_oka__wcsph.csv' using 1:2:(sprintf('%d', $4)) with labels offset char 1,1 font ',9' notitle, \
+     '../errors/koshizuka_oka__wcsph_fourtakas.csv' using 1:2 with linespoints lw 2 pt 7 ps 1.5 title 'wcsph_fourtakas', \
+     '../errors/koshizuka_oka__wcsph_fourtakas.csv' using 1:2:(sprintf('%d', $4)) with labels offset char 1,1 font ',9' notitle, \
+     '../errors/koshizuka_oka__pcisph.csv' using 1:2 with linespoints lw 2 pt 7 ps 1.5 title 'pcisph', \
+     '../errors/koshizuka_oka__pcisph.csv' using 1:2:(sprintf('%d', $4)) with labels offset char 1,1 font ',9' notitle, \
+     5 with lines dt 2 lc rgb 'red' title 'target 5 %'
