@@ -6,7 +6,8 @@
 #   bench_spheric.json       SPHERIC Test 2 (configs/spheric_test2.toml, Wendland C2, h = 2 dx) at
 #                            about 0.3M and 1.05M fluid (0.88M / 1.95M total): the rows of the
 #                            comparison with DualSPHysics and TNL-SPH
-#   bench_render.json        rendering 1M fluid at 1920x1080 and 3840x2160, field 128^3
+#   bench_render.json        rendering 1M fluid at 1920x1080 and 3840x2160, field 128^3, with
+#                            empty-space skipping and with --fixed-step ("skipping": false)
 #   ncu.csv                  Nsight Compute per kernel of one dam-break step at 1M (duration,
 #                            throughput, occupancy, registers, warp stall reasons)
 #   nsys_kern.csv, nsys_api.csv  Nsight Systems kernel and API sums over 20 steps (launch gaps:
@@ -33,12 +34,16 @@ stamp "dam break rc=$?"; row "$out/bench_dam_break.log"
 $b/sph bench --scene configs/spheric_test2.toml --sizes 300k,1.05M --block 32 --tpp 4 \
   --json "$out/bench_spheric.json" >"$out/bench_spheric.log" 2>&1
 stamp "spheric rc=$?"; row "$out/bench_spheric.log"
+# Rendering with empty-space skipping and with the fixed step (the same frames).
 for res in 1920x1080 3840x2160; do
-  $b/sph bench --render --sizes 1M --fields 128 --width "${res%x*}" --height "${res#*x}" \
-    --json "$out/bench_render_$res.json" >"$out/bench_render_$res.log" 2>&1
-  stamp "render $res rc=$?"; row "$out/bench_render_$res.log"
+  for mode in skip fixed; do
+    $b/sph bench --render --sizes 1M --fields 128 --width "${res%x*}" --height "${res#*x}" \
+      $([ $mode = fixed ] && echo --fixed-step) \
+      --json "$out/bench_render_${res}_$mode.json" >"$out/bench_render_${res}_$mode.log" 2>&1
+    stamp "render $res $mode rc=$?"; row "$out/bench_render_${res}_$mode.log"
+  done
 done
-# One JSON array of both resolutions' records (each bench run writes an array of its own).
+# One JSON array of all the render records (each bench run writes an array of its own).
 python3 -c 'import json, sys; print(json.dumps([r for f in sys.argv[1:] for r in json.load(open(f))], indent=1))' \
   "$out"/bench_render_*.json >"$out/bench_render.json" && rm -f "$out"/bench_render_*.json
 if [ "${SKIP_PROFILE:-0}" != 1 ]; then

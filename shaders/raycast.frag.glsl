@@ -9,6 +9,21 @@
 // partial field is empty (far) deep inside the water, so a coarse occupancy grid of all fluid
 // particles tells whether a ray leaving the surface shell goes into air or into the water's
 // interior (only the former is an interface).
+// Empty-space skipping (skip_empty; off only to compare, RenderSettings::skip_empty) leaves out
+// only samples that would change nothing, and a skip adds step_len to t once per sample left
+// out, so every sample taken lies on the very bits of t the fixed step reaches: the frame is the
+// fixed step's (byte for byte on Mesa llvmpipe). Two skip grids (shaders/skip_grid.comp.glsl,
+// built before each frame) hold per cell the Chebyshev distance, in cells, to the nearest cell
+// that may matter: field_skip to one where the filtered field could read iso + tf_edge or less
+// (in air a sample above that takes no colour, the transfer function being 0, and crosses no
+// surface); occ_skip to one where the occupancy could read empty (inside the water a sample
+// whose look-ahead point reads occupied crosses nothing and only absorbs). A ray in air leaves
+// out the samples in the box of free cells around its cell, a ray inside the water those whose
+// look-ahead points lie in such a box, absorbing their steps one by one without a texture read
+// (early termination at the same sample); no skip goes past where the loop ends (t_end,
+// own_exit, max_steps). Sphere tracing on the field itself would not pay: it holds distances
+// only up to render.radius (2.5 spacings) and a filtered value may be a voxel diagonal off,
+// which leaves no safe step beyond iso + tf_edge (1.9 spacings).
 // Scalable compositing (render.compositing = "scalable", src/render/scalable_compositor.h):
 // the field texture is one rank's sub-box of the global grid (field_min, field_size; outside it
 // the clamped edge voxels are far), the occupancy is every rank's, a ray inside the water runs on
@@ -45,6 +60,15 @@ uniform float ior;
 uniform int max_refractions;
 uniform float floor_z;            // a checkered floor plane under the scene
 uniform vec2 floor_min, floor_max;
+uniform bool skip_empty;
+uniform usampler3D field_skip;     // skip grids (cells): 0 where a sample may matter, see above
+uniform usampler3D occ_skip;
+uniform ivec3 field_skip_dims, occ_skip_dims;
+uniform vec3 field_skip_cell, occ_skip_cell;  // a skip cell's edge (m)
+uniform bool count_samples;
+// Samples per frame (Raycaster::RaySamples), 64-bit counters as (low, high) pairs: rays that
+// took a sample, samples that read the field, skips, fixed-step samples covered.
+layout(std430, binding = 0) buffer SampleCounts { uint counts[8]; };
 
 const float kFresnel0 = 0.02;     // ((ior - 1) / (ior + 1))^2 for water
 const float kTintOnly = 1.0e20, kNoHit = 3.0e38;
@@ -106,6 +130,38 @@ vec2 boxHit(vec3 o, vec3 d, vec3 lo, vec3 hi) {
   return vec2(max(max(mn.x, mn.y), max(mn.z, 0.0)), min(min(mx.x, mx.y), mx.z));
 }
 
+// How far (m) the ray o + t d, t >= 0, stays inside the box of free cells around o's cell: the
+// cells within k - 1 of it, k read from the skip grid (box faces on the grid's edge reach
+// beyond it: a point outside reads the edge voxels). Where o's cell may matter (k = 0),
+// -1 - how far the ray stays in that cell (no use looking again before).
+float skipReach(usampler3D grid, ivec3 dims, vec3 origin, vec3 cell, vec3 o, vec3 d) {
+  const ivec3 m = clamp(ivec3(floor((o - origin) / cell)), ivec3(0), dims - 1);
+  const int k = int(texelFetch(grid, m, 0).r);
+  const ivec3 a = m - max(k - 1, 0), b = m + max(k, 1);
+  const vec3 lo = mix(origin + vec3(a) * cell, vec3(-1e6), lessThanEqual(a, ivec3(0)));
+  const vec3 hi = mix(origin + vec3(b) * cell, vec3(1e6), greaterThanEqual(b, dims));
+  // No zero components (0 * inf would be NaN); a direction that small does not move anyway.
+  const vec3 inv = 1.0 / mix(d, vec3(1e-20), lessThan(abs(d), vec3(1e-20)));
+  const vec3 far_t = max((lo - o) * inv, (hi - o) * inv);
+  const float reach = max(min(min(far_t.x, far_t.y), far_t.z), 0.0);
+  return k > 0 ? reach : -1.0 - reach;
+}
+
+// One step of the transfer function's opacity w: water colour in front to back; true when the
+// ray is opaque (early ray termination, T set to 0).
+bool absorb(float w, inout vec3 acc, inout float T) {
+  const float alpha = 1.0 - exp(-absorption * w * step_len);
+  acc += T * alpha * water_color;
+  T *= 1.0 - alpha;
+  if (T < 0.01) { T = 0.0; return true; }
+  return false;
+}
+
+void addCount(int i, uint v) {
+  const uint old = atomicAdd(counts[2 * i], v);
+  if (old + v < old) atomicAdd(counts[2 * i + 1], 1u);
+}
+
 void main() {
   const vec2 ndc = 2.0 * uv - 1.0;
   vec3 rd = normalize(cam_forward + ndc.x * tan_half_fov * aspect * cam_right +
@@ -126,63 +182,104 @@ void main() {
   int bends = 0;
   float t = seg.x;
   float t_end = seg.y;
+  const float look_ahead = 2.0 * iso + tf_edge;  // where a ray leaving the shell looks for fluid
+  uint n_samples = 0u, n_skips = 0u, n_steps = 0u;
+  float look_from = -1.0;  // no skip before t reaches this: the cell there may matter
   for (int s = 0; s < max_steps && t <= t_end; ++s) {
     if (!bounds_exit && !inside && t > own_exit) break;  // in air past this rank's boxes
     const vec3 p = ro + t * rd;
-    const float d = dist(p);
-    const bool in_shell = d < iso;
-    bool crossing = false;
-    if (in_shell && !inside) crossing = true;
-    // Leaving the surface shell: into air, unless fluid lies ahead (the water's interior).
-    if (!in_shell && inside && !occupied(p + (2.0 * iso + tf_edge) * rd)) crossing = true;
-    if (crossing) {
-      // Refine the crossing between the previous sample and this one (bisection).
-      float a = max(t - step_len, seg.x), b = t;
-      for (int k = 0; k < 6; ++k) {
-        const float m = 0.5 * (a + b);
-        if ((dist(ro + m * rd) < iso) == in_shell) b = m; else a = m;
-      }
-      const vec3 hit = ro + b * rd;
-      if (in_shell && depth >= kTintOnly) depth = b;  // the first crossing is on the camera ray
-      vec3 n = gradientAt(hit);
-      n = length(n) > 1e-6 ? normalize(n) : -rd;  // points out of the water
-      const vec3 nf = in_shell ? n : -n;           // faces the incoming ray
-      const float cosi = clamp(dot(-rd, nf), 0.0, 1.0);
-      const float F = kFresnel0 + (1.0 - kFresnel0) * pow(1.0 - cosi, 5.0);
-      if (in_shell) {
-        // Entering water: Phong highlight and the reflected environment.
-        const vec3 h = normalize(light_dir - rd);
-        const float spec = pow(max(dot(n, h), 0.0), 120.0);
-        const float diff = max(dot(n, light_dir), 0.0);
-        const vec3 refl = background(hit, reflect(rd, n));
-        acc += T * (F * refl + 0.9 * spec + 0.06 * diff * water_color);
-        T *= 1.0 - F;
-      }
-      inside = in_shell;
-      if (bends < max_refractions) {
-        const float eta = in_shell ? 1.0 / ior : ior;
-        vec3 nd = refract(rd, nf, eta);
-        if (dot(nd, nd) < 1e-8) { nd = reflect(rd, nf); inside = !in_shell; }  // total reflection
-        rd = normalize(nd);
-        ro = hit;
-        t = 0.0;
-        seg.x = 0.0;
-        t_end = boxHit(ro, rd, vol_min, vol_min + vol_size).y;
-        own_exit = kNoHit;  // a bent ray: the camera ray's boxes say nothing
-        ++bends;
+    int k = 0;  // > 0: this sample and the next k - 1 are skipped
+    if (skip_empty && t >= look_from) {
+      const float reach =
+          inside ? skipReach(occ_skip, occ_skip_dims, vol_min, occ_skip_cell, p + look_ahead * rd,
+                             rd)
+                 : skipReach(field_skip, field_skip_dims, field_min, field_skip_cell, p, rd);
+      if (reach < 0.0) look_from = t + (-1.0 - reach);
+      else {
+        // The samples within reach change nothing but the absorption inside the water, nor do
+        // any past where the loop ends (t_end, own_exit, max_steps): skip them all.
+        const float t_stop = (!bounds_exit && !inside) ? min(t_end, own_exit) : t_end;
+        const float n = min(min(floor(reach / step_len), floor((t_stop - t) / step_len)) + 1.0,
+                            float(max_steps - s));
+        k = max(int(n), 1);
+        ++n_skips;
       }
     }
-    // Transfer function and compositing: water colour, opacity from the distance (and full
-    // absorption anywhere inside the water).
-    const float w = inside ? 1.0 : 1.0 - smoothstep(iso - tf_edge, iso + tf_edge, d);
-    if (w > 0.0) {
-      if (depth == kNoHit) depth = kTintOnly;
-      const float alpha = 1.0 - exp(-absorption * w * step_len);
-      acc += T * alpha * water_color;
-      T *= 1.0 - alpha;
-      if (T < 0.01) { T = 0.0; break; }  // early ray termination
+    if (k > 0) {
+      if (inside) {
+        // Their absorption, one step at a time as below (the same bits, early termination at
+        // the same sample); no texture reads.
+        if (depth == kNoHit) depth = kTintOnly;
+        bool opaque = false;
+        for (int j = 0; j < k && !opaque; ++j) opaque = absorb(1.0, acc, T);
+        if (opaque) break;
+      }
+    } else {
+      k = 1;
+      ++n_samples;
+      const float d = dist(p);
+      const bool in_shell = d < iso;
+      bool crossing = false;
+      if (in_shell && !inside) crossing = true;
+      // Leaving the surface shell: into air, unless fluid lies ahead (the water's interior).
+      if (!in_shell && inside && !occupied(p + look_ahead * rd)) crossing = true;
+      if (crossing) {
+        look_from = -1.0;  // inside and out swap, the ray may turn: look again at once
+        // Refine the crossing between the previous sample and this one (bisection).
+        float a = max(t - step_len, seg.x), b = t;
+        for (int q = 0; q < 6; ++q) {
+          const float m = 0.5 * (a + b);
+          if ((dist(ro + m * rd) < iso) == in_shell) b = m; else a = m;
+        }
+        const vec3 hit = ro + b * rd;
+        if (in_shell && depth >= kTintOnly) depth = b;  // the first crossing is on the camera ray
+        vec3 n = gradientAt(hit);
+        n = length(n) > 1e-6 ? normalize(n) : -rd;  // points out of the water
+        const vec3 nf = in_shell ? n : -n;           // faces the incoming ray
+        const float cosi = clamp(dot(-rd, nf), 0.0, 1.0);
+        const float F = kFresnel0 + (1.0 - kFresnel0) * pow(1.0 - cosi, 5.0);
+        if (in_shell) {
+          // Entering water: Phong highlight and the reflected environment.
+          const vec3 h = normalize(light_dir - rd);
+          const float spec = pow(max(dot(n, h), 0.0), 120.0);
+          const float diff = max(dot(n, light_dir), 0.0);
+          const vec3 refl = background(hit, reflect(rd, n));
+          acc += T * (F * refl + 0.9 * spec + 0.06 * diff * water_color);
+          T *= 1.0 - F;
+        }
+        inside = in_shell;
+        if (bends < max_refractions) {
+          const float eta = in_shell ? 1.0 / ior : ior;
+          vec3 nd = refract(rd, nf, eta);
+          if (dot(nd, nd) < 1e-8) { nd = reflect(rd, nf); inside = !in_shell; }  // total reflection
+          rd = normalize(nd);
+          ro = hit;
+          t = 0.0;
+          seg.x = 0.0;
+          t_end = boxHit(ro, rd, vol_min, vol_min + vol_size).y;
+          own_exit = kNoHit;  // a bent ray: the camera ray's boxes say nothing
+          ++bends;
+        }
+      }
+      // Transfer function and compositing: water colour, opacity from the distance (and full
+      // absorption anywhere inside the water).
+      const float w = inside ? 1.0 : 1.0 - smoothstep(iso - tf_edge, iso + tf_edge, d);
+      if (w > 0.0) {
+        if (depth == kNoHit) depth = kTintOnly;
+        if (absorb(w, acc, T)) break;
+      }
     }
-    t += step_len;
+    n_steps += uint(k);
+    s += k - 1;
+    // k steps added one at a time: a skip lands on the very bits of t that the fixed step
+    // reaches (ALU only, cheap beside the texture reads it saves).
+    for (int j = 0; j < k; ++j) t += step_len;
+  }
+  if (count_samples && n_steps > 0u) {
+    addCount(0, 1u);
+    addCount(1, n_samples);
+    addCount(2, n_skips);
+    addCount(3, n_steps);
   }
   if (T > 0.0) acc += T * background(ro + max(t, 0.0) * rd, rd);
   frag = vec4(pow(clamp(acc, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0);

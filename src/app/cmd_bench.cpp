@@ -61,6 +61,7 @@ struct BenchArgs {
   std::string field_sizes = "64,128,256";
   int frames = 10;
   int width = 1920, height = 1080;
+  bool fixed_step = false;      // --fixed-step: the raycast without empty-space skipping
   std::string probes = "auto";  // auto | none
 };
 
@@ -405,15 +406,19 @@ void runSize(Record& r, const SceneConfig& cfg, const BenchArgs& a, const std::s
 // sph bench --render: per size, the dam break after the warm-up steps, then per field
 // resolution `frames` timed frames (after 2 untimed): ms per stage (wall clock, each stage waited
 // for: extraction = surface particles; field = bounds + distance field + occupancy + hand-over to
-// OpenGL; raycast = bounds pass + raycasting + read-back of the RGBA frame), medians, and fps
-// = 1000 / (sum of the three).
+// OpenGL; raycast = skip grids + bounds pass + rays + read-back of the RGBA frame), medians, and
+// fps = 1000 / (sum of the three). The raycast by part: the GPU time of the skip grids, the
+// bounds pass and the rays (GL timestamp queries) and the wall time of the read-back once the GPU
+// is done. Then one more, untimed frame counts the rays' samples (atomics in the shader).
 int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vector<long long>& targets,
                    const std::string& which, const std::string& card) {
   const std::vector<long long> fields = parseSizes(a.field_sizes);
   fmt::print("sph bench --render: {} backend on {}, {}x{}, {} timed frames (median) after {} "
-             "physics steps\n", which, card, a.width, a.height, a.frames, a.warmup);
-  fmt::print("{:>10} {:>8} {:>9} | {:>9} {:>8} {:>8} {:>8} | {:>7} | {}\n", "fluid", "surface",
-             "field", "extract", "field", "raycast", "total", "fps", "context");
+             "physics steps, {}\n", which, card, a.width, a.height, a.frames, a.warmup,
+             a.fixed_step ? "fixed step (--fixed-step)" : "empty-space skipping");
+  fmt::print("{:>10} {:>8} {:>9} | {:>8} {:>7} {:>8} {:>7} | {:>6} {:>6} {:>7} {:>7} | {:>7} | "
+             "{:>7} {:>6} | {}\n", "fluid", "surface", "field", "extract", "field", "raycast",
+             "total", "grids", "bounds", "rays", "readbk", "fps", "samples", "steps", "context");
   std::vector<std::string> json;
   int failures = 0;
   for (long long target : targets) {
@@ -430,32 +435,55 @@ int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vecto
       for (int s = 0; s < a.warmup; ++s) sim.step();
       for (long long res : fields) {
         cfg.field_resolution = int(res);
-        FrameRenderer r(renderSettings(cfg), which == "cuda" ? 0 : -1);  // throws: no interop
-        std::vector<double> ex, fi, rc;
+        RenderSettings rs = renderSettings(cfg);
+        rs.skip_empty = !a.fixed_step;
+        FrameRenderer r(rs, which == "cuda" ? 0 : -1);  // throws: no interop
+        std::vector<double> ex, fi, rc, pg, pb, pr, prb;
         std::size_t surf = 0;
         for (int f = 0; f < a.frames + 2; ++f) {
           r.render(sim.backend());
           if (f < 2) continue;
-          ex.push_back(r.times().extract_ms);
-          fi.push_back(r.times().field_ms);
-          rc.push_back(r.times().raycast_ms);
-          surf = r.times().surface_particles;
+          const FrameTimes& t = r.times();
+          ex.push_back(t.extract_ms);
+          fi.push_back(t.field_ms);
+          rc.push_back(t.raycast_ms);
+          pg.push_back(t.parts.skip_grids_ms);
+          pb.push_back(t.parts.bounds_ms);
+          pr.push_back(t.parts.rays_ms);
+          prb.push_back(t.parts.readback_ms);
+          surf = t.surface_particles;
         }
+        r.countSamples(true);
+        r.render(sim.backend());
+        const RaySamples rays = r.times().samples;
+        // Per ray that took a sample: samples that read the field, and the fixed step's samples.
+        const double per = rays.rays ? 1.0 / double(rays.rays) : 0.0;
+        const double spr = double(rays.samples) * per, steps = double(rays.steps) * per;
         const double e = median(ex), fm = median(fi), rm = median(rc), tot = e + fm + rm;
+        const double grids = median(pg), bounds = median(pb), rays_ms = median(pr);
+        const double readback = median(prb);
         const std::string dims = fmt::format("{}x{}x{}", r.times().field_dims[0],
                                              r.times().field_dims[1], r.times().field_dims[2]);
-        fmt::print("{:>10} {:>8} {:>9} | {:>9.3f} {:>8.3f} {:>8.3f} {:>8.3f} | {:>7.1f} | {} ({})\n",
-                   n_fluid, surf, dims, e, fm, rm, tot, 1e3 / tot, r.description(),
+        fmt::print("{:>10} {:>8} {:>9} | {:>8.3f} {:>7.3f} {:>8.3f} {:>7.3f} | {:>6.3f} {:>6.3f} "
+                   "{:>7.3f} {:>7.3f} | {:>7.1f} | {:>7.1f} {:>6.1f} | {} ({})\n",
+                   n_fluid, surf, dims, e, fm, rm, tot, grids, bounds, rays_ms, readback,
+                   1e3 / tot, spr, steps, r.description(),
                    r.gpuPath() ? "CUDA-GL interop" : "CPU field");
         std::fflush(stdout);
         json.push_back(fmt::format(
             "  {{\"target\": {}, \"fluid\": {}, \"surface\": {}, \"field\": \"{}\", "
             "\"width\": {}, \"height\": {}, \"extract_ms\": {}, \"field_ms\": {}, "
-            "\"raycast_ms\": {}, \"fps\": {}, \"backend\": \"{}\", \"card\": \"{}\", "
-            "\"context\": \"{}\", \"interop\": {}}}",
+            "\"raycast_ms\": {}, \"fps\": {}, \"gpu_skip_grids_ms\": {}, "
+            "\"gpu_bounds_ms\": {}, \"gpu_rays_ms\": {}, \"readback_ms\": {}, "
+            "\"skipping\": {}, \"rays\": {}, \"samples_per_ray\": {}, "
+            "\"steps_per_ray\": {}, \"skips_per_ray\": {}, \"backend\": \"{}\", "
+            "\"card\": \"{}\", \"context\": \"{}\", \"interop\": {}}}",
             target, n_fluid, surf, dims, a.width, a.height, jsonNumber(e), jsonNumber(fm),
-            jsonNumber(rm), jsonNumber(1e3 / tot), which, jsonEscape(card),
-            jsonEscape(r.description()), r.gpuPath() ? "true" : "false"));
+            jsonNumber(rm), jsonNumber(1e3 / tot), jsonNumber(grids), jsonNumber(bounds),
+            jsonNumber(rays_ms), jsonNumber(readback), a.fixed_step ? "false" : "true",
+            rays.rays, jsonNumber(spr), jsonNumber(steps), jsonNumber(double(rays.skips) * per),
+            which, jsonEscape(card), jsonEscape(r.description()),
+            r.gpuPath() ? "true" : "false"));
         writeJson(a.json, json);
       }
     } catch (const std::exception& e) {
@@ -463,8 +491,10 @@ int runRenderBench(const BenchArgs& a, const SceneConfig& base, const std::vecto
       ++failures;
     }
   }
-  fmt::print("stage columns: wall-clock ms per frame, each stage waited for; raycast includes "
-             "the read-back of the {}x{} RGBA frame\n", a.width, a.height);
+  fmt::print("stage columns: wall-clock ms per frame, each stage waited for; raycast by part: GPU "
+             "time of the skip grids, the bounds pass and the rays, then the wall time of reading "
+             "the {}x{} RGBA frame back; samples: per ray that took one, those that read the "
+             "field; steps: the fixed step's samples on the same rays\n", a.width, a.height);
   return failures ? 1 : 0;
 }
 #endif
@@ -536,6 +566,9 @@ std::function<int()> addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--width", a->width, "--render: frame width")->check(CLI::Range(16, 8192));
   cmd->add_option("--height", a->height, "--render: frame height")->check(CLI::Range(16, 8192));
+  cmd->add_flag("--fixed-step", a->fixed_step,
+                "--render: raycast every sample (no empty-space skipping: the same frame, for "
+                "comparison)");
 
   return [a]() -> int {
     std::string which = a->backend;

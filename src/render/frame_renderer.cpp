@@ -50,6 +50,8 @@ FrameRenderer::~FrameRenderer() {
 
 const std::string& FrameRenderer::description() const { return m_ctx->description(); }
 
+void FrameRenderer::countSamples(bool on) { m_rc->countSamples(on); }
+
 FieldGrid frameGrid(const RenderSettings& s, const float lo[3], const float hi[3]) {
   const FieldSettings& fs = s.field;
   FieldGrid g;
@@ -140,6 +142,8 @@ Image FrameRenderer::render(Backend& b) {
     t0 = Clock::now();
     Image img = m_rc->render();
     m_t.raycast_ms = msSince(t0);
+    m_t.parts = m_rc->parts();
+    m_t.samples = m_rc->samples();
     return img;
   }
 #endif
@@ -186,6 +190,8 @@ Image FrameRenderer::raycastHost(const FieldGrid& g, const int occ_dims[3], cons
   t0 = Clock::now();
   Image img = m_rc->render();
   m_t.raycast_ms = msSince(t0);
+  m_t.parts = m_rc->parts();
+  m_t.samples = m_rc->samples();
   return img;
 }
 
@@ -203,6 +209,8 @@ Image FrameRenderer::raycastDepth(const FieldGrid& g, const FieldGrid& field_box
   t0 = Clock::now();
   Image img = m_rc->render(&depth);
   m_t.raycast_ms = msSince(t0);
+  m_t.parts = m_rc->parts();
+  m_t.samples = m_rc->samples();
   return img;
 }
 

@@ -13,6 +13,7 @@
 #include "backend/backend.h"
 #include "core/particle_store.h"
 #include "render/png_io.h"
+#include "render/raycast_stats.h"
 #include "render/render_settings.h"
 
 namespace sph {
@@ -24,6 +25,8 @@ class GpuField;
 struct FrameTimes {
   double extract_ms = 0, field_ms = 0, raycast_ms = 0;  // wall clock, each stage waited for
   double composite_ms = 0;  // several ranks: the reductions / the image compositing (compositor.h)
+  RaycastParts parts{};     // raycast_ms by part: the passes' GPU times, the read-back
+  RaySamples samples{};     // with countSamples(true): what the rays took
   std::size_t surface_particles = 0;
   int field_dims[3] = {0, 0, 0};
 };
@@ -66,6 +69,8 @@ class FrameRenderer {
                      std::size_t n_points, std::vector<float>& depth);
 
   const FrameTimes& times() const { return m_t; }
+  // Count the raycast's samples into times().samples (atomics: not for timed frames).
+  void countSamples(bool on);
   const std::string& description() const;
   bool gpuPath() const { return m_gpu != nullptr; }
 

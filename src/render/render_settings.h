@@ -28,6 +28,10 @@ struct RenderSettings {
   float floor_min[2], floor_max[2];
   float domain_min[3], domain_max[3];
   float occupancy_cell = 0;     // m: coarse cell of the fluid occupancy grid (1.5 spacing)
+  // Empty-space skipping in the raycast (raycast.frag.glsl): it gives the fixed step's frame
+  // (byte for byte on llvmpipe), so it is no scene key; off only to compare against the fixed
+  // step (tests, sph bench --render --fixed-step).
+  bool skip_empty = true;
 };
 
 RenderSettings renderSettings(const SceneConfig& c);

@@ -7,12 +7,18 @@
 // a visible part of the image (droplet: > 0.5% of the pixels by > 40 levels; bubble, seen through
 // the water: > 0.5% by > 12). SPH_UPDATE_REFERENCES=1 rewrites the references; on a mismatch
 // the rendered image is left next to the test binary (render_<name>.png).
+// Empty-space skipping (raycast.frag.glsl) leaves out only samples that change nothing: the
+// frames with it are the fixed step's byte for byte on Mesa llvmpipe (other drivers may round
+// the two code paths' absorption differently in the last bits), and a lone drop or a thin sheet
+// in the open, far from the pool, covers the same pixels with and without it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "backend/backend.h"
 #include "core/config.h"
@@ -47,6 +53,8 @@ field_resolution = 96
 
 struct Shape {
   bool bubble = true, droplet = true;
+  bool lone_drop = false;  // one particle in the open, between the camera and the pool
+  bool sheet = false;      // one layer of particles, 0.18 x 0.18 m, seen at a grazing angle
 };
 
 // A pool 0.4 x 0.3 x 0.14 m on a 0.01 m lattice with a spherical bubble (r = 0.045 m) inside
@@ -65,10 +73,17 @@ ParticleStore pool(const Scene& scene, Shape sh) {
         const bool drop = sh.droplet && in(x, y, z, 0.27f, 0.12f, 0.24f, 0.03f);
         if (water || drop) s.push(x, y, z, 0, 0, 0, m, kFluid);
       }
+  // The camera looks down at about 25 degrees: the sheet (z = 0.3 m, above the container's
+  // corner) is seen at a grazing angle, the drop 0.35 m in front of the camera.
+  if (sh.lone_drop) s.push(0.45f, 0.0f, 0.3f, 0, 0, 0, m, kFluid);
+  if (sh.sheet)
+    for (int j = 0; j < 18; ++j)
+      for (int i = 0; i < 18; ++i)
+        s.push(0.305f + i * dx, -0.085f + j * dx, 0.3f, 0, 0, 0, m, kFluid);
   return s;
 }
 
-Image renderPool(Shape sh, const std::vector<std::string>& sets = {}) {
+Image renderPool(Shape sh, const std::vector<std::string>& sets = {}, bool skip_empty = true) {
   const SceneConfig cfg = parseScene(kScene, "image_test.toml", sets);
   const Scene scene = buildScene(cfg);
   ParticleStore s = pool(scene, sh);
@@ -76,8 +91,24 @@ Image renderPool(Shape sh, const std::vector<std::string>& sets = {}) {
   b->setParams(scene.phys, scene.surf);
   b->upload(s);
   b->buildNeighbours();
-  FrameRenderer r(renderSettings(cfg));
+  RenderSettings rs = renderSettings(cfg);
+  rs.skip_empty = skip_empty;
+  FrameRenderer r(rs);
   return r.render(*b);
+}
+
+bool llvmpipe() {
+  const SceneConfig cfg = parseScene(kScene, "image_test.toml", {});
+  FrameRenderer r(renderSettings(cfg));
+  return r.description().find("llvmpipe") != std::string::npos;
+}
+
+// Pixels where a and b differ in any channel.
+std::vector<bool> changed(const Image& a, const Image& b) {
+  std::vector<bool> m(std::size_t(a.width) * a.height);
+  for (std::size_t p = 0; p < m.size(); ++p)
+    for (int c = 0; c < 3; ++c) m[p] = m[p] || a.rgba[4 * p + c] != b.rgba[4 * p + c];
+  return m;
 }
 
 struct Diff {
@@ -235,5 +266,60 @@ TEST(RenderImages, ScalableRaycastOfTheWholeSurfaceIsTheExactFrame) {
     EXPECT_GT(hits, depth.size() / 10) << refr;
     EXPECT_GT(none, depth.size() / 10) << refr;
     EXPECT_EQ(depth[0], 3.0e38f) << "the top-left pixel sees the sky";
+  }
+}
+
+// Empty-space skipping against the fixed step on the same scenes: the whole frame, with particle
+// and volume ray bounds, fluid and domain fields, with and without refraction.
+TEST(RenderImages, SkippingGivesTheFixedStepFrame) {
+  const bool exact = llvmpipe();
+  const std::vector<std::vector<std::string>> cases = {
+      {},
+      {"render.ray_bounds=\"volume\"", "render.field_bounds=\"domain\"", "render.refractions=0"},
+      {"render.ray_bounds=\"volume\"", "render.field_bounds=\"domain\"",
+       "render.field_resolution=40"},
+  };
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const Image skip = renderPool({}, cases[c], true), fixed = renderPool({}, cases[c], false);
+    const Diff d = imageDifference(skip, fixed, 0);
+    std::printf("    case %zu: mean |diff| %.4f, %.3f%% pixels differ\n", c, d.mean_abs,
+                100.0 * d.frac_large);
+    if (exact) EXPECT_EQ(skip.rgba, fixed.rgba) << "case " << c;
+    else EXPECT_LT(d.frac_large, 0.001) << "case " << c;
+  }
+}
+
+// A lone drop (one particle: a sphere of iso = 1.5 spacings) and a one-particle-thin sheet seen
+// at a grazing angle, in the open between the camera and the pool: with volume ray bounds a ray
+// crosses 0.3 m of empty field before reaching them, and a coarse domain field (1.5 cm voxels)
+// leaves the drop only a few voxels below iso. Skipping must not step over them: the pixels
+// they change are those the fixed step's frame changes, and there are some.
+TEST(RenderImages, SkippingKeepsALoneDropAndAThinSheet) {
+  // Domain fields: the grid does not move when the drop or the sheet is added.
+  const std::vector<std::vector<std::string>> modes = {
+      {"render.field_bounds=\"domain\""},
+      {"render.ray_bounds=\"volume\"", "render.field_bounds=\"domain\"",
+       "render.field_resolution=40"},
+  };
+  for (std::size_t mode = 0; mode < modes.size(); ++mode) {
+    const Image without = renderPool({}, modes[mode], false);
+    for (int f = 0; f < 2; ++f) {
+      Shape sh;
+      (f == 0 ? sh.lone_drop : sh.sheet) = true;
+      const std::vector<bool> want = changed(renderPool(sh, modes[mode], false), without);
+      const std::vector<bool> got = changed(renderPool(sh, modes[mode], true), without);
+      const long n_want = std::count(want.begin(), want.end(), true);
+      long n_got = 0, same = 0;
+      for (std::size_t p = 0; p < want.size(); ++p) {
+        n_got += got[p];
+        same += got[p] && want[p];
+      }
+      std::printf("    mode %zu, %s: %ld pixels changed with the fixed step, %ld with skipping, "
+                  "%ld of them the same\n", mode, f == 0 ? "lone drop" : "sheet", n_want, n_got,
+                  same);
+      EXPECT_GT(n_want, f == 0 ? 20 : 500) << "the feature must show at all";
+      EXPECT_EQ(n_got, n_want) << "mode " << mode << ", feature " << f;
+      EXPECT_EQ(same, n_want) << "mode " << mode << ", feature " << f;
+    }
   }
 }
