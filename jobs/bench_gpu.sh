@@ -7,7 +7,8 @@
 #                            about 0.3M and 1.05M fluid (0.88M / 1.95M total): the rows of the
 #                            comparison with DualSPHysics and TNL-SPH
 #   bench_render.json        rendering 1M fluid at 1920x1080 and 3840x2160, field 128^3, with
-#                            empty-space skipping and with --fixed-step ("skipping": false)
+#                            empty-space skipping, with --fixed-step ("skipping": false) and
+#                            with render.ray_bounds = "volume"
 #   ncu.csv                  Nsight Compute per kernel of one dam-break step at 1M (duration,
 #                            throughput, occupancy, registers, warp stall reasons)
 #   nsys_kern.csv, nsys_api.csv  Nsight Systems kernel and API sums over 20 steps (launch gaps:
@@ -34,11 +35,15 @@ stamp "dam break rc=$?"; row "$out/bench_dam_break.log"
 $b/sph bench --scene configs/spheric_test2.toml --sizes 300k,1.05M --block 32 --tpp 4 \
   --json "$out/bench_spheric.json" >"$out/bench_spheric.log" 2>&1
 stamp "spheric rc=$?"; row "$out/bench_spheric.log"
-# Rendering with empty-space skipping and with the fixed step (the same frames).
+# Rendering with empty-space skipping, with the fixed step (the same frames), and with skipping
+# from the field's box instead of the particle boxes (render.ray_bounds = "volume").
 for res in 1920x1080 3840x2160; do
-  for mode in skip fixed; do
+  for mode in skip fixed volume; do
+    extra=()
+    [ $mode = fixed ] && extra=(--fixed-step)
+    [ $mode = volume ] && extra=(--set 'render.ray_bounds="volume"')
     $b/sph bench --render --sizes 1M --fields 128 --width "${res%x*}" --height "${res#*x}" \
-      $([ $mode = fixed ] && echo --fixed-step) \
+      "${extra[@]}" \
       --json "$out/bench_render_${res}_$mode.json" >"$out/bench_render_${res}_$mode.log" 2>&1
     stamp "render $res $mode rc=$?"; row "$out/bench_render_${res}_$mode.log"
   done
