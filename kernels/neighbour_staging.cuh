@@ -4,8 +4,8 @@
 // ranges; ranges that touch in memory are merged, which keeps the order t = 0..26 / sorted j
 // but saves partial rounds. Each round every thread takes one candidate, those within reach of
 // the piece are packed into shared memory in order, __syncthreads, then every thread walks the
-// staged particles in order, so each thread's sums run in exactly the CPU backend's order. traversal.cuh puts these together into the one
-// traversal that every pair pass runs.
+// staged particles in order, so each thread's sums run in exactly the CPU backend's order.
+// traversal.cuh puts these together into the one traversal that every pair pass runs.
 #pragma once
 
 #if !defined(__CUDACC__)

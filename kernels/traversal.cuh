@@ -29,9 +29,9 @@
 //   void reduce(tpp)                  groupSum of the lane sums (all lanes call it)
 //   void finish(t, self)              the writes; every thread calls it (may __syncthreads)
 // PairEvaluator gives the defaults of kMaskPass, kPairs, kCountStaged, noSelf, begin and
-// candidate. The hooks
-// are __forceinline__: pass and traversal then compile as one function whatever the inliner
-// thinks of a long pair term, as the hand-written kernels did (the same FMA contractions).
+// candidate. The hooks are __forceinline__: pass and traversal then compile as one function
+// whatever the inliner thinks of a long pair term, as the hand-written kernels did (the same FMA
+// contractions).
 #pragma once
 
 #if !defined(__CUDACC__)

@@ -52,6 +52,15 @@ const std::string& FrameRenderer::description() const { return m_ctx->descriptio
 
 void FrameRenderer::countSamples(bool on) { m_rc->countSamples(on); }
 
+Image FrameRenderer::timedRaycast(std::vector<float>* depth) {
+  const auto t0 = Clock::now();
+  Image img = m_rc->render(depth);
+  m_t.raycast_ms = msSince(t0);
+  m_t.parts = m_rc->parts();
+  m_t.samples = m_rc->samples();
+  return img;
+}
+
 FieldGrid frameGrid(const RenderSettings& s, const float lo[3], const float hi[3]) {
   const FieldSettings& fs = s.field;
   FieldGrid g;
@@ -139,12 +148,7 @@ Image FrameRenderer::render(Backend& b) {
     m_rc->setPointCount(ds.count);
     std::copy(g.dims, g.dims + 3, m_t.field_dims);
     m_t.field_ms = msSince(t0);
-    t0 = Clock::now();
-    Image img = m_rc->render();
-    m_t.raycast_ms = msSince(t0);
-    m_t.parts = m_rc->parts();
-    m_t.samples = m_rc->samples();
-    return img;
+    return timedRaycast();
   }
 #endif
   auto t0 = Clock::now();
@@ -187,12 +191,7 @@ Image FrameRenderer::raycastHost(const FieldGrid& g, const int occ_dims[3], cons
   m_rc->uploadPoints(points, n_points);
   std::copy(g.dims, g.dims + 3, m_t.field_dims);
   m_t.field_ms = msSince(t0);
-  t0 = Clock::now();
-  Image img = m_rc->render();
-  m_t.raycast_ms = msSince(t0);
-  m_t.parts = m_rc->parts();
-  m_t.samples = m_rc->samples();
-  return img;
+  return timedRaycast();
 }
 
 Image FrameRenderer::raycastDepth(const FieldGrid& g, const FieldGrid& field_box,
@@ -206,12 +205,7 @@ Image FrameRenderer::raycastDepth(const FieldGrid& g, const FieldGrid& field_box
   m_rc->uploadPoints(points, n_points);
   std::copy(field_box.dims, field_box.dims + 3, m_t.field_dims);
   m_t.field_ms = msSince(t0);
-  t0 = Clock::now();
-  Image img = m_rc->render(&depth);
-  m_t.raycast_ms = msSince(t0);
-  m_t.parts = m_rc->parts();
-  m_t.samples = m_rc->samples();
-  return img;
+  return timedRaycast(&depth);
 }
 
 }  // namespace sph

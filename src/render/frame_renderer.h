@@ -75,6 +75,9 @@ class FrameRenderer {
   bool gpuPath() const { return m_gpu != nullptr; }
 
  private:
+  // The raycast with its times (raycast_ms, parts, samples); depth as in Raycaster::render.
+  Image timedRaycast(std::vector<float>* depth = nullptr);
+
   RenderSettings m_s;
   std::unique_ptr<EglContext> m_ctx;
   std::unique_ptr<Raycaster> m_rc;
